@@ -1,0 +1,7 @@
+//! File formats: BVH (any hierarchy) and retargeting onto the policy skeleton, the bout `.npz`,
+//! and the DuoBox pickled-dict `.npy`.
+
+pub mod bout;
+pub mod bvh;
+pub mod duobox;
+pub mod retarget;
