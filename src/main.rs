@@ -1,1 +1,41 @@
-fn main() {}
+//! The `ringside` command line.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod cli;
+mod input;
+
+#[derive(Parser)]
+#[command(name = "ringside", version, about = "Physics-coupled two-fighter boxing: motion files, bouts and reports")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Describe a motion file: format, frame rate, frames, joints and how they map onto the 21-joint skeleton.
+    Inspect(cli::inspect::Args),
+    /// Convert between BVH and the bout .npz (one fighter or two), optionally resampled.
+    Convert(cli::convert::Args),
+    /// Motion-quality metrics of a file at the model rate: jitter, foot sliding, root orientation, feature round trip.
+    Report(cli::report::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect(a) => cli::inspect::run(a),
+        Command::Convert(a) => cli::convert::run(a),
+        Command::Report(a) => cli::report::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("ringside: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

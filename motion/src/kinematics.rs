@@ -75,7 +75,7 @@ mod tests {
         let elbow = arm + DVec3::new(0.0, -0.3, 0.0);
         assert!((pose.positions[7] - elbow).length() < 1e-12, "{:?}", pose.positions[7]);
         // Forearm: Rz(-90)·Ry(-90)·x = Rz(-90)·(0,0,1) = (0,0,1): points forward.
-        let hand = elbow + DVec3::new(0.0, 0.0, 0.3);
+        let hand = elbow + DVec3::new(0.0, 0.0, 0.25);
         assert!((pose.positions[8] - hand).length() < 1e-12, "{:?}", pose.positions[8]);
         // The right arm is untouched.
         assert!((pose.positions[12].x - (-0.05 - 0.15 - 0.3 - 0.25)).abs() < 1e-12);

@@ -4,4 +4,6 @@
 pub mod bout;
 pub mod bvh;
 pub mod duobox;
+pub mod npy;
+pub mod pickle;
 pub mod retarget;

@@ -1,0 +1,118 @@
+//! Motion-quality metrics of Ready-to-React, computed the way the reference evaluator does
+//! (`reactive_mocon_evaluator.py`, `eval_utils.py`; spec §6).
+//!
+//! | Metric | Function | Unit | Reference convention |
+//! |---|---|---|---|
+//! | Jitter | [`jitter`] | 10 m/s³ | GVHMR: per frame n, mean over the 21 joints of ‖(p[n+3] − 3p[n+2] + 3p[n+1] − p[n])·fps³‖, divided by 10; N−3 values per sequence (GT 21.332) |
+//! | Foot sliding (FS) | [`foot_slide`] | cm per frame | Toes (16, 20) only. A contact is a (frame, toe) with y < min(y over the sequence and both toes) + 0.05 m; its slide is ‖p_t − p_{t−1}‖·100, 0 at t = 0. The mean is over all contacts pooled (GT 0.97) |
+//! | Root orient (RO) | [`root_orient_flags`], [`root_orient`] | fraction of frames (×100 for %) | Heading only: R_rel = R_root1ᵀ·R_root2, f = normalised xz of its z-column; flagged when arccos(f·(0,−1)) > π/4. No clamping, so a NaN counts as not flagged (GT 24.7 %) |
+//! | APD | [`apd`] | units of the features (per-frame FID feature: 6D, dimensionless) | K samples (10 in the reference): per frame, the sum of L2 distances over the K(K−1) ordered pairs divided by K(K−1), then the mean over frames; callers average over sequences |
+//! | FID | [`frechet_distance`] on [`perframe_feature`], [`pertrans_feature`], [`perclip_feature`] (two-agent: [`twoagent_perframe_feature`] …) | squared feature units | ‖μ₁−μ₂‖² + Tr(Σ₁+Σ₂−2(Σ₁Σ₂)^{1/2}), `np.cov` (unbiased); hand-crafted features, no learned extractor |
+//!
+//! Conventions shared by every function:
+//! - Input sequences are at the frame rate given by `fps` wherever a unit depends on it. The reference
+//!   hard-codes 30 fps (its data rate); pass 30.0 to reproduce its numbers. Foot sliding is "per frame"
+//!   and takes no fps: it is only comparable between sequences at the same frame rate (30 fps in the paper).
+//! - Functions return per-frame (or per-contact) values so callers can pool them over a test set, as the
+//!   reference does (it list-extends everything, then takes `np.mean`); [`mean`] and [`fraction`] reduce them.
+//!   In two-agent mode the reference pools both agents for jitter and FS.
+//! - The reference evaluates the full output sequences, including the 4 GT seed frames.
+//! - Functions of two sequences (RO, two-agent features) return [`MotionError::Invalid`](crate::MotionError)
+//!   when the sequences differ in length.
+
+mod fid;
+mod quality;
+
+pub use fid::{
+    frechet_distance, frechet_distance_stats, perclip_feature, perframe_feature, pertrans_feature,
+    twoagent_perclip_feature, twoagent_perframe_feature, twoagent_pertrans_feature, FeatureStats, PERCLIP_DIM,
+    PERCLIP_HALF_WINDOW, PERCLIP_OFFSETS, PERFRAME_DIM, PERTRANS_DIM,
+};
+pub use quality::{
+    apd, foot_slide, jitter, root_orient, root_orient_flags, FOOT_CONTACT_MARGIN_M, JITTER_DIVISOR,
+    ROOT_ORIENT_MAX_ANGLE,
+};
+
+/// Arithmetic mean, NaN for an empty slice (like `np.mean` of an empty list).
+pub fn mean(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
+/// Fraction of `true` values, NaN for an empty slice (the mean of the flags as 0/1).
+pub fn fraction(flags: &[bool]) -> f64 {
+    if flags.is_empty() {
+        return f64::NAN;
+    }
+    flags.iter().filter(|&&f| f).count() as f64 / flags.len() as f64
+}
+
+/// Synthetic poses shared by the metric tests.
+#[cfg(test)]
+pub(crate) mod test_poses {
+    use glam::{DMat3, DVec3};
+
+    use crate::kinematics::forward_kinematics;
+    use crate::pose::Pose;
+    use crate::skeleton::{Skeleton, J};
+
+    /// A hand-made T-pose skeleton: spine up, arms out along ±x (left = +x), legs down, toes forward (+z).
+    pub fn t_pose_skeleton() -> Skeleton {
+        let mut offsets = [DVec3::ZERO; J];
+        offsets[1] = DVec3::new(0.0, 0.1, 0.0);
+        offsets[2] = DVec3::new(0.0, 0.2, 0.0);
+        offsets[3] = DVec3::new(0.0, 0.2, 0.0);
+        offsets[4] = DVec3::new(0.0, 0.1, 0.0);
+        offsets[5] = DVec3::new(0.05, 0.2, 0.0);
+        offsets[6] = DVec3::new(0.15, 0.0, 0.0);
+        offsets[7] = DVec3::new(0.3, 0.0, 0.0);
+        offsets[8] = DVec3::new(0.25, 0.0, 0.0);
+        for j in 9..=12 {
+            offsets[j] = offsets[j - 4] * DVec3::new(-1.0, 1.0, 1.0);
+        }
+        offsets[13] = DVec3::new(0.1, 0.0, 0.0);
+        offsets[14] = DVec3::new(0.0, -0.45, 0.0);
+        offsets[15] = DVec3::new(0.0, -0.42, 0.0);
+        offsets[16] = DVec3::new(0.0, -0.08, 0.12);
+        for j in 17..=20 {
+            offsets[j] = offsets[j - 4] * DVec3::new(-1.0, 1.0, 1.0);
+        }
+        Skeleton { offsets }
+    }
+
+    /// The T-pose with the hips at height 0.95 m above (x, z), facing +z: toes at y = 0.
+    pub fn t_pose_at(x: f64, z: f64) -> Pose {
+        forward_kinematics(&t_pose_skeleton(), DVec3::new(x, 0.95, z), &[DMat3::IDENTITY; J])
+    }
+
+    /// A T-pose with some joints bent, so that joint rotations differ from the root's.
+    pub fn bent_pose() -> Pose {
+        let mut local = [DMat3::IDENTITY; J];
+        local[6] = DMat3::from_rotation_z(-1.0);
+        local[7] = DMat3::from_rotation_y(-0.7);
+        local[10] = DMat3::from_rotation_x(0.4);
+        local[14] = DMat3::from_rotation_x(0.3);
+        local[2] = DMat3::from_rotation_y(0.2);
+        forward_kinematics(&t_pose_skeleton(), DVec3::new(0.1, 0.95, -0.2), &local)
+    }
+
+    /// `pose` yawed by `yaw` radians about the vertical through the origin, then moved by `delta`.
+    pub fn yawed(pose: &Pose, yaw: f64, delta: DVec3) -> Pose {
+        pose.rotated(&DMat3::from_rotation_y(yaw)).translated(delta)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_and_fraction_of_empty_are_nan() {
+        assert!(mean(&[]).is_nan());
+        assert!(fraction(&[]).is_nan());
+        assert_eq!(mean(&[1.0, 2.0, 6.0]), 3.0);
+        assert_eq!(fraction(&[true, false, false, true]), 0.5);
+    }
+}

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Sets up everything ringside needs on a fresh clone: the project's own .venv (PyTorch 2.13.0, whose
+# libtorch the policy crate links, and the Python test dependencies) and a release build of the CLI.
+# Idempotent: a second run only checks.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PY=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+  echo "setup: creating .venv"
+  "$PY" -m venv .venv
+fi
+if ! .venv/bin/python -c 'import sys, torch; sys.exit(torch.__version__.split("+")[0] != "2.13.0")' 2>/dev/null; then
+  echo "setup: installing torch==2.13.0 (large download, once)"
+  .venv/bin/pip install -q --disable-pip-version-check torch==2.13.0
+fi
+.venv/bin/pip install -q --disable-pip-version-check -r requirements-dev.txt
+
+echo "setup: building ringside (release)"
+cargo build --release -q -p ringside

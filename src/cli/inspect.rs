@@ -1,0 +1,65 @@
+//! `ringside inspect FILE`: what a motion file holds.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use serde_json::json;
+
+use crate::input::{open, BvhOptions};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A .bvh, bout .npz or DuoBox .npy file.
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub bvh: BvhOptions,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let o = open(&args.file, &args.bvh)?;
+    let frames = o.bout.frames();
+    let fps = o.bout.fps;
+    let mapping: Vec<_> = o
+        .mapping
+        .as_ref()
+        .map(|(_, pairs)| pairs.iter().map(|(t, s)| json!({"target": t, "source": s})).collect())
+        .unwrap_or_default();
+    let report = json!({
+        "file": args.file.display().to_string(),
+        "format": o.format.name(),
+        "fps": fps,
+        "frames": frames,
+        "duration_s": frames as f64 / fps,
+        "joints": ringside_motion::J,
+        "source_joints": o.source_joints,
+        "fighters": o.bout.fighters.len(),
+        "fighter_names": o.bout.fighter_names,
+        "unit": o.unit.map(|u| format!("{u:?}").to_lowercase()),
+        "joint_map": o.mapping.as_ref().map(|(n, _)| n.clone()),
+        "mapping": mapping,
+        "extra_arrays": o.bout.arrays.keys().chain(o.bout.int_arrays.keys()).collect::<Vec<_>>(),
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!("{}", args.file.display());
+    println!("  format     {}", o.format.name());
+    println!("  frames     {frames} at {fps} fps ({:.2} s)", frames as f64 / fps);
+    println!("  fighters   {} ({})", o.bout.fighters.len(), o.bout.fighter_names.join(", "));
+    println!("  joints     {} on the policy skeleton, {} in the source", ringside_motion::J, o.source_joints);
+    if let Some(u) = o.unit {
+        println!("  unit       {u:?}");
+    }
+    if let Some((name, pairs)) = &o.mapping {
+        println!("  joint map  {name}");
+        for (t, s) in pairs {
+            let same = if t == s { "" } else { "  (renamed)" };
+            println!("    {t:<14} <- {s}{same}");
+        }
+    }
+    Ok(())
+}
