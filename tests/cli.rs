@@ -1,0 +1,144 @@
+//! End-to-end tests of the `ringside` command line: the real capture, conversions, and bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn ringside(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ringside")).args(args).output().expect("the CLI runs")
+}
+
+fn capture() -> String {
+    concat!(env!("CARGO_MANIFEST_DIR"), "/assets/mocap/Boxing_Toes.bvh").to_string()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A failing run: exit code 1, a message on stderr containing every `needle`, and no panic.
+fn assert_clean_error(o: &Output, needles: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "stderr: {err}");
+    assert!(!err.contains("panicked"), "a panic reached the user: {err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` missing from: {err}");
+    }
+}
+
+#[test]
+fn inspect_reports_the_real_capture() {
+    let o = ringside(&["inspect", &capture(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["fps"], 100.0);
+    assert_eq!(v["frames"], 3069);
+    assert_eq!(v["joints"], 21);
+    assert_eq!(v["source_joints"], 21);
+    assert_eq!(v["joint_map"], "boxing_toes");
+    let mapping = v["mapping"].as_array().unwrap();
+    assert_eq!(mapping.len(), 21);
+    assert_eq!(mapping[5]["target"], "LeftShoulder");
+    assert_eq!(mapping[5]["source"], "LeftCollar");
+}
+
+#[test]
+fn convert_bvh_to_npz_to_bvh_resampled_and_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let npz = dir.path().join("capture.npz");
+    let bvh30 = dir.path().join("capture30.bvh");
+    let o = ringside(&["convert", &capture(), npz.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ringside(&["convert", npz.to_str().unwrap(), bvh30.to_str().unwrap(), "--fps", "30"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ringside(&["inspect", bvh30.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["frames"], 921);
+    assert!((v["fps"].as_f64().unwrap() - 30.0).abs() < 1e-6);
+    assert_eq!(v["joint_map"], "optical_mocap");
+    // Two single-fighter inputs make a two-fighter bout; a BVH from it needs --fighter.
+    let duo = dir.path().join("duo.npz");
+    let o = ringside(&["convert", &capture(), bvh30.to_str().unwrap(), duo.to_str().unwrap()]);
+    assert_clean_error(&o, &["fps differs"]);
+    let o = ringside(&["convert", npz.to_str().unwrap(), npz.to_str().unwrap(), duo.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let one = dir.path().join("one.bvh");
+    assert_clean_error(&ringside(&["convert", duo.to_str().unwrap(), one.to_str().unwrap()]), &["--fighter"]);
+    let o = ringside(&["convert", duo.to_str().unwrap(), one.to_str().unwrap(), "--fighter", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ringside(&["report", duo.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // A fighter and an identical copy face the same way on every frame: RO is 100%.
+    assert_eq!(v["root_orient"], 1.0);
+}
+
+/// Writes a copy of the first `frames` frame lines of the capture with one line edited.
+fn damaged_capture(dir: &Path, name: &str, edit: impl Fn(&mut Vec<String>)) -> PathBuf {
+    let text = std::fs::read_to_string(capture()).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    edit(&mut lines);
+    let p = dir.join(name);
+    std::fs::write(&p, lines.join("\n")).unwrap();
+    p
+}
+
+fn first_frame_line(lines: &[String]) -> usize {
+    lines.iter().position(|l| l.starts_with("Frame Time")).unwrap() + 1
+}
+
+#[test]
+fn bad_bvh_input_names_the_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let truncated = damaged_capture(dir.path(), "truncated.bvh", |l| {
+        let n = first_frame_line(l) + 10;
+        l.truncate(n);
+    });
+    let o = ringside(&["inspect", truncated.to_str().unwrap()]);
+    assert_clean_error(&o, &["truncated.bvh"]);
+
+    let non_numeric = damaged_capture(dir.path(), "word.bvh", |l| {
+        let i = first_frame_line(l) + 2;
+        l[i] = l[i].replacen(' ', " jab ", 1);
+    });
+    let o = ringside(&["inspect", non_numeric.to_str().unwrap()]);
+    let line = |p: &PathBuf| {
+        let t = std::fs::read_to_string(p).unwrap();
+        t.lines().position(|l| l.contains("jab") || l.contains("nan")).unwrap() + 1
+    };
+    assert_clean_error(&o, &["word.bvh", &format!(":{}", line(&non_numeric)), "jab"]);
+
+    let nan = damaged_capture(dir.path(), "nan.bvh", |l| {
+        let i = first_frame_line(l) + 5;
+        l[i] = l[i].replacen(' ', " nan ", 1);
+    });
+    let o = ringside(&["inspect", nan.to_str().unwrap()]);
+    assert_clean_error(&o, &["nan.bvh", &format!(":{}", line(&nan))]);
+
+    let channels = damaged_capture(dir.path(), "channels.bvh", |l| {
+        let i = l.iter().position(|x| x.contains("CHANNELS 3")).unwrap();
+        l[i] = l[i].replace("CHANNELS 3", "CHANNELS 4");
+    });
+    let o = ringside(&["inspect", channels.to_str().unwrap()]);
+    assert_clean_error(&o, &["channels.bvh"]);
+
+    let o = ringside(&["inspect", dir.path().join("missing.bvh").to_str().unwrap()]);
+    assert_clean_error(&o, &["missing.bvh"]);
+}
+
+#[test]
+fn bad_npz_and_unknown_formats_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.npz");
+    std::fs::write(&junk, b"not a zip").unwrap();
+    assert_clean_error(&ringside(&["inspect", junk.to_str().unwrap()]), &["junk.npz"]);
+    let txt = dir.path().join("motion.txt");
+    std::fs::write(&txt, b"").unwrap();
+    assert_clean_error(&ringside(&["inspect", txt.to_str().unwrap()]), &["motion.txt", "unknown format"]);
+    // A failed conversion leaves an existing output untouched.
+    let out = dir.path().join("out.npz");
+    std::fs::write(&out, b"precious").unwrap();
+    assert_clean_error(&ringside(&["convert", junk.to_str().unwrap(), out.to_str().unwrap()]), &["junk.npz"]);
+    assert_eq!(std::fs::read(&out).unwrap(), b"precious");
+    assert_clean_error(&ringside(&["convert", &capture(), out.to_str().unwrap(), "--fps=-3"]), &["-3"]);
+}
