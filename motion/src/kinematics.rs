@@ -33,31 +33,8 @@ pub fn to_local(pose: &Pose) -> [DMat3; J] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_poses::t_pose_skeleton;
     use std::f64::consts::FRAC_PI_2;
-
-    fn t_pose_skeleton() -> Skeleton {
-        let mut offsets = [DVec3::ZERO; J];
-        // Spine up, arms out along ±x, legs down: a hand-made T-pose.
-        offsets[1] = DVec3::new(0.0, 0.1, 0.0);
-        offsets[2] = DVec3::new(0.0, 0.2, 0.0);
-        offsets[3] = DVec3::new(0.0, 0.2, 0.0);
-        offsets[4] = DVec3::new(0.0, 0.1, 0.0);
-        offsets[5] = DVec3::new(0.05, 0.2, 0.0);
-        offsets[6] = DVec3::new(0.15, 0.0, 0.0);
-        offsets[7] = DVec3::new(0.3, 0.0, 0.0);
-        offsets[8] = DVec3::new(0.25, 0.0, 0.0);
-        for j in 9..=12 {
-            offsets[j] = offsets[j - 4] * DVec3::new(-1.0, 1.0, 1.0);
-        }
-        offsets[13] = DVec3::new(0.1, 0.0, 0.0);
-        offsets[14] = DVec3::new(0.0, -0.45, 0.0);
-        offsets[15] = DVec3::new(0.0, -0.42, 0.0);
-        offsets[16] = DVec3::new(0.0, -0.05, 0.12);
-        for j in 17..=20 {
-            offsets[j] = offsets[j - 4] * DVec3::new(-1.0, 1.0, 1.0);
-        }
-        Skeleton { offsets }
-    }
 
     #[test]
     fn known_arm_pose() {

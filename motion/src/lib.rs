@@ -16,6 +16,8 @@ pub mod resample;
 pub mod root;
 pub mod rotation;
 pub mod skeleton;
+#[cfg(test)]
+pub(crate) mod test_poses;
 
 pub use error::{MotionError, Result};
 pub use pose::{Clip, Pose};

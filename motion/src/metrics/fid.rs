@@ -261,7 +261,7 @@ fn trace_sqrt_product(s1: &DMatrix<f64>, s2: &DMatrix<f64>) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::test_poses::{bent_pose, t_pose_at, yawed};
+    use crate::test_poses::{bent_pose, t_pose_at, yawed};
     use glam::DVec3;
     use std::f64::consts::{FRAC_PI_2, PI};
 

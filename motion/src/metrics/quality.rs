@@ -150,7 +150,7 @@ pub(super) fn check_same_length(a: usize, b: usize, what: &str) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::test_poses::{bent_pose, t_pose_at, yawed};
+    use crate::test_poses::{bent_pose, t_pose_at, yawed};
     use crate::metrics::{fraction, mean};
     use std::f64::consts::PI;
 
