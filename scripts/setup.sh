@@ -16,5 +16,13 @@ if ! .venv/bin/python -c 'import sys, torch; sys.exit(torch.__version__.split("+
 fi
 .venv/bin/pip install -q --disable-pip-version-check -r requirements-dev.txt
 
+# MuJoCo for the physics cross-check: mujoco-rs links the library shipped in the PyPI wheel.
+site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+mkdir -p .venv/mujoco-link
+for name in libmujoco.so libmujoco.so.3.17.0; do ln -sf "$site/mujoco/libmujoco.so.3.17.0" ".venv/mujoco-link/$name"; done
+
 echo "setup: building ringside (release)"
-cargo build --release -q -p ringside
+cargo build --release -q -p ringside --features mujoco
+
+echo "setup: building the Python package into .venv (maturin)"
+VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" maturin develop --release -q -m bindings/Cargo.toml >/dev/null

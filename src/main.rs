@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 
 mod cli;
 mod input;
+mod progress;
 
 #[derive(Parser)]
 #[command(name = "ringside", version, about = "Physics-coupled two-fighter boxing: motion files, bouts and reports")]
@@ -22,6 +23,13 @@ enum Command {
     Convert(cli::convert::Args),
     /// Motion-quality metrics of a file at the model rate: jitter, foot sliding, root orientation, feature round trip.
     Report(cli::report::Args),
+    /// Run the physics over a two-fighter bout: contacts, penetration, hits, blocks; correct it (mode resolve).
+    Physics(cli::physics::Args),
+    /// Compare Rapier's contacts with MuJoCo's on the same capsules.
+    Crosscheck(cli::crosscheck::Args),
+    /// Benchmarks that print their figures and the ratio against a peer measured in the same run.
+    #[command(subcommand)]
+    Bench(cli::bench::Which),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +38,9 @@ fn main() -> ExitCode {
         Command::Inspect(a) => cli::inspect::run(a),
         Command::Convert(a) => cli::convert::run(a),
         Command::Report(a) => cli::report::run(a),
+        Command::Physics(a) => cli::physics::run(a),
+        Command::Crosscheck(a) => cli::crosscheck::run(a),
+        Command::Bench(w) => cli::bench::run(w),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,3 +1,17 @@
-//! ringside-env: the bout loop coupling policy and physics, reset/step, observations, rewards, the scripted
-//! boxer and the sparring generator. Not implemented yet (issues "Synthetic sparring" and "The environment");
-//! this crate exports nothing until it is.
+//! ringside-env: the bout loop that couples the fighters' controllers and the physics ([`Env`]: `reset`,
+//! `step`), its observations and rewards, a batched [`VecEnv`], and the scripted boxer and synthetic
+//! sparring generator ([`sparring`]).
+
+pub mod config;
+pub mod env;
+pub mod fighter;
+pub mod observation;
+pub mod render;
+pub mod sparring;
+pub mod start;
+pub mod vec_env;
+
+pub use config::{ActionMode, ControllerKind, EnvConfig, RewardWeights};
+pub use env::{Env, EnvError, Step, StepInfo, FIGHTER_NAMES, FPS};
+pub use observation::OBS_DIM;
+pub use vec_env::{VecEnv, VecStep};

@@ -3,7 +3,7 @@
 use glam::{DMat3, DVec3};
 
 use crate::error::MotionError;
-use crate::skeleton::J;
+use crate::skeleton::{J, MIRROR_JOINT};
 
 /// One frame of one fighter: global joint positions (metres, Y-up) and global joint rotations.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,6 +41,19 @@ impl Pose {
         out
     }
 
+    /// The mirror image through the plane x = 0 with left and right swapped: each joint's rotation stays a
+    /// proper rotation (M·R·M with M = diag(−1, 1, 1)).
+    pub fn mirrored(&self) -> Pose {
+        let m = DMat3::from_diagonal(DVec3::new(-1.0, 1.0, 1.0));
+        let mut out = *self;
+        for j in 0..J {
+            let src = MIRROR_JOINT[j];
+            out.positions[j] = m * self.positions[src];
+            out.rotations[j] = m * self.rotations[src] * m;
+        }
+        out
+    }
+
     /// The same pose rotated by `rot` about the world origin.
     pub fn rotated(&self, rot: &DMat3) -> Pose {
         let mut out = *self;
@@ -49,6 +62,34 @@ impl Pose {
             out.rotations[j] = *rot * self.rotations[j];
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skeleton::parent;
+
+    #[test]
+    fn mirror_swaps_sides_keeps_bones_and_is_an_involution() {
+        let mut p = Pose::default();
+        for j in 0..J {
+            p.positions[j] = DVec3::new(0.1 * j as f64 - 0.5, 0.05 * j as f64, 0.02 * j as f64);
+            p.rotations[j] = DMat3::from_euler(glam::EulerRot::ZXY, 0.1 * j as f64, 0.3, -0.2);
+        }
+        let m = p.mirrored();
+        assert_eq!(m.positions[5], DVec3::new(-p.positions[9].x, p.positions[9].y, p.positions[9].z));
+        assert!((m.rotations[3].determinant() - 1.0).abs() < 1e-12);
+        for j in 1..J {
+            let pp = parent(j).unwrap();
+            let a = (p.positions[MIRROR_JOINT[j]] - p.positions[MIRROR_JOINT[pp]]).length();
+            assert!(((m.positions[j] - m.positions[pp]).length() - a).abs() < 1e-12);
+        }
+        let back = m.mirrored();
+        for j in 0..J {
+            assert!((back.positions[j] - p.positions[j]).length() < 1e-12);
+            assert!(back.rotations[j].abs_diff_eq(p.rotations[j], 1e-12));
+        }
     }
 }
 

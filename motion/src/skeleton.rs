@@ -82,6 +82,9 @@ pub const KINEMATIC_CHAINS: [&[usize]; 5] = [
     &[0, 17, 18, 19, 20],
 ];
 
+/// The joint each joint takes its value from in a left-right mirror (left ↔ right).
+pub const MIRROR_JOINT: [usize; J] = [0, 1, 2, 3, 4, 9, 10, 11, 12, 5, 6, 7, 8, 17, 18, 19, 20, 13, 14, 15, 16];
+
 /// Parent joint of `j`, `None` for the root.
 #[inline]
 pub fn parent(j: usize) -> Option<usize> {

@@ -1,5 +1,8 @@
 //! One module per subcommand.
 
+pub mod bench;
 pub mod convert;
+pub mod crosscheck;
 pub mod inspect;
+pub mod physics;
 pub mod report;

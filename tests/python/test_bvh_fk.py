@@ -9,7 +9,6 @@ positions that `ringside convert Boxing_Toes.bvh OUT.npz` writes (key `positions
 Run with: .venv/bin/python -m pytest tests/python/test_bvh_fk.py
 """
 
-import os
 import pathlib
 import subprocess
 
@@ -125,12 +124,10 @@ def reference():
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    """Positions and fps of the npz that the CLI writes for the capture (built once per module)."""
-    subprocess.run(["cargo", "build", "-q", "--release", "-p", "ringside"], cwd=REPO, check=True)
-    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
+def exported(tmp_path_factory, ringside_bin):
+    """Positions and fps of the npz that the CLI writes for the capture."""
     out = tmp_path_factory.mktemp("convert") / "capture.npz"
-    subprocess.run([str(target / "release" / "ringside"), "convert", str(CAPTURE), str(out)],
+    subprocess.run([str(ringside_bin), "convert", str(CAPTURE), str(out)],
                    cwd=REPO, check=True)
     with np.load(out) as npz:
         return npz["positions"], float(np.asarray(npz["fps"]).reshape(-1)[0])

@@ -9,14 +9,13 @@
    T = [[1,0,0],[0,0,1],[0,-1,0]], the subjects in name order. Every pickle protocol numpy uses (2 to 5,
    numpy 1's `numpy.core` and numpy 2's `numpy._core` module names) and Fortran-ordered arrays are covered.
 
-The binary is built once per module with `cargo build --release -p ringside` (or taken from $RINGSIDE_BIN).
+The binary comes from conftest.py's `ringside_bin` (built once per session, or $RINGSIDE_BIN).
 
 Run with: .venv/bin/python -m pytest tests/python/test_formats.py
 """
 
 import io
 import json
-import os
 import pathlib
 import pickle
 import subprocess
@@ -41,13 +40,9 @@ FLOAT32_TOLERANCE = 1e-5
 
 
 @pytest.fixture(scope="module")
-def ringside():
-    """Path of the CLI binary, built once per module."""
-    if "RINGSIDE_BIN" in os.environ:
-        return pathlib.Path(os.environ["RINGSIDE_BIN"])
-    subprocess.run(["cargo", "build", "-q", "--release", "-p", "ringside"], cwd=REPO, check=True)
-    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
-    return target / "release" / "ringside"
+def ringside(ringside_bin):
+    """Path of the CLI binary (conftest.py builds it once per session)."""
+    return ringside_bin
 
 
 def convert(ringside, source, out):

@@ -1,0 +1,52 @@
+"""Gymnasium single-agent env: the red fighter is the agent, blue the chosen opponent."""
+
+import gymnasium
+import numpy as np
+
+from ringside._common import action_space, as_action, observation_space, seed_from
+from ringside._ringside import Env
+
+
+class BoxingEnv(gymnasium.Env):
+    """One bout of ringside: red (the agent) against ``opponent``.
+
+    Keyword arguments: ``opponent`` ("replay": the bundled capture), ``physics`` ("resolve", "detect",
+    "off"), ``action_mode`` ("pose": normalised agent features, Eq. 2, one per frame), ``frames_per_step``
+    (1 or 4), ``max_frames`` (truncation, default 1800 = 60 s at 30 fps), ``start_distance`` (m),
+    ``tolerance`` (m), ``rewards`` (weights: hit_landed, hit_received, penetration, out_of_ring,
+    facing_away), ``render_mode`` (None or "rgb_array"), ``record`` (keep frames for ``save_bout``).
+    Each reward term is also in ``info`` as ``reward_<term>``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(self, opponent="replay", physics="resolve", action_mode="pose", frames_per_step=1,
+                 max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, render_mode=None,
+                 record=False):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
+        self.render_mode = render_mode
+        self._env = Env(red="external", blue=opponent, physics=physics, action_mode=action_mode,
+                        frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
+                        tolerance=tolerance, rewards=rewards, record=record)
+        self.observation_space = observation_space()
+        self.action_space = action_space(self._env.action_dim)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        obs = self._env.reset(seed_from(self.np_random))
+        return obs[0], {}
+
+    def step(self, action):
+        a = as_action(action, self.action_space.shape)
+        obs, rewards, terminated, truncated, infos = self._env.step(a, None)
+        return obs[0], float(rewards[0]), terminated, truncated, infos[0]
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            return self._env.render(320, 240)
+        return None
+
+    def save_bout(self, path):
+        """Writes the bout so far (built with ``record=True``) as a bout .npz."""
+        self._env.save_bout(str(path))

@@ -1,0 +1,141 @@
+//! The configuration of an environment: who drives each fighter, how actions are read, the physics, the
+//! episode's limits and the reward weights. `Default` is documented field by field.
+
+use ringside_physics::PhysicsConfig;
+use serde::Serialize;
+
+/// Who proposes a fighter's next frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum ControllerKind {
+    /// The caller, through `step`'s actions.
+    External,
+    /// The bundled capture (or a given clip), replayed from a seeded start frame.
+    Replay,
+}
+
+impl ControllerKind {
+    pub fn parse(s: &str) -> Result<ControllerKind, String> {
+        match s {
+            "external" => Ok(ControllerKind::External),
+            "replay" => Ok(ControllerKind::Replay),
+            "scripted" | "policy" => Err(format!("controller `{s}` is not available yet (see the README)")),
+            _ => Err(format!("unknown controller `{s}` (external, replay)")),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::External => "external",
+            ControllerKind::Replay => "replay",
+        }
+    }
+}
+
+/// How an external fighter's action is read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum ActionMode {
+    /// The next frames' agent features (Eq. 2, 256 numbers a frame), normalised with the action statistics,
+    /// reconstructed into poses as spec §2.8.
+    Pose,
+}
+
+impl ActionMode {
+    pub fn parse(s: &str) -> Result<ActionMode, String> {
+        match s {
+            "pose" => Ok(ActionMode::Pose),
+            "latent" | "residual" | "sparse" => Err(format!("action mode `{s}` needs the reaction policy, which is not available yet")),
+            _ => Err(format!("unknown action mode `{s}` (pose)")),
+        }
+    }
+}
+
+/// Weights of the reward terms (each term is also reported in `info`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RewardWeights {
+    /// Per N·s of impulse of hits landed.
+    pub hit_landed: f64,
+    /// Per N·s of impulse of hits received (subtracted).
+    pub hit_received: f64,
+    /// Per metre of the deepest penetration of the proposed frame, before correction (subtracted).
+    pub penetration: f64,
+    /// Per frame spent outside the ring (subtracted).
+    pub out_of_ring: f64,
+    /// Per frame facing more than 45° away from the opponent (subtracted).
+    pub facing_away: f64,
+}
+
+impl Default for RewardWeights {
+    fn default() -> Self {
+        RewardWeights { hit_landed: 1.0, hit_received: 1.0, penetration: 10.0, out_of_ring: 0.1, facing_away: 0.01 }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EnvConfig {
+    /// Controllers of red (fighter 0) and blue (fighter 1).
+    pub controllers: [ControllerKind; 2],
+    pub action_mode: ActionMode,
+    /// Frames each `step` advances: 1 or 4 (one policy round).
+    pub frames_per_step: usize,
+    pub physics: PhysicsConfig,
+    /// Episode length before truncation, frames at 30 fps (default 1800 = 60 s).
+    pub max_frames: usize,
+    /// Distance between the two roots at reset, metres (default 1.2).
+    pub start_distance_m: f64,
+    /// A fighter whose head stays below this height (m) for `knockdown_frames` is down: terminated.
+    pub knockdown_head_height_m: f64,
+    pub knockdown_frames: usize,
+    /// A fighter outside the ring for this many consecutive frames ends the episode: terminated.
+    pub out_of_ring_frames: usize,
+    pub rewards: RewardWeights,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        EnvConfig {
+            controllers: [ControllerKind::External, ControllerKind::Replay],
+            action_mode: ActionMode::Pose,
+            frames_per_step: 1,
+            physics: PhysicsConfig::default(),
+            max_frames: 1800,
+            start_distance_m: 1.2,
+            knockdown_head_height_m: 0.8,
+            knockdown_frames: 30,
+            out_of_ring_frames: 60,
+            rewards: RewardWeights::default(),
+        }
+    }
+}
+
+impl EnvConfig {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.frames_per_step != 1 && self.frames_per_step != 4 {
+            return Err(format!("frames_per_step = {}: must be 1 or 4", self.frames_per_step));
+        }
+        if self.max_frames == 0 {
+            return Err("max_frames = 0: must be at least 1".into());
+        }
+        let positive = [
+            ("start_distance_m", self.start_distance_m),
+            ("knockdown_head_height_m", self.knockdown_head_height_m),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} = {v}: must be finite and positive"));
+            }
+        }
+        let w = &self.rewards;
+        for (name, v) in [
+            ("rewards.hit_landed", w.hit_landed),
+            ("rewards.hit_received", w.hit_received),
+            ("rewards.penetration", w.penetration),
+            ("rewards.out_of_ring", w.out_of_ring),
+            ("rewards.facing_away", w.facing_away),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("{name} = {v}: must be finite"));
+            }
+        }
+        self.physics.validate().map_err(|e| e.to_string())
+    }
+}

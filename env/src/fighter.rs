@@ -1,0 +1,105 @@
+//! One fighter of a bout: its controller and the state the next frame is built from.
+//!
+//! The state is always the **corrected** pose of the last frame (after physics), so a controller reacts to
+//! what physically happened: an external fighter's next pose action is reconstructed from it, and a replayed
+//! capture is shifted by the correction's accumulated horizontal displacement so it does not walk back into
+//! the opponent.
+
+use std::sync::Arc;
+
+use glam::DVec3;
+use ringside_motion::features::AgentFeature;
+use ringside_motion::reconstruct::{reconstruct_frame, AgentState, ReconstructOptions};
+use ringside_motion::root::{root_frame, RootFrame};
+use ringside_motion::skeleton::HIPS;
+use ringside_motion::{Clip, Pose, Skeleton};
+
+use crate::config::ControllerKind;
+use crate::start::{Assets, Placement};
+
+/// What drives the fighter.
+#[derive(Clone, Debug)]
+pub enum Controller {
+    /// Pose actions from the caller, reconstructed as spec §2.8.
+    External,
+    /// A clip replayed from `next`, placed by `placement`, then moved by `shift` (the corrections so far).
+    Replay { clip: Arc<Clip>, next: usize, placement: Placement, shift: DVec3 },
+}
+
+#[derive(Clone, Debug)]
+pub struct Fighter {
+    pub kind: ControllerKind,
+    pub controller: Controller,
+    /// Bone offsets for reconstruction, measured at reset.
+    pub skeleton: Skeleton,
+    /// The corrected last frame and its integrated root.
+    pub state: AgentState,
+    /// The corrected frame before it (for velocities).
+    pub previous: Pose,
+}
+
+impl Fighter {
+    /// A fighter standing at `pose` (already placed); a replay continues the clip from `next`.
+    pub fn new(kind: ControllerKind, pose: Pose, replay: Option<(Arc<Clip>, usize, Placement)>) -> Fighter {
+        let controller = match (kind, replay) {
+            (ControllerKind::Replay, Some((clip, next, placement))) => Controller::Replay { clip, next, placement, shift: DVec3::ZERO },
+            _ => Controller::External,
+        };
+        Fighter {
+            kind,
+            controller,
+            skeleton: Skeleton::measure(&pose),
+            state: AgentState { root: root_frame(&pose), pose },
+            previous: pose,
+        }
+    }
+
+    pub fn root(&self) -> &RootFrame {
+        &self.state.root
+    }
+
+    pub fn pose(&self) -> &Pose {
+        &self.state.pose
+    }
+
+    /// The proposed next frame and its root: from a de-normalised agent feature (external: the integrated
+    /// root of §2.8) or the clip (replay: the pose's own root frame). Without a feature an external fighter
+    /// holds its pose.
+    pub fn propose(&mut self, feature: Option<&AgentFeature>, fps: f64) -> (Pose, RootFrame) {
+        match (&mut self.controller, feature) {
+            (Controller::External, Some(f)) => {
+                let (next, _) = reconstruct_frame(ReconstructOptions::default(), &self.skeleton, fps, &self.state, f);
+                (next.pose, next.root)
+            }
+            (Controller::External, None) => (self.state.pose, self.state.root),
+            (Controller::Replay { clip, next, placement, shift }, _) => {
+                let pose = placement.apply(&clip.poses[*next % clip.len()]).translated(*shift);
+                *next += 1;
+                (pose, root_frame(&pose))
+            }
+        }
+    }
+
+    /// Takes the corrected frame as the new state: the root moves with the correction's horizontal
+    /// displacement of the hips, and a replay keeps that displacement for the rest of the clip.
+    pub fn commit(&mut self, proposed: &Pose, mut root: RootFrame, corrected: Pose) {
+        let d = corrected.positions[HIPS] - proposed.positions[HIPS];
+        let delta = DVec3::new(d.x, 0.0, d.z);
+        root.position += delta;
+        if let Controller::Replay { shift, .. } = &mut self.controller {
+            *shift += delta;
+        }
+        self.previous = self.state.pose;
+        self.state = AgentState { root, pose: corrected };
+    }
+}
+
+/// The starting frame of a fighter from the assets: frame `k` of the capture (red) or of its mirror (blue),
+/// placed at `at` facing `yaw`; a replay continues from frame k + 1.
+pub fn starting_fighter(kind: ControllerKind, assets: &Assets, mirror: bool, k: usize, at: DVec3, yaw: f64) -> Fighter {
+    let clip = if mirror { &assets.mirror } else { &assets.capture };
+    let placement = Placement::putting(&clip.poses[k], at, yaw);
+    let pose = placement.apply(&clip.poses[k]);
+    let replay = (kind == ControllerKind::Replay).then(|| (Arc::clone(clip), k + 1, placement));
+    Fighter::new(kind, pose, replay)
+}

@@ -1,0 +1,309 @@
+//! The sparring generator: one bout of two scripted boxers, deterministic by seed, written as a bout `.npz`.
+
+use std::collections::BTreeMap;
+
+use anyhow::Result;
+use glam::DVec3;
+use ndarray::{Array2, ArrayD};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use ringside_motion::formats::bout::Bout;
+use ringside_motion::skeleton::J;
+use ringside_motion::{Clip, Pose};
+use serde::Serialize;
+
+use super::boxer::{Boxer, Outcome, Style, View};
+use super::labels::{Action, Stance};
+use super::library::Library;
+use super::synthesis::{fist_of, head_centre, FIST_RADIUS_M, FOREARM_RADIUS_M, HEAD_RADIUS_M, TORSO_RADIUS_M};
+use super::{FPS, MIN_ROOT_DISTANCE_M, RING_HALF_M};
+
+/// Heading control of the boxers: gain (1/s) and the fastest correction (rad/s).
+const STEER_GAIN: f64 = 3.0;
+const STEER_MAX: f64 = 2.5;
+/// Roots are pushed back inside this half-width of the ring.
+const RING_SOFT_M: f64 = RING_HALF_M - 0.35;
+/// A hit needs the fist closing on the target faster than this (m/s), like the physics crate's default.
+const MIN_CLOSING_MPS: f64 = 1.5;
+
+pub const FIGHTER_NAMES: [&str; 2] = ["red", "blue"];
+
+/// Options of one bout.
+#[derive(Clone, Debug)]
+pub struct BoutOptions {
+    pub seconds: f64,
+    pub seed: u64,
+    /// Stance of both fighters; `None` draws one per bout (both the same, so they face each other square).
+    pub stance: Option<Stance>,
+}
+
+/// A punch event of a bout.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct PunchEvent {
+    pub frame: usize,
+    pub attacker: usize,
+    pub action: &'static str,
+    pub outcome: Option<Outcome>,
+    /// Closest the fist came to the surface of the head sphere over the test window, metres (negative:
+    /// overlapping).
+    pub closest_head_m: f64,
+    /// Length of the aiming correction the IK asked of the wrist at the apex (before the 0.3 m cap), metres.
+    pub aim_correction_m: f64,
+}
+
+/// A generated bout before it is written.
+#[derive(Clone, Debug)]
+pub struct SynthBout {
+    pub seed: u64,
+    pub styles: [Style; 2],
+    pub stance: Stance,
+    pub fighters: [Vec<Pose>; 2],
+    /// Action label id of each fighter on each frame.
+    pub labels: [Vec<i32>; 2],
+    /// Whether the fighter began an action on the frame (a new clip or layer; repeated labels count).
+    pub onsets: [Vec<bool>; 2],
+    pub punches: Vec<PunchEvent>,
+    pub knockdowns: [u32; 2],
+}
+
+/// Seed of bout `index` of a set generated with `seed`: independent streams, so bouts can be made in any
+/// order or in parallel and each can be regenerated alone.
+pub fn bout_seed(seed: u64, index: u64) -> u64 {
+    let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x5eed_5a1e_0b0c_5e00);
+    for _ in 0..index % 7 {
+        let _: u64 = rng.random();
+    }
+    rng.random::<u64>() ^ index.wrapping_mul(0x9e37_79b9_7f4a_7c15)
+}
+
+/// Runs one bout.
+pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
+    let mut rng = Pcg64Mcg::seed_from_u64(opts.seed);
+    let frames = (opts.seconds * FPS).round().max(1.0) as usize;
+    let stance = opts.stance.unwrap_or(if rng.random_bool(0.5) { lib.stances[0] } else { lib.stances[1] });
+    let styles = [Style::sample(&mut rng), Style::sample(&mut rng)];
+    // Start facing each other across the centre, at a random angle and a little out of range.
+    let angle = rng.random_range(0.0..std::f64::consts::TAU);
+    let half = rng.random_range(0.7..0.9);
+    let axis = DVec3::new(angle.sin(), 0.0, angle.cos());
+    let starts = [-axis * half, axis * half];
+    let mut boxers: Vec<Boxer> = (0..2)
+        .map(|i| {
+            let other = starts[1 - i];
+            let d = other - starts[i];
+            let bearing = lib.opponent_bearing[lib.stance_index(stance)];
+            Boxer::new(lib, styles[i].clone(), stance, starts[i], d.x.atan2(d.z) - bearing, &mut rng)
+        })
+        .collect();
+    let mut out = SynthBout {
+        seed: opts.seed,
+        styles: [styles[0].clone(), styles[1].clone()],
+        stance,
+        fighters: [Vec::with_capacity(frames), Vec::with_capacity(frames)],
+        labels: [Vec::with_capacity(frames), Vec::with_capacity(frames)],
+        onsets: [Vec::with_capacity(frames), Vec::with_capacity(frames)],
+        punches: Vec::new(),
+        knockdowns: [0, 0],
+    };
+    for f in 0..frames {
+        // 1. Roots: clip motion and heading toward the opponent.
+        for i in 0..2 {
+            let opp = boxers[1 - i].body.root;
+            let target = boxers[i].steers().then(|| boxers[i].facing_yaw(opp));
+            boxers[i].body.step_root(lib, target, STEER_GAIN, STEER_MAX);
+        }
+        // 2. Ring and separation.
+        // Soft springs (a fraction of the overshoot per frame) keep the motion smooth; the hard limits
+        // behind them are never reached in practice (see the statistics).
+        for b in boxers.iter_mut() {
+            for k in [0usize, 2] {
+                let v = b.body.root[k];
+                if v.abs() > RING_SOFT_M {
+                    b.body.root[k] = v.signum() * (RING_SOFT_M + (v.abs() - RING_SOFT_M) * 0.75);
+                }
+                b.body.root[k] = b.body.root[k].clamp(-RING_HALF_M + 0.2, RING_HALF_M - 0.2);
+            }
+        }
+        let soft = MIN_ROOT_DISTANCE_M + 0.3;
+        let d = boxers[1].body.root - boxers[0].body.root;
+        let dist = d.length();
+        let u = d.try_normalize().unwrap_or(DVec3::X);
+        if dist < soft {
+            let push = u * (soft - dist) * 0.2;
+            boxers[0].body.root -= push;
+            boxers[1].body.root += push;
+        }
+        let hard = MIN_ROOT_DISTANCE_M + 0.05;
+        let dist = (boxers[1].body.root - boxers[0].body.root).length();
+        if dist < hard {
+            let push = u * (hard - dist) * 0.5;
+            boxers[0].body.root -= push;
+            boxers[1].body.root += push;
+        }
+        // 3. Poses.
+        for b in boxers.iter_mut() {
+            b.body.build_pose(lib);
+        }
+        // 4. Contacts: the geometric hand-versus-target test of every punch near its apex.
+        for a in 0..2 {
+            let Some(mut p) = boxers[a].punch else { continue };
+            if p.resolved {
+                continue;
+            }
+            let k = boxers[a].body.shown;
+            if k + 3 < p.apex {
+                continue;
+            }
+            let gap = (boxers[a].body.fist(p.hand) - head_centre(&boxers[1 - a].body.pose.positions)).length() - HEAD_RADIUS_M - FIST_RADIUS_M;
+            p.closest_head_m = p.closest_head_m.min(gap);
+            boxers[a].punch = Some(p);
+            if k > p.apex + 3 {
+                p.resolved = true;
+                boxers[a].punch = Some(p);
+                out.punches.push(PunchEvent { frame: f, attacker: a, action: boxers[a].action.name(), outcome: None, closest_head_m: p.closest_head_m, aim_correction_m: boxers[a].body.aim.map_or(0.0, |m| (m.target_wrist - m.nominal_apex).length()) });
+                continue;
+            }
+            let outcome = contact(&boxers[a].body.prev_pose, &boxers[a].body.pose, p.hand, &boxers[1 - a].body.pose);
+            if let Some(o) = outcome {
+                p.resolved = true;
+                boxers[a].punch = Some(p);
+                let action = boxers[a].action;
+                out.punches.push(PunchEvent { frame: f, attacker: a, action: action.name(), outcome: Some(o), closest_head_m: p.closest_head_m, aim_correction_m: boxers[a].body.aim.map_or(0.0, |m| (m.target_wrist - m.nominal_apex).length()) });
+                if o != Outcome::Blocked {
+                    let power = boxers[a].style.power * if action == Action::Jab { 0.4 } else { 1.0 };
+                    let heavy = rng.random_bool(power.clamp(0.0, 1.0));
+                    let from = boxers[a].body.root;
+                    boxers[1 - a].take_hit(lib, heavy, from, &mut rng);
+                }
+            }
+        }
+        // 5. Record.
+        for i in 0..2 {
+            out.fighters[i].push(boxers[i].body.pose);
+            out.labels[i].push(boxers[i].action.id());
+            out.onsets[i].push(std::mem::take(&mut boxers[i].began));
+        }
+        // 6. Decisions for the next frame, each on what the other showed this frame.
+        let views: Vec<View> = (0..2).map(|i| boxers[i].view_for(boxers[1 - i].body.root, boxers[1 - i].body.yaw)).collect();
+        let onsets: Vec<bool> = (0..2).map(|i| boxers[i].attack_onset.is_some()).collect();
+        for i in 0..2 {
+            let mut v = View { ..clone_view(&views[1 - i]) };
+            if !onsets[1 - i] {
+                v.attack_onset = None;
+            }
+            let b = &mut boxers[i];
+            b.decide(lib, f, &v, &mut rng);
+            b.aim_at(&v);
+        }
+    }
+    out.knockdowns = [boxers[0].knockdowns, boxers[1].knockdowns];
+    out
+}
+
+fn clone_view(v: &View) -> View {
+    View { root: v.root, mode: v.mode, attack_onset: v.attack_onset, head: v.head, chest: v.chest, hand_lateral: v.hand_lateral }
+}
+
+/// Distance from point `p` to the segment `a`–`b`.
+fn segment_distance(p: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+    (p - (a + ab * t)).length()
+}
+
+/// The geometric contact test of one fist against the defender: a fist touching the defender's gloves (wrist
+/// to fist centre, radius [`FOREARM_RADIUS_M`]) is a block; touching the head sphere or the torso capsule while closing faster than [`MIN_CLOSING_MPS`] is a
+/// hit.
+pub fn contact(prev: &Pose, pose: &Pose, hand: usize, defender: &Pose) -> Option<Outcome> {
+    let fist = fist_of(pose, hand);
+    let velocity = (fist - fist_of(prev, hand)) * FPS;
+    let dp = &defender.positions;
+    for hand in [8usize, 12] {
+        // The glove: from the wrist to the fist centre.
+        if segment_distance(fist, dp[hand], fist_of(defender, hand)) < FIST_RADIUS_M + FOREARM_RADIUS_M {
+            return Some(Outcome::Blocked);
+        }
+    }
+    let head = head_centre(dp);
+    let closing = |centre: DVec3| velocity.dot((centre - fist).normalize_or_zero()) > MIN_CLOSING_MPS;
+    if (fist - head).length() < FIST_RADIUS_M + HEAD_RADIUS_M && closing(head) {
+        return Some(Outcome::HitHead);
+    }
+    if segment_distance(fist, dp[1], dp[3]) < FIST_RADIUS_M + TORSO_RADIUS_M {
+        let closest = {
+            let ab = dp[3] - dp[1];
+            let t = ((fist - dp[1]).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+            dp[1] + ab * t
+        };
+        if closing(closest) {
+            return Some(Outcome::HitBody);
+        }
+    }
+    None
+}
+
+impl SynthBout {
+    pub fn frames(&self) -> usize {
+        self.labels[0].len()
+    }
+
+    /// Landed punches (head or body) of fighter `i`.
+    pub fn landed(&self, i: usize) -> usize {
+        self.punches.iter().filter(|p| p.attacker == i && matches!(p.outcome, Some(Outcome::HitHead | Outcome::HitBody))).count()
+    }
+
+    /// The bout file: both fighters at 30 fps, `action_labels` (2, T) int32, `action_onsets` (2, T) int32
+    /// (1 where a fighter begins an action), `hits_landed` / `hits_blocked`
+    /// (2, T) int32 (1 on the frame a fighter's punch lands / is blocked), and metadata with the seed,
+    /// styles, stance and label names.
+    pub fn to_bout(&self, extra: serde_json::Value) -> Bout {
+        let t = self.frames();
+        let clips: Vec<Clip> = self.fighters.iter().map(|p| Clip::new(FPS, p.clone())).collect();
+        let mut int_arrays: BTreeMap<String, ArrayD<i32>> = BTreeMap::new();
+        let labels = Array2::from_shape_fn((2, t), |(i, k)| self.labels[i][k]);
+        int_arrays.insert("action_labels".into(), labels.into_dyn());
+        let mut landed = Array2::<i32>::zeros((2, t));
+        let mut blocked = Array2::<i32>::zeros((2, t));
+        for p in &self.punches {
+            match p.outcome {
+                Some(Outcome::HitHead | Outcome::HitBody) => landed[(p.attacker, p.frame)] = 1,
+                Some(Outcome::Blocked) => blocked[(p.attacker, p.frame)] = 1,
+                None => {}
+            }
+        }
+        let onsets = Array2::from_shape_fn((2, t), |(i, k)| i32::from(self.onsets[i][k]));
+        int_arrays.insert("action_onsets".into(), onsets.into_dyn());
+        int_arrays.insert("hits_landed".into(), landed.into_dyn());
+        int_arrays.insert("hits_blocked".into(), blocked.into_dyn());
+        let mut metadata = serde_json::json!({
+            "generator": "ringside-env sparring",
+            "version": env!("CARGO_PKG_VERSION"),
+            "seed": self.seed,
+            "stance": self.stance.name(),
+            "styles": self.styles,
+            "action_label_names": Action::names(),
+            "knockdowns": self.knockdowns,
+            "contacts": "geometric hand-versus-target test (fist sphere vs head sphere, torso and forearm capsules)",
+        });
+        if let (Some(m), serde_json::Value::Object(e)) = (metadata.as_object_mut(), extra) {
+            m.extend(e);
+        }
+        Bout {
+            fps: FPS,
+            fighters: clips,
+            fighter_names: FIGHTER_NAMES.iter().map(|s| s.to_string()).collect(),
+            arrays: BTreeMap::new(),
+            int_arrays,
+            metadata,
+        }
+    }
+
+    /// Writes the bout `.npz`.
+    pub fn write(&self, path: &std::path::Path) -> Result<()> {
+        self.to_bout(serde_json::json!({})).write(path)?;
+        Ok(())
+    }
+}
+
+/// Joint count, re-exported for the statistics.
+pub const JOINTS: usize = J;

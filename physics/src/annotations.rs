@@ -1,0 +1,104 @@
+//! Per-frame physics annotations of a bout, as the named arrays the bout `.npz` stores.
+//!
+//! | key | shape, float32 unless said | columns |
+//! |---|---|---|
+//! | `contacts` | (N, 10) | frame, capsule of fighter 0, capsule of fighter 1, depth m (> 0 penetrating), normal xyz (0 → 1), point xyz |
+//! | `penetration_before`, `penetration_after` | (T, 3) | count of penetrating pairs, max depth m, total depth m |
+//! | `hits` | (H, 12) | frame, attacker, hand (0 left, 1 right), target region (0 head, 1 neck, 2 torso), target capsule, closing speed m/s, effective mass kg, impulse N·s, depth m, point xyz |
+//! | `blocks` | (B, 12) | as `hits`, with the blocking capsule's region (3 arm) |
+//! | `floor_penetration` | (T, 2) | per fighter, depth of the lowest foot point below y = 0, m |
+//! | `ring_violation` | int32 (T, 2) | per fighter, 1 when outside the ring |
+//! | `correction_displacement` | (T, 2) | mean and max joint displacement the correction introduced, m |
+
+use std::collections::BTreeMap;
+
+use ndarray::{ArrayD, IxDyn};
+
+use crate::body::Region;
+use crate::contacts::PenetrationSummary;
+use crate::pipeline::FrameReport;
+
+pub const CONTACT_COLUMNS: usize = 10;
+pub const EVENT_COLUMNS: usize = 12;
+
+/// Region code stored in the `hits` and `blocks` arrays.
+pub fn region_code(r: Region) -> f32 {
+    match r {
+        Region::Head => 0.0,
+        Region::Neck => 1.0,
+        Region::Torso => 2.0,
+        Region::Arm => 3.0,
+        Region::Leg => 4.0,
+    }
+}
+
+/// Collects frame reports into rows.
+#[derive(Clone, Debug, Default)]
+pub struct Annotations {
+    frames: usize,
+    contacts: Vec<f32>,
+    before: Vec<f32>,
+    after: Vec<f32>,
+    hits: Vec<f32>,
+    blocks: Vec<f32>,
+    floor: Vec<f32>,
+    ring: Vec<i32>,
+    displacement: Vec<f32>,
+}
+
+fn summary_row(out: &mut Vec<f32>, s: &PenetrationSummary) {
+    out.extend([s.count as f32, s.max_depth_m as f32, s.total_depth_m as f32]);
+}
+
+impl Annotations {
+    /// Appends one frame; `frame` is the frame's index in the bout.
+    pub fn push(&mut self, frame: usize, r: &FrameReport) {
+        self.frames += 1;
+        let f = frame as f32;
+        for c in &r.contacts {
+            self.contacts.extend([f, c.capsule_a as f32, c.capsule_b as f32, c.depth_m as f32]);
+            self.contacts.extend([c.normal.x, c.normal.y, c.normal.z, c.point.x, c.point.y, c.point.z].map(|v| v as f32));
+        }
+        summary_row(&mut self.before, &r.penetration_before);
+        summary_row(&mut self.after, &r.penetration_after);
+        for h in &r.hits {
+            self.hits.extend([f, h.attacker as f32, h.hand.index() as f32, region_code(h.target.region), h.target.capsule as f32]);
+            self.hits.extend([h.closing_speed_mps, h.effective_mass_kg, h.impulse_ns, h.depth_m].map(|v| v as f32));
+            self.hits.extend([h.point.x, h.point.y, h.point.z].map(|v| v as f32));
+        }
+        for b in &r.blocks {
+            self.blocks.extend([f, b.attacker as f32, b.hand.index() as f32, region_code(b.blocker.region), b.blocker.capsule as f32]);
+            self.blocks.extend([b.closing_speed_mps, b.effective_mass_kg, b.impulse_ns, b.depth_m].map(|v| v as f32));
+            self.blocks.extend([b.point.x, b.point.y, b.point.z].map(|v| v as f32));
+        }
+        self.floor.extend(r.floor.penetration_m.map(|v| v as f32));
+        self.ring.extend(r.ring.violation.map(|v| v as i32));
+        self.displacement.extend([r.mean_joint_displacement_m as f32, r.max_joint_displacement_m as f32]);
+    }
+
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// The float arrays and the integer arrays, keyed as the module doc lists them.
+    pub fn into_arrays(self) -> (BTreeMap<String, ArrayD<f32>>, BTreeMap<String, ArrayD<i32>>) {
+        let t = self.frames;
+        let table = |v: Vec<f32>, cols: usize| {
+            ArrayD::from_shape_vec(IxDyn(&[v.len() / cols, cols]), v).expect("rows are pushed whole")
+        };
+        let mut f = BTreeMap::new();
+        f.insert("contacts".to_string(), table(self.contacts, CONTACT_COLUMNS));
+        f.insert("penetration_before".to_string(), table(self.before, 3));
+        f.insert("penetration_after".to_string(), table(self.after, 3));
+        f.insert("hits".to_string(), table(self.hits, EVENT_COLUMNS));
+        f.insert("blocks".to_string(), table(self.blocks, EVENT_COLUMNS));
+        f.insert("floor_penetration".to_string(), table(self.floor, 2));
+        f.insert("correction_displacement".to_string(), table(self.displacement, 2));
+        let mut i = BTreeMap::new();
+        i.insert(
+            "ring_violation".to_string(),
+            ArrayD::from_shape_vec(IxDyn(&[t, 2]), self.ring).expect("two flags per frame"),
+        );
+        (f, i)
+    }
+}

@@ -1,0 +1,270 @@
+//! One physics step of a bout: contacts → hits → correction, and the frame's report.
+//!
+//! [`Physics`] holds everything of one bout: the two shared body models, the Rapier [`ContactWorld`], the
+//! hit detector's onset and cooldown state, the push-back velocities and the previous frame's capsules (for
+//! velocities). [`Physics::step`] takes both fighters' proposed poses, reports on them and, in mode
+//! `resolve`, corrects them in place; the corrected poses are what the next frame's velocities start from.
+//!
+//! Per step (mode `resolve`):
+//! 1. reject a non-positive `dt_s` and NaN/inf poses (the error names the fighter and joint);
+//! 2. place the capsules and query the contacts of the proposed poses ([`FrameReport::contacts`],
+//!    `penetration_before`);
+//! 3. hits and blocks from those contacts and the capsule velocities;
+//! 4. push-back of this and earlier hits, then penetration removal (IK and root separation);
+//! 5. `penetration_after`, floor and ring of the corrected poses, and the joint displacement the correction
+//!    introduced (max and mean over the 2 × 21 joints).
+//!
+//! Mode `detect` stops after 3 and reports floor and ring of the proposed poses (poses bit-identical);
+//! mode `off` only validates and counts the frame.
+
+use std::sync::Arc;
+
+use ringside_motion::skeleton::J;
+use ringside_motion::Pose;
+use serde::Serialize;
+
+use crate::body::{BodyModel, Segment, N_CAPSULES};
+use crate::contacts::{floor_report, ring_report, FloorReport, PenetrationSummary, Ring, RingReport};
+use crate::correction::{CorrectionParams, CorrectionStats, Corrector, Mode};
+use crate::error::{check_pose, PhysicsError, Result};
+use crate::hits::{Block, Hit, HitDetector, DEFAULT_COOLDOWN_S, DEFAULT_HIT_SPEED_MPS};
+use crate::world::{Contact, ContactWorld, DEFAULT_CONTACT_MARGIN_M};
+
+/// Physics settings of a bout. `Default` gives the documented defaults.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PhysicsConfig {
+    /// `Resolve` (default), `Detect` or `Off`.
+    pub mode: Mode,
+    /// Penetration depth left after correction, metres (default 0.01).
+    pub tolerance_m: f64,
+    /// Pairs closer than this are reported as contacts (with depth ≤ 0 when not touching), metres
+    /// (default 0.005; at most 0.1).
+    pub contact_margin_m: f64,
+    /// Closing speed above which a glove's contact onset is a hit or a block, m/s (default 1.5).
+    pub hit_speed_threshold_mps: f64,
+    /// Per-hand cooldown after a hit or a block, s (default 0.3; 0 disables it).
+    pub cooldown_s: f64,
+    /// The ring (default: 4.9 m square).
+    pub ring: Ring,
+    /// Fraction of a hit's impulse turned into the defender's push-back momentum (default 1; 0 disables).
+    pub push_back_gain: f64,
+    /// Cap of the push-back speed, m/s (default 1.0).
+    pub push_back_max_speed_mps: f64,
+    /// Decay time constant of the push-back velocity, s (default 0.2).
+    pub push_back_tau_s: f64,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        PhysicsConfig {
+            mode: Mode::Resolve,
+            tolerance_m: 0.01,
+            contact_margin_m: DEFAULT_CONTACT_MARGIN_M,
+            hit_speed_threshold_mps: DEFAULT_HIT_SPEED_MPS,
+            cooldown_s: DEFAULT_COOLDOWN_S,
+            ring: Ring::default(),
+            push_back_gain: 1.0,
+            push_back_max_speed_mps: 1.0,
+            push_back_tau_s: 0.2,
+        }
+    }
+}
+
+impl PhysicsConfig {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        fn positive(field: &'static str, v: f64) -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(PhysicsError::config(field, v, "must be finite and positive"))
+            }
+        }
+        fn non_negative(field: &'static str, v: f64) -> Result<()> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(PhysicsError::config(field, v, "must be finite and non-negative"))
+            }
+        }
+        positive("tolerance_m", self.tolerance_m)?;
+        non_negative("contact_margin_m", self.contact_margin_m)?;
+        if self.contact_margin_m > 0.1 {
+            return Err(PhysicsError::config("contact_margin_m", self.contact_margin_m, "must be at most 0.1 m"));
+        }
+        positive("hit_speed_threshold_mps", self.hit_speed_threshold_mps)?;
+        non_negative("cooldown_s", self.cooldown_s)?;
+        self.ring.validate()?;
+        non_negative("push_back_gain", self.push_back_gain)?;
+        positive("push_back_max_speed_mps", self.push_back_max_speed_mps)?;
+        positive("push_back_tau_s", self.push_back_tau_s)?;
+        Ok(())
+    }
+
+    fn correction(&self) -> CorrectionParams {
+        CorrectionParams {
+            tolerance_m: self.tolerance_m,
+            push_back_gain: self.push_back_gain,
+            push_back_max_speed_mps: self.push_back_max_speed_mps,
+            push_back_tau_s: self.push_back_tau_s,
+        }
+    }
+}
+
+/// Everything the physics found and did on one frame.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct FrameReport {
+    /// Frame index in the bout (0-based, counts every step).
+    pub frame: u64,
+    pub mode: Mode,
+    /// Cross-fighter contacts of the proposed poses, before correction, sorted by capsule pair.
+    pub contacts: Vec<Contact>,
+    pub penetration_before: PenetrationSummary,
+    /// Penetration of the corrected poses (= before, in mode `detect`).
+    pub penetration_after: PenetrationSummary,
+    pub hits: Vec<Hit>,
+    pub blocks: Vec<Block>,
+    pub floor: FloorReport,
+    pub ring: RingReport,
+    pub correction: CorrectionStats,
+    /// Largest joint displacement introduced by the correction, metres.
+    pub max_joint_displacement_m: f64,
+    /// Mean over both fighters' 21 joints of the displacement introduced by the correction, metres.
+    pub mean_joint_displacement_m: f64,
+}
+
+/// The physics of one bout.
+pub struct Physics {
+    config: PhysicsConfig,
+    models: [Arc<BodyModel>; 2],
+    world: ContactWorld,
+    hits: HitDetector,
+    corrector: Corrector,
+    prev_segments: Option<[[Segment; N_CAPSULES]; 2]>,
+    report: FrameReport,
+    frame: u64,
+}
+
+impl Physics {
+    /// Physics for fighters `a` (index 0) and `b` (index 1); the config is validated.
+    pub fn new(a: Arc<BodyModel>, b: Arc<BodyModel>, config: PhysicsConfig) -> Result<Physics> {
+        config.validate()?;
+        let world = ContactWorld::new(a.clone(), b.clone(), config.contact_margin_m);
+        Ok(Physics {
+            config,
+            models: [a, b],
+            world,
+            hits: HitDetector::new(config.hit_speed_threshold_mps, config.cooldown_s),
+            corrector: Corrector::new(),
+            prev_segments: None,
+            report: FrameReport { contacts: Vec::with_capacity(64), ..Default::default() },
+            frame: 0,
+        })
+    }
+
+    pub fn config(&self) -> &PhysicsConfig {
+        &self.config
+    }
+
+    pub fn models(&self) -> &[Arc<BodyModel>; 2] {
+        &self.models
+    }
+
+    /// The contact world (for queries outside the step, e.g. a cross-check).
+    pub fn world_mut(&mut self) -> &mut ContactWorld {
+        &mut self.world
+    }
+
+    /// The last step's report.
+    pub fn report(&self) -> &FrameReport {
+        &self.report
+    }
+
+    /// Current push-back speed of each fighter, m/s.
+    pub fn push_speed_mps(&self) -> [f64; 2] {
+        let v = self.corrector.push_velocity();
+        [v[0].length(), v[1].length()]
+    }
+
+    /// A new bout: forgets the previous frame, hit cooldowns and push-back, and restarts the frame count.
+    pub fn reset(&mut self) {
+        self.hits.reset();
+        self.corrector.reset();
+        self.prev_segments = None;
+        self.frame = 0;
+        self.report.contacts.clear();
+        self.report.hits.clear();
+        self.report.blocks.clear();
+    }
+
+    /// One frame: reports on `poses` and, in mode `resolve`, corrects them in place (see the module doc).
+    /// `dt_s` is the time since the previous frame. On error nothing is changed.
+    pub fn step(&mut self, poses: &mut [Pose; 2], dt_s: f64) -> Result<&FrameReport> {
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(PhysicsError::TimeStep(dt_s));
+        }
+        for (f, pose) in poses.iter().enumerate() {
+            check_pose(f, pose)?;
+        }
+        let frame = self.frame;
+        self.frame += 1;
+        let r = &mut self.report;
+        r.frame = frame;
+        r.mode = self.config.mode;
+        r.contacts.clear();
+        r.hits.clear();
+        r.blocks.clear();
+        r.penetration_before = PenetrationSummary::default();
+        r.penetration_after = PenetrationSummary::default();
+        r.floor = FloorReport::default();
+        r.ring = RingReport::default();
+        r.correction = CorrectionStats::default();
+        r.max_joint_displacement_m = 0.0;
+        r.mean_joint_displacement_m = 0.0;
+        if self.config.mode == Mode::Off {
+            return Ok(&self.report);
+        }
+        let models = [&*self.models[0], &*self.models[1]];
+        let mut segs = [[Segment::default(); N_CAPSULES]; 2];
+        models[0].place(&poses[0], &mut segs[0]);
+        models[1].place(&poses[1], &mut segs[1]);
+        r.contacts.extend_from_slice(self.world.contacts_of_segments(&segs));
+        r.penetration_before = PenetrationSummary::of(&r.contacts);
+        self.hits.detect(frame, dt_s, models, self.prev_segments.as_ref(), &segs, &r.contacts);
+        r.hits.extend_from_slice(self.hits.hits());
+        r.blocks.extend_from_slice(self.hits.blocks());
+
+        if self.config.mode == Mode::Detect {
+            r.penetration_after = r.penetration_before;
+            r.floor = floor_report(models, &segs);
+            r.ring = ring_report(&self.config.ring, models, poses, &segs);
+            self.prev_segments = Some(segs);
+            return Ok(&self.report);
+        }
+
+        let proposed = *poses;
+        let params = self.config.correction();
+        let pushed = self.corrector.push_back(&r.hits, models, poses, dt_s, &params);
+        let initial = if pushed == [0.0; 2] { Some(&r.contacts[..]) } else { None };
+        let mut stats = self.corrector.resolve(&mut self.world, poses, initial, &params);
+        stats.push_back_m = pushed;
+        r.correction = stats;
+        r.penetration_after = PenetrationSummary::of(self.world.last_contacts());
+        // The world holds the corrected poses' capsules (its last query).
+        let corrected = *self.world.segments();
+        r.floor = floor_report(models, &corrected);
+        r.ring = ring_report(&self.config.ring, models, poses, &corrected);
+        let (mut max, mut sum) = (0.0f64, 0.0);
+        for f in 0..2 {
+            for j in 0..J {
+                let d = (poses[f].positions[j] - proposed[f].positions[j]).length();
+                max = max.max(d);
+                sum += d;
+            }
+        }
+        r.max_joint_displacement_m = max;
+        r.mean_joint_displacement_m = sum / (2 * J) as f64;
+        self.prev_segments = Some(corrected);
+        Ok(&self.report)
+    }
+}

@@ -1,0 +1,95 @@
+//! `ringside bench physics`: per-frame cost of the physics, against MuJoCo's collision on the same capsules.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::Result;
+use ringside_motion::Pose;
+use ringside_physics::bench::{bench, capture_bout, BenchResult, CAPTURE};
+use ringside_physics::body::{Segment, N_CAPSULES};
+use ringside_physics::{BodyModel, ContactWorld, PhysicsConfig};
+use serde_json::json;
+
+use crate::input::asset;
+
+#[derive(clap::Subcommand)]
+pub enum Which {
+    /// Detect and resolve per frame, and collision-only Rapier vs MuJoCo on the same capsules.
+    Physics(PhysicsArgs),
+}
+
+#[derive(clap::Args)]
+pub struct PhysicsArgs {
+    /// How many times the bout (the capture against a mirrored copy, 921 frames at 30 fps) is replayed.
+    #[arg(long, default_value_t = 5)]
+    pub repeats: usize,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(which: Which) -> Result<()> {
+    match which {
+        Which::Physics(a) => physics(a),
+    }
+}
+
+/// Mean microseconds per call of `f` over every frame, `repeats` times (after one warm-up pass).
+fn time_per_frame(frames: usize, repeats: usize, mut f: impl FnMut(usize)) -> f64 {
+    (0..frames).for_each(&mut f);
+    let t = Instant::now();
+    for _ in 0..repeats {
+        (0..frames).for_each(&mut f);
+    }
+    t.elapsed().as_secs_f64() * 1e6 / (frames * repeats) as f64
+}
+
+#[cfg(feature = "mujoco")]
+fn mujoco_us(models: [&Arc<BodyModel>; 2], segs: &[[[Segment; N_CAPSULES]; 2]], repeats: usize) -> Result<Option<f64>> {
+    let mut world = ringside_physics::mujoco::MujocoWorld::new([models[0], models[1]], 2.45)?;
+    Ok(Some(time_per_frame(segs.len(), repeats, |t| {
+        std::hint::black_box(world.contacts_of_segments(&segs[t]).len());
+    })))
+}
+
+#[cfg(not(feature = "mujoco"))]
+fn mujoco_us(_: [&Arc<BodyModel>; 2], _: &[[[Segment; N_CAPSULES]; 2]], _: usize) -> Result<Option<f64>> {
+    Ok(None)
+}
+
+fn physics(args: PhysicsArgs) -> Result<()> {
+    let bout = capture_bout(&asset(CAPTURE), 30.0, 7.0, 0.8)?;
+    let result: BenchResult = bench(&bout, &PhysicsConfig::default(), args.repeats)?;
+    let [m0, m1] = &bout.models;
+    let mut world = ContactWorld::new(m0.clone(), m1.clone(), 0.0);
+    let frames: &[[Pose; 2]] = &bout.frames;
+    let rapier_us = time_per_frame(frames.len(), args.repeats, |t| {
+        std::hint::black_box(world.contacts(&frames[t][0], &frames[t][1]).len());
+    });
+    let segs: Vec<[[Segment; N_CAPSULES]; 2]> = frames.iter().map(|[a, b]| [m0.placed(a), m1.placed(b)]).collect();
+    let mujoco = mujoco_us([m0, m1], &segs, args.repeats)?;
+    let report = json!({
+        "frames": result.frames, "repeats": args.repeats, "capsules_per_fighter": N_CAPSULES,
+        "detect_us_per_frame": result.detect_us_per_frame, "resolve_us_per_frame": result.resolve_us_per_frame,
+        "rapier_collision_us_per_frame": rapier_us, "mujoco_collision_us_per_frame": mujoco,
+        "rapier_over_mujoco": mujoco.map(|m| rapier_us / m),
+        "contacts_per_frame": result.contacts_per_frame, "max_depth_after_m": result.max_depth_after_m,
+        "mean_joint_displacement_m": result.mean_joint_displacement_m,
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!("bench physics: the capture against a mirrored copy, {} frames x {} repeats, one thread", result.frames, args.repeats);
+    println!("  detect  (contacts, hits, floor, ring)    {:>8.2} us/frame", result.detect_us_per_frame);
+    println!("  resolve (detect + correction)            {:>8.2} us/frame", result.resolve_us_per_frame);
+    println!("  collision only, Rapier                   {:>8.2} us/frame ({} capsules per fighter)", rapier_us, N_CAPSULES);
+    match mujoco {
+        Some(m) => {
+            println!("  collision only, MuJoCo (kinematics+collision) {:>8.2} us/frame", m);
+            println!("  Rapier / MuJoCo                          {:>8.2}x", rapier_us / m);
+        }
+        None => println!("  MuJoCo: not built in (--features mujoco)"),
+    }
+    Ok(())
+}

@@ -1,0 +1,180 @@
+//! `ringside physics BOUT --mode detect|resolve --out OUT`: annotate (and correct) a two-fighter bout.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::{bail, Result};
+use ringside_motion::formats::bout::Bout;
+use ringside_motion::Pose;
+use ringside_physics::annotations::Annotations;
+use ringside_physics::correction::Mode;
+use ringside_physics::impact::{contact_impact, ImpactConfig, ImpactReport};
+use ringside_physics::volume::{penetration_volumes_cm3, summarize_penetration, PenetrationVolumeSummary};
+use ringside_physics::{BodyModel, Physics, PhysicsConfig};
+use serde::Serialize;
+use serde_json::json;
+
+use crate::input::{open, BvhOptions};
+use crate::progress::bar;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A two-fighter bout (.npz, or a DuoBox .npy).
+    pub bout: PathBuf,
+    /// detect: report only; resolve: report and correct; off: pass through.
+    #[arg(long, default_value = "resolve", value_parser = parse_mode)]
+    pub mode: Mode,
+    /// Write the (corrected) bout with its physics annotations here (.npz).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Penetration tolerance of `resolve`, metres.
+    #[arg(long, default_value_t = PhysicsConfig::default().tolerance_m)]
+    pub tolerance: f64,
+    /// Also compute the paper's penetration volume (prisms of 5 cm) before and after, and the
+    /// contact-impact analysis (slower: milliseconds per frame).
+    #[arg(long)]
+    pub volume: bool,
+    #[command(flatten)]
+    pub bvh: BvhOptions,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn parse_mode(s: &str) -> Result<Mode, String> {
+    match s {
+        "off" => Ok(Mode::Off),
+        "detect" => Ok(Mode::Detect),
+        "resolve" => Ok(Mode::Resolve),
+        _ => Err(format!("unknown physics mode `{s}` (off, detect, resolve)")),
+    }
+}
+
+#[derive(Serialize)]
+pub struct Summary {
+    pub frames: usize,
+    pub fps: f64,
+    pub mode: &'static str,
+    pub penetrating_frames_before: usize,
+    pub penetrating_frames_after: usize,
+    pub max_depth_before_m: f64,
+    pub max_depth_after_m: f64,
+    pub frames_over_tolerance_after: usize,
+    pub hits: [usize; 2],
+    pub blocks: [usize; 2],
+    pub mean_joint_displacement_m: f64,
+    pub max_joint_displacement_m: f64,
+    pub ring_violation_frames: [usize; 2],
+    pub volume_before: Option<PenetrationVolumeSummary>,
+    pub volume_after: Option<PenetrationVolumeSummary>,
+    pub impact_after: Option<ImpactReport>,
+}
+
+/// Runs the physics over every frame of a two-fighter bout: the corrected frames, the annotations, a summary.
+pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec<[Pose; 2]>, Annotations, Summary)> {
+    if bout.fighters.len() != 2 {
+        bail!("physics needs a two-fighter bout; this one has {} (make one with `ringside convert A B OUT.npz`)", bout.fighters.len());
+    }
+    let [a, b] = [&bout.fighters[0], &bout.fighters[1]];
+    let models = [Arc::new(BodyModel::from_pose(&a.poses[0])), Arc::new(BodyModel::from_pose(&b.poses[0]))];
+    let tolerance = config.tolerance_m;
+    let mode = config.mode;
+    let mut physics = Physics::new(models[0].clone(), models[1].clone(), config)?;
+    let dt = 1.0 / bout.fps;
+    let n = bout.frames();
+    let mut out = Vec::with_capacity(n);
+    let mut ann = Annotations::default();
+    let mut s = Summary {
+        frames: n,
+        fps: bout.fps,
+        mode: mode.name(),
+        penetrating_frames_before: 0,
+        penetrating_frames_after: 0,
+        max_depth_before_m: 0.0,
+        max_depth_after_m: 0.0,
+        frames_over_tolerance_after: 0,
+        hits: [0; 2],
+        blocks: [0; 2],
+        mean_joint_displacement_m: 0.0,
+        max_joint_displacement_m: 0.0,
+        ring_violation_frames: [0; 2],
+        volume_before: None,
+        volume_after: None,
+        impact_after: None,
+    };
+    let progress = bar(n as u64, "physics");
+    for t in 0..n {
+        let mut poses = [a.poses[t], b.poses[t]];
+        let r = physics.step(&mut poses, dt)?;
+        ann.push(t, r);
+        s.penetrating_frames_before += (r.penetration_before.count > 0) as usize;
+        s.penetrating_frames_after += (r.penetration_after.count > 0) as usize;
+        s.max_depth_before_m = s.max_depth_before_m.max(r.penetration_before.max_depth_m);
+        s.max_depth_after_m = s.max_depth_after_m.max(r.penetration_after.max_depth_m);
+        s.frames_over_tolerance_after += (r.penetration_after.max_depth_m > tolerance + 1e-9) as usize;
+        for h in &r.hits {
+            s.hits[h.attacker] += 1;
+        }
+        for k in &r.blocks {
+            s.blocks[k.attacker] += 1;
+        }
+        for f in 0..2 {
+            s.ring_violation_frames[f] += r.ring.violation[f] as usize;
+        }
+        s.mean_joint_displacement_m += r.mean_joint_displacement_m / n as f64;
+        s.max_joint_displacement_m = s.max_joint_displacement_m.max(r.max_joint_displacement_m);
+        out.push(poses);
+        progress.inc(1);
+    }
+    progress.finish_and_clear();
+    if volume {
+        let (b0, b1): (Vec<Pose>, Vec<Pose>) = (a.poses[..n].to_vec(), b.poses[..n].to_vec());
+        let (c0, c1): (Vec<Pose>, Vec<Pose>) = out.iter().map(|p| (p[0], p[1])).unzip();
+        s.volume_before = Some(summarize_penetration(&penetration_volumes_cm3(&b0, &b1)?, 0.0));
+        s.volume_after = Some(summarize_penetration(&penetration_volumes_cm3(&c0, &c1)?, 0.0));
+        s.impact_after = Some(contact_impact(&c0, &c1, &ImpactConfig::default())?);
+    }
+    Ok((out, ann, s))
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let bout = open(&args.bout, &args.bvh)?.bout;
+    let config = PhysicsConfig { mode: args.mode, tolerance_m: args.tolerance, ..PhysicsConfig::default() };
+    let (frames, ann, summary) = run_bout(&bout, config, args.volume)?;
+    if let Some(out) = &args.out {
+        let mut written = bout.clone();
+        for (f, clip) in written.fighters.iter_mut().enumerate() {
+            clip.poses = frames.iter().map(|p| p[f]).collect();
+        }
+        let (floats, ints) = ann.into_arrays();
+        written.arrays.extend(floats);
+        written.int_arrays.extend(ints);
+        if let serde_json::Value::Object(m) = &mut written.metadata {
+            m.insert("physics".into(), json!({"mode": summary.mode, "tolerance_m": args.tolerance, "source": args.bout.display().to_string()}));
+        }
+        written.write(out)?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        print_summary(&summary);
+    }
+    Ok(())
+}
+
+pub fn print_summary(s: &Summary) {
+    println!("physics ({}) on {} frames at {} fps", s.mode, s.frames, s.fps);
+    println!("  penetrating frames  before {:>6}   after {:>6}", s.penetrating_frames_before, s.penetrating_frames_after);
+    println!("  max depth           before {:>6.2} cm after {:>6.2} cm", 100.0 * s.max_depth_before_m, 100.0 * s.max_depth_after_m);
+    println!("  frames over tolerance after correction: {}", s.frames_over_tolerance_after);
+    println!("  hits                red {:>4}   blue {:>4}", s.hits[0], s.hits[1]);
+    println!("  blocks              red {:>4}   blue {:>4}", s.blocks[0], s.blocks[1]);
+    println!("  joint displacement  mean {:.2} cm, max {:.2} cm", 100.0 * s.mean_joint_displacement_m, 100.0 * s.max_joint_displacement_m);
+    println!("  ring violations     red {:>4}   blue {:>4} frames", s.ring_violation_frames[0], s.ring_violation_frames[1]);
+    if let (Some(b), Some(a)) = (&s.volume_before, &s.volume_after) {
+        println!(
+            "  penetration volume  before: {} frames, mean {:.1} cm3/frame; after: {} frames, mean {:.1} cm3/frame",
+            b.penetrating_frames, b.mean_volume_cm3_all_frames, a.penetrating_frames, a.mean_volume_cm3_all_frames
+        );
+    }
+}

@@ -1,0 +1,140 @@
+"""The Python environments: Gymnasium's and PettingZoo's checkers, the vector env's autoreset, seeding,
+rendering, saving, and bad input."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from gymnasium.vector import AutoresetMode
+from pettingzoo.test import parallel_api_test, parallel_seed_test
+
+import ringside
+from ringside.gym_env import BoxingEnv
+
+
+@pytest.mark.parametrize("frames_per_step", [1, 4])
+@pytest.mark.parametrize("physics", ["resolve", "detect", "off"])
+def test_gymnasium_check_env(frames_per_step, physics):
+    env = gym.make("ringside/Boxing-v0", frames_per_step=frames_per_step, physics=physics, max_frames=120)
+    check_env(env.unwrapped, skip_render_check=False)
+
+
+def test_unavailable_action_modes_and_controllers_are_clear_errors():
+    for mode in ["latent", "residual", "sparse"]:
+        with pytest.raises(ValueError, match="needs the reaction policy"):
+            BoxingEnv(action_mode=mode)
+    with pytest.raises(ValueError, match="not available yet"):
+        BoxingEnv(opponent="scripted")
+    with pytest.raises(ValueError, match="frames_per_step"):
+        BoxingEnv(frames_per_step=2)
+    with pytest.raises(ValueError, match="rewards: unknown term"):
+        BoxingEnv(rewards={"knockout": 1.0})
+
+
+def test_pettingzoo_parallel_api_and_seed():
+    env = ringside.parallel_env(max_frames=200)
+    parallel_api_test(env, num_cycles=300)
+    parallel_seed_test(lambda: ringside.parallel_env(max_frames=200))
+
+
+def test_same_seed_same_trajectory_bit_for_bit():
+    def run(seed):
+        env = BoxingEnv(max_frames=50)
+        obs, _ = env.reset(seed=seed)
+        env.action_space.seed(seed)
+        out = [obs]
+        for _ in range(40):
+            obs, r, te, tr, _ = env.step(env.action_space.sample())
+            out.append(obs)
+            out.append(np.array([r], dtype=np.float32))
+            if te or tr:
+                break
+        return np.concatenate(out)
+
+    a, b, c = run(5), run(5), run(6)
+    assert a.tobytes() == b.tobytes()
+    assert a.tobytes() != c.tobytes()
+
+
+def test_vector_env_spaces_shapes_and_declared_autoreset():
+    envs = gym.make_vec("ringside/Boxing-v0", num_envs=3, vectorization_mode="vector_entry_point", max_frames=5)
+    assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert envs.num_envs == 3
+    assert envs.single_observation_space.shape == (ringside.OBS_DIM,)
+    obs, info = envs.reset(seed=1)
+    assert obs.shape == (3, ringside.OBS_DIM) and obs.dtype == np.float32
+    assert envs.observation_space.contains(obs)
+    actions = np.zeros(envs.action_space.shape, dtype=np.float32)
+    for t in range(5):
+        obs, rew, term, trunc, info = envs.step(actions)
+        assert rew.shape == (3,) and term.shape == (3,) and trunc.shape == (3,)
+        assert "_hits_landed" in info
+    assert trunc.all(), "max_frames = 5 truncates every bout on its fifth step"
+    # NEXT_STEP: the step after the end resets, returns a first observation, reward 0, flags false.
+    obs2, rew2, term2, trunc2, _ = envs.step(np.full(envs.action_space.shape, 3.0, dtype=np.float32))
+    assert not term2.any() and not trunc2.any()
+    assert np.all(rew2 == 0.0)
+    assert obs2[:, -1].max() == 0.0, "time in the observation restarts at 0"
+    obs3, rew3, *_ = envs.step(actions)
+    assert obs3[:, -1].min() > 0.0
+    envs.close()
+
+
+def test_vector_env_is_deterministic_and_matches_its_threads():
+    def run(threads):
+        envs = gym.make_vec("ringside/Boxing-v0", num_envs=4, vectorization_mode="vector_entry_point",
+                            max_frames=20, threads=threads)
+        obs, _ = envs.reset(seed=11)
+        rng = np.random.default_rng(0)
+        out = [obs]
+        for _ in range(30):
+            obs, rew, *_ = envs.step(rng.uniform(-1, 1, envs.action_space.shape).astype(np.float32))
+            out += [obs, rew[:, None].astype(np.float32)]
+        return np.concatenate(out, axis=1)
+
+    assert run(1).tobytes() == run(2).tobytes() == run(1).tobytes()
+
+
+def test_render_and_save_bout(tmp_path):
+    env = BoxingEnv(render_mode="rgb_array", record=True, max_frames=30)
+    env.reset(seed=0)
+    for _ in range(10):
+        env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    img = env.render()
+    assert img.shape == (240, 320, 3) and img.dtype == np.uint8
+    # Both fighters' colours are on the picture.
+    red = ((img[..., 0] > 120) & (img[..., 2] < 90)).sum()
+    blue = ((img[..., 2] > 120) & (img[..., 0] < 90)).sum()
+    assert red > 200 and blue > 200, (red, blue)
+    path = tmp_path / "bout.npz"
+    env.save_bout(path)
+    with np.load(path) as z:
+        assert z["positions"].shape == (2, 11, 21, 3)
+        assert z["penetration_before"].shape == (10, 3)
+        meta = json.loads(str(z["metadata"]))
+        assert meta["controllers"] == ["external", "replay"]
+
+
+def test_bad_input_raises_clear_python_exceptions():
+    env = BoxingEnv(max_frames=2)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="expected shape"):
+        env.step(np.zeros(10, dtype=np.float32))
+    with pytest.raises(TypeError, match="dtype"):
+        env.step(np.array(["jab"] * 256))
+    bad = np.zeros(256, dtype=np.float32)
+    bad[3] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(bad)
+    ok = np.zeros(256, dtype=np.float64)  # float64 is cast
+    env.step(ok)
+    env.step(ok)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(ok)
+    raw = ringside.Env()
+    with pytest.raises(RuntimeError, match="before reset"):
+        raw.step(np.zeros(256, dtype=np.float32), None)
+    with pytest.raises(ValueError, match="physics"):
+        BoxingEnv(physics="rigid")
