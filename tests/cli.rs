@@ -142,3 +142,23 @@ fn bad_npz_and_unknown_formats_are_clear_errors() {
     assert_eq!(std::fs::read(&out).unwrap(), b"precious");
     assert_clean_error(&ringside(&["convert", &capture(), out.to_str().unwrap(), "--fps=-3"]), &["-3"]);
 }
+
+#[test]
+fn bout_with_resolve_penetrates_less_than_with_physics_off() {
+    let dir = tempfile::tempdir().unwrap();
+    for seed in ["0", "1"] {
+        let mut measured = Vec::new();
+        for mode in ["off", "resolve"] {
+            let out = dir.path().join(format!("bout_{mode}_{seed}.npz"));
+            let o = ringside(&["bout", "--physics", mode, "--frames", "400", "--seed", seed, "--out", out.to_str().unwrap(), "--json"]);
+            assert!(o.status.success(), "{}", stderr(&o));
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            assert_eq!(v["frames"], 401);
+            measured.push((v["frames_over_tolerance"].as_u64().unwrap(), v["penetration_volume_cm3_mean"].as_f64().unwrap()));
+        }
+        let (off, resolve) = (measured[0], measured[1]);
+        assert!(off.0 > 0 && off.1 > 0.0, "seed {seed}: the uncorrected bout must penetrate: {off:?}");
+        assert_eq!(resolve.0, 0, "seed {seed}: resolve leaves no frame over the tolerance");
+        assert!(resolve.1 < off.1, "seed {seed}: volume {resolve:?} vs {off:?}");
+    }
+}

@@ -61,12 +61,29 @@ fn main() -> anyhow::Result<()> {
     }
     let mut c: Vec<f64> = b.punches.iter().map(|p| p.aim_correction_m).collect();
     c.sort_by(f64::total_cmp);
+    let n = b.punches.len();
+    let count = |o: Option<ringside_env::sparring::boxer::Outcome>| b.punches.iter().filter(|p| p.outcome == o).count();
+    eprintln!("OUTCOMES n {n} head {} body {} blocked {} miss {}", count(Some(ringside_env::sparring::boxer::Outcome::HitHead)), count(Some(ringside_env::sparring::boxer::Outcome::HitBody)), count(Some(ringside_env::sparring::boxer::Outcome::Blocked)), count(None));
+    for p in &b.punches {
+        let dl = Action::from_id(b.labels[1 - p.attacker][p.frame]).unwrap().name();
+        eprintln!("PUNCH {} {} {:?} closest {:.2} corr {:.2} defender {dl}", p.frame, p.action, p.outcome, p.closest_head_m, p.aim_correction_m);
+    }
     eprintln!("AIM corrections: median {:.2} p90 {:.2} max {:.2}", c[c.len() / 2], c[c.len() * 9 / 10], c[c.len() - 1]);
     {
         let mut st = ringside_env::sparring::stats::Stats::new();
         st.add(&b);
         let f = st.figures();
         eprintln!("TOTAL jitter {:.2} fs {:.3} ro {:.1} landed {:?} react {:.1} random {:.1}", f.jitter, f.fs_cm_per_frame, f.ro_percent, f.landed_per_fighter_minute, f.reaction_after_onset_percent, f.reaction_after_random_percent);
+    }
+    {
+        let d: Vec<f64> = (0..b.frames()).map(|t| {
+            let a = b.fighters[0][t].positions[0];
+            let c = b.fighters[1][t].positions[0];
+            ((a.x - c.x).powi(2) + (a.z - c.z).powi(2)).sqrt()
+        }).collect();
+        let mut h = [0usize; 8];
+        for v in &d { h[((v / 0.25) as usize).min(7)] += 1; }
+        eprintln!("DIST histogram (0.25 m bins) {h:?}; styles {} / {}", b.styles[0].name, b.styles[1].name);
     }
     let mut last = 0;
     for t in 0..300 {

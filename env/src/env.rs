@@ -23,7 +23,7 @@ use serde::Serialize;
 use crate::config::{ControllerKind, EnvConfig};
 use crate::fighter::{starting_fighter, Fighter};
 use crate::observation::{write_observation, StepContact, OBS_DIM};
-use crate::start::Assets;
+use crate::start::{Assets, STANDING_FRAMES_30FPS};
 
 /// Frames per second of every bout (the models' rate).
 pub const FPS: f64 = 30.0;
@@ -156,9 +156,8 @@ impl Env {
     pub fn reset(&mut self, seed: u64) -> Result<([Vec<f32>; 2], StepInfo), EnvError> {
         self.rng = Pcg64Mcg::seed_from_u64(seed);
         self.seed = seed;
-        let n = self.assets.capture.len();
-        // A start frame leaving room for a full replay before the clip loops.
-        let k: [usize; 2] = [self.rng.random_range(0..n - 1), self.rng.random_range(0..n - 1)];
+        let n = STANDING_FRAMES_30FPS.min(self.assets.capture.len());
+        let k: [usize; 2] = [self.rng.random_range(0..n), self.rng.random_range(0..n)];
         let d = self.config.start_distance_m;
         let jitter = self.rng.random_range(-0.1..0.1);
         let red = starting_fighter(self.config.controllers[0], &self.assets, false, k[0], DVec3::new(jitter, 0.0, -d / 2.0), 0.0);
@@ -326,6 +325,11 @@ impl Env {
             "annotations_first_frame": 1,
         });
         bout
+    }
+
+    /// The two fighters' body models (after a reset).
+    pub fn models(&self) -> Option<&[Arc<BodyModel>; 2]> {
+        self.physics.as_ref().map(|p| p.models())
     }
 
     /// An RGB picture of the current frame (see [`crate::render`]).

@@ -15,15 +15,16 @@ use ringside_motion::skeleton::HIPS;
 use ringside_motion::{Clip, Pose, Skeleton};
 
 use crate::config::ControllerKind;
-use crate::start::{Assets, Placement};
+use crate::start::{Assets, Placement, STANDING_FRAMES_30FPS};
 
 /// What drives the fighter.
 #[derive(Clone, Debug)]
 pub enum Controller {
     /// Pose actions from the caller, reconstructed as spec §2.8.
     External,
-    /// A clip replayed from `next`, placed by `placement`, then moved by `shift` (the corrections so far).
-    Replay { clip: Arc<Clip>, next: usize, placement: Placement, shift: DVec3 },
+    /// A clip replayed from `next`, looping over its first `frames`, placed by `placement`, then moved by
+    /// `shift` (the corrections so far).
+    Replay { clip: Arc<Clip>, frames: usize, next: usize, placement: Placement, shift: DVec3 },
 }
 
 #[derive(Clone, Debug)]
@@ -42,7 +43,10 @@ impl Fighter {
     /// A fighter standing at `pose` (already placed); a replay continues the clip from `next`.
     pub fn new(kind: ControllerKind, pose: Pose, replay: Option<(Arc<Clip>, usize, Placement)>) -> Fighter {
         let controller = match (kind, replay) {
-            (ControllerKind::Replay, Some((clip, next, placement))) => Controller::Replay { clip, next, placement, shift: DVec3::ZERO },
+            (ControllerKind::Replay, Some((clip, next, placement))) => {
+                let frames = STANDING_FRAMES_30FPS.min(clip.len());
+                Controller::Replay { clip, frames, next, placement, shift: DVec3::ZERO }
+            }
             _ => Controller::External,
         };
         Fighter {
@@ -72,8 +76,8 @@ impl Fighter {
                 (next.pose, next.root)
             }
             (Controller::External, None) => (self.state.pose, self.state.root),
-            (Controller::Replay { clip, next, placement, shift }, _) => {
-                let pose = placement.apply(&clip.poses[*next % clip.len()]).translated(*shift);
+            (Controller::Replay { clip, frames, next, placement, shift }, _) => {
+                let pose = placement.apply(&clip.poses[*next % *frames]).translated(*shift);
                 *next += 1;
                 (pose, root_frame(&pose))
             }

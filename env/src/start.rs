@@ -16,6 +16,11 @@ use ringside_motion::{Clip, Pose};
 /// The bundled capture, relative to the repository root.
 pub const CAPTURE: &str = "assets/mocap/Boxing_Toes.bvh";
 
+/// The capture's boxing before the knockdown (assets/mocap/Boxing_Toes.labels.json: "down" starts at
+/// frame 2262 of 100 fps), in 30 fps frames: replays start and loop inside it, so a replayed fighter does not
+/// go down every 30 seconds.
+pub const STANDING_FRAMES_30FPS: usize = 2230 * 30 / 100;
+
 /// What every bout of a process shares: the capture at 30 fps (and its mirror) and the statistics that
 /// normalise `pose` actions (mean and std of the capture's Eq. 2 features).
 #[derive(Debug)]

@@ -17,9 +17,9 @@
 //!   frame, so no velocities and no events.
 //! * Glove against glove: the attacker is the fighter whose glove approaches faster along the normal
 //!   (`v_a · n` against `−v_b · n`); one block is reported for the pair.
-//! * Impulse `J = m_eff · closing speed`, `m_eff = m1 m2 / (m1 + m2)` with `m1` the striking segment (hand
-//!   + forearm: the glove's impact mass, 2.23 % of the body) and `m2` the impact mass of the capsule struck
-//!   (see [`crate::body`]: head + neck for the head, the upper trunk for the chest, ...).
+//! * Impulse `J = m_eff · closing speed`, `m_eff = m1 m2 / (m1 + m2)` with `m1` the striking segment (the
+//!   glove's impact mass: hand and forearm, 2.23 % of the body) and `m2` the impact mass of the capsule
+//!   struck (see [`crate::body`]: head and neck for the head, the upper trunk for the chest, and so on).
 
 use glam::DVec3;
 use serde::Serialize;

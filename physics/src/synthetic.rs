@@ -89,20 +89,10 @@ pub fn guard_pose(skel: &Skeleton, root: DVec3, yaw: f64) -> Pose {
     pose
 }
 
-/// The mirror image of a pose through the plane x = 0, left and right swapped (a proper rotation per joint).
+/// The mirror image of a pose through the plane x = 0, left and right swapped ([`Pose::mirrored`]).
 pub fn mirrored(pose: &Pose) -> Pose {
-    let m = DMat3::from_diagonal(DVec3::new(-1.0, 1.0, 1.0));
-    let mut out = *pose;
-    for j in 0..J {
-        let src = MIRROR_JOINT[j];
-        out.positions[j] = m * pose.positions[src];
-        out.rotations[j] = m * pose.rotations[src] * m;
-    }
-    out
+    pose.mirrored()
 }
-
-/// The joint each joint takes its mirrored value from (left ↔ right).
-pub const MIRROR_JOINT: [usize; J] = [0, 1, 2, 3, 4, 9, 10, 11, 12, 5, 6, 7, 8, 17, 18, 19, 20, 13, 14, 15, 16];
 
 #[cfg(test)]
 mod tests {

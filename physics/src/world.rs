@@ -21,6 +21,9 @@
 //! * Rapier is f32: positions are rounded to f32 around the ring (|x| < 5 m: 5e-7 m), depths are exact to
 //!   about 1e-6 m. The broad phase runs without its incremental tree optimiser (46 leaves: tree quality
 //!   hardly matters, and the optimiser was a third of the query time).
+//! * Depths: Rapier's narrow phase decides which pairs touch; each reported pair's depth, normal and points
+//!   are the exact f64 closest points of its two segments, since Rapier's manifold points are approximate
+//!   for deep overlaps of crossing capsules (up to 2 mm, found by the MuJoCo cross-check).
 //!
 //! A [`Contact`] is reported for every cross-fighter capsule pair whose signed distance is below the
 //! reporting margin (`depth_m > −margin`); `depth_m > 0` is penetration. Contacts are sorted by
@@ -38,6 +41,7 @@ use ringside_motion::Pose;
 use serde::Serialize;
 
 use crate::body::{BodyModel, Segment, N_CAPSULES};
+use crate::contacts::segment_closest_params;
 
 /// Default reporting margin: pairs closer than this (signed distance < 5 mm) are reported.
 pub const DEFAULT_CONTACT_MARGIN_M: f64 = 0.005;
@@ -263,39 +267,36 @@ impl ContactWorld {
             if f1 == f2 {
                 continue;
             }
-            // Deepest point over the pair's manifolds.
-            let mut best: Option<(f32, Vec3, Vec3, Vec3)> = None;
-            for m in pair.manifolds() {
-                for p in &m.points {
-                    if best.is_none_or(|b| p.dist < b.0) {
-                        let pos1 = c1.position();
-                        let pos2 = c2.position();
-                        let n = pos1.rotation * m.local_n1;
-                        best = Some((p.dist, pos1.transform_point(p.local_p1), pos2.transform_point(p.local_p2), n));
-                    }
-                }
+            // Rapier's narrow phase decides which pairs are in contact; the depth, normal and points are
+            // then taken from the exact f64 closest points of the two segments. Rapier's own manifold
+            // points are approximate for deep overlaps of crossing capsules (up to 2 mm off against
+            // MuJoCo's analytic capsule test on the capture bouts), the exact form is not.
+            if !pair.manifolds().iter().any(|m| !m.points.is_empty()) {
+                continue;
             }
-            let Some((dist, p1, p2, n)) = best else { continue };
-            let depth = -(dist as f64);
+            let (ia, ib) = if f1 == 0 { (i1, i2) } else { (i2, i1) };
+            let sa = &self.segments[0][ia];
+            let sb = &self.segments[1][ib];
+            let ra = self.models[0].radius(ia);
+            let rb = self.models[1].radius(ib);
+            let (ta, tb) = segment_closest_params(sa, sb);
+            let (qa, qb) = (sa.at(ta), sb.at(tb));
+            let d = qb - qa;
+            let dist = d.length();
+            let depth = ra + rb - dist;
             if depth <= -margin {
                 continue;
             }
-            let (p1, p2, n) = (p1.as_dvec3(), p2.as_dvec3(), n.as_dvec3().normalize_or(DVec3::Y));
-            // Orient everything as (A, B).
-            let (ia, ib, pa, pb, normal) = if f1 == 0 { (i1, i2, p1, p2, n) } else { (i2, i1, p2, p1, -n) };
-            let sa = &self.segments[0][ia];
-            let sb = &self.segments[1][ib];
-            // The deepest surface point minus the radius along the normal lies on the segment.
-            let ra = self.models[0].radius(ia);
-            let rb = self.models[1].radius(ib);
+            let normal = if dist > 1e-9 { d / dist } else { (sb.at(0.5) - sa.at(0.5)).normalize_or(DVec3::Y) };
+            let (pa, pb) = (qa + normal * ra, qb - normal * rb);
             self.contacts.push(Contact {
                 capsule_a: ia,
                 capsule_b: ib,
                 depth_m: depth,
                 normal,
                 point: (pa + pb) * 0.5,
-                param_a: sa.closest_param(pa - normal * ra),
-                param_b: sb.closest_param(pb + normal * rb),
+                param_a: ta,
+                param_b: tb,
             });
         }
         self.contacts.sort_unstable_by_key(|c| (c.capsule_a, c.capsule_b));

@@ -36,11 +36,7 @@ fn detect() -> PhysicsConfig {
 }
 
 fn bone_lengths(p: &Pose) -> [f64; J] {
-    let mut out = [0.0; J];
-    for j in 1..J {
-        out[j] = (p.positions[j] - p.positions[parent(j).unwrap()]).length();
-    }
-    out
+    std::array::from_fn(|j| parent(j).map_or(0.0, |q| (p.positions[j] - p.positions[q]).length()))
 }
 
 /// Attacker root z per frame for a lunge at `speed` m/s that brings the glove `depth` into the chest at

@@ -7,6 +7,7 @@ use anyhow::Result;
 use ringside_motion::Pose;
 use ringside_physics::bench::{bench, capture_bout, BenchResult, CAPTURE};
 use ringside_physics::body::{Segment, N_CAPSULES};
+use ringside_env::{ControllerKind, EnvConfig, VecEnv};
 use ringside_physics::{BodyModel, ContactWorld, PhysicsConfig};
 use serde_json::json;
 
@@ -16,6 +17,24 @@ use crate::input::asset;
 pub enum Which {
     /// Detect and resolve per frame, and collision-only Rapier vs MuJoCo on the same capsules.
     Physics(PhysicsArgs),
+    /// Frames per second of the vector env (bouts stepped in parallel, physics `resolve`).
+    Env(EnvArgs),
+}
+
+#[derive(clap::Args)]
+pub struct EnvArgs {
+    /// Bouts stepped together.
+    #[arg(long, default_value_t = 64)]
+    pub num_envs: usize,
+    /// Threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Steps timed (after 10 warm-up steps).
+    #[arg(long, default_value_t = 300)]
+    pub steps: usize,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(clap::Args)]
@@ -31,6 +50,7 @@ pub struct PhysicsArgs {
 pub fn run(which: Which) -> Result<()> {
     match which {
         Which::Physics(a) => physics(a),
+        Which::Env(a) => env(a),
     }
 }
 
@@ -91,5 +111,37 @@ fn physics(args: PhysicsArgs) -> Result<()> {
         }
         None => println!("  MuJoCo: not built in (--features mujoco)"),
     }
+    Ok(())
+}
+
+/// Frames per second of one controller pairing through the vector env.
+fn env_fps(controllers: [ControllerKind; 2], args: &EnvArgs) -> Result<f64> {
+    let config = EnvConfig { controllers, max_frames: 1800, ..EnvConfig::default() };
+    let mut venv = VecEnv::new(config, args.num_envs, args.threads)?;
+    let actions = vec![0f32; args.num_envs * venv.externals().len() * venv.action_dim()];
+    let mut out = venv.reset(0)?;
+    for _ in 0..10 {
+        venv.step(&actions, &mut out)?;
+    }
+    let t = Instant::now();
+    for _ in 0..args.steps {
+        venv.step(&actions, &mut out)?;
+    }
+    Ok((args.num_envs * args.steps) as f64 / t.elapsed().as_secs_f64())
+}
+
+fn env(args: EnvArgs) -> Result<()> {
+    let threads = if args.threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { args.threads };
+    let replay = env_fps([ControllerKind::Replay, ControllerKind::Replay], &args)?;
+    let external = env_fps([ControllerKind::External, ControllerKind::Replay], &args)?;
+    let report = json!({"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "physics": "resolve",
+        "replay_vs_replay_fps": replay, "external_pose_vs_replay_fps": external});
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!("bench env: {} bouts, {} thread(s), {} steps, physics resolve", args.num_envs, threads, args.steps);
+    println!("  replay vs replay                {:>10.0} frames/s", replay);
+    println!("  external (pose actions) vs replay {:>8.0} frames/s", external);
     Ok(())
 }

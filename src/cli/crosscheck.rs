@@ -20,6 +20,13 @@ pub struct Args {
     /// Pairs shallower than this (metres) need not agree.
     #[arg(long, default_value_t = DEFAULT_MIN_DEPTH_M)]
     pub min_depth: f64,
+    /// Also write every `--dump-every`-th frame's capsules (segments, radii) and Rapier's pair depths as
+    /// JSON, for an independent check (tests/python/test_mujoco_crosscheck.py runs MuJoCo's Python package
+    /// on it).
+    #[arg(long)]
+    pub dump: Option<PathBuf>,
+    #[arg(long, default_value_t = 30)]
+    pub dump_every: usize,
     #[command(flatten)]
     pub bvh: BvhOptions,
     /// Print JSON instead of text.
@@ -61,7 +68,7 @@ fn agreement(_: &Arc<BodyModel>, _: &Arc<BodyModel>, _: &[[Pose; 2]], _: f64) ->
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let mut sets = Vec::new();
+    let mut sets: Vec<BoutSet> = Vec::new();
     if args.bouts.is_empty() {
         sets = capture_bouts()?;
     }
@@ -72,6 +79,9 @@ pub fn run(args: Args) -> Result<()> {
         let m0 = Arc::new(BodyModel::from_pose(&frames[0][0]));
         let m1 = Arc::new(BodyModel::from_pose(&frames[0][1]));
         sets.push((p.display().to_string(), m0, m1, frames));
+    }
+    if let Some(path) = &args.dump {
+        dump(path, &sets, args.dump_every.max(1))?;
     }
     let mut total = Agreement::default();
     let mut rows = Vec::new();
@@ -114,5 +124,25 @@ pub fn run(args: Args) -> Result<()> {
         1000.0 * total.max_depth_diff_m,
         1000.0 * total.mean_depth_diff_m()
     );
+    Ok(())
+}
+
+type BoutSet = (String, Arc<BodyModel>, Arc<BodyModel>, Vec<[Pose; 2]>);
+
+/// Capsules and Rapier's pair depths of a sample of frames, as JSON.
+fn dump(path: &std::path::Path, sets: &[BoutSet], every: usize) -> Result<()> {
+    let mut frames = Vec::new();
+    for (name, m0, m1, poses) in sets {
+        let mut world = ContactWorld::new(m0.clone(), m1.clone(), 0.0);
+        for (t, [a, b]) in poses.iter().enumerate().step_by(every) {
+            let pairs = pairs_of_contacts(world.contacts(a, b));
+            let segs = world.segments();
+            let seg_json = |f: usize| segs[f].iter().map(|s| [s.a.to_array(), s.b.to_array()]).collect::<Vec<_>>();
+            frames.push(json!({"bout": name, "frame": t, "segments": [seg_json(0), seg_json(1)],
+                "radii": [(0..m0.capsules.len()).map(|c| m0.radius(c)).collect::<Vec<_>>(), (0..m1.capsules.len()).map(|c| m1.radius(c)).collect::<Vec<_>>()],
+                "rapier_pairs": pairs.iter().map(|p| json!([p.capsule_a, p.capsule_b, p.depth_m])).collect::<Vec<_>>()}));
+        }
+    }
+    std::fs::write(path, serde_json::to_vec(&json!({"frames": frames}))?)?;
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod bout;
 pub mod convert;
 pub mod crosscheck;
 pub mod inspect;

@@ -13,6 +13,9 @@ use super::library::Library;
 use super::synthesis::{head_centre, BLEND_FRAMES, REACT_BLEND_FRAMES, wrap_angle, yaw_quat, Aim, Body, Overlay, FIST_OFFSET_M, FIST_RADIUS_M, HEAD_RADIUS_M, TORSO_RADIUS_M};
 use super::{FPS, RING_HALF_M};
 
+/// How deep into the target sphere or capsule a punch is aimed, metres.
+const AIM_DEPTH_M: f64 = 0.1;
+
 /// A boxer's style: what makes bouts differ. All probabilities are per opportunity.
 #[derive(Clone, Debug, Serialize)]
 pub struct Style {
@@ -52,7 +55,7 @@ impl Style {
     pub fn preset(name: &str) -> Option<Style> {
         let base = Style {
             name: name.to_string(),
-            attack_gap_s: 2.8,
+            attack_gap_s: 2.3,
             combo: 0.25,
             defence: 0.75,
             reaction_mean_s: 0.2,
@@ -62,17 +65,17 @@ impl Style {
             duck: 0.2,
             footwork: 0.3,
             range_bias_m: 0.0,
-            accuracy_m: 0.05,
+            accuracy_m: 0.035,
             power: 0.35,
             chin: 14.0,
             punch_mix: [0.4, 0.25, 0.17, 0.18],
             body_shots: 0.2,
         };
         Some(match name {
-            "outboxer" => Style { attack_gap_s: 3.2, combo: 0.2, footwork: 0.45, range_bias_m: 0.1, punch_mix: [0.55, 0.25, 0.1, 0.1], slip: 0.3, ..base },
-            "pressure" => Style { attack_gap_s: 2.2, combo: 0.35, footwork: 0.2, range_bias_m: -0.08, defence: 0.65, block: 0.6, slip: 0.15, ..base },
-            "counter" => Style { attack_gap_s: 3.4, combo: 0.2, defence: 0.85, reaction_mean_s: 0.17, slip: 0.35, duck: 0.25, block: 0.3, ..base },
-            "brawler" => Style { attack_gap_s: 2.4, combo: 0.4, defence: 0.6, reaction_mean_s: 0.24, accuracy_m: 0.065, power: 0.5, punch_mix: [0.2, 0.3, 0.27, 0.23], body_shots: 0.3, ..base },
+            "outboxer" => Style { attack_gap_s: 2.7, combo: 0.2, footwork: 0.45, range_bias_m: 0.1, punch_mix: [0.55, 0.25, 0.1, 0.1], slip: 0.3, ..base },
+            "pressure" => Style { attack_gap_s: 1.8, combo: 0.35, footwork: 0.2, range_bias_m: -0.08, defence: 0.65, block: 0.6, slip: 0.15, ..base },
+            "counter" => Style { attack_gap_s: 2.8, combo: 0.2, defence: 0.85, reaction_mean_s: 0.17, slip: 0.35, duck: 0.25, block: 0.3, ..base },
+            "brawler" => Style { attack_gap_s: 2.0, combo: 0.4, defence: 0.6, reaction_mean_s: 0.24, accuracy_m: 0.045, power: 0.5, punch_mix: [0.2, 0.3, 0.27, 0.23], body_shots: 0.3, ..base },
             _ => return None,
         })
     }
@@ -154,6 +157,10 @@ pub struct Boxer {
     pub punch: Option<Punch>,
     next_attack_at: usize,
     combo_next: bool,
+    /// Punches cut short before their contact window closed (the generator records them as misses).
+    pub abandoned: Vec<Punch>,
+    /// A punch being set up: clip, and the frame by which it is thrown whatever the heading.
+    planned: Option<(usize, usize)>,
     pub damage: f64,
     pub knockdowns: u32,
     /// The boxer began a punch on this frame (for the opponent and the statistics).
@@ -190,6 +197,8 @@ impl Boxer {
             punch: None,
             next_attack_at: rng.random_range(gap / 2..gap + 1),
             combo_next: false,
+            planned: None,
+            abandoned: Vec::new(),
             damage: 0.0,
             knockdowns: 0,
             attack_onset: None,
@@ -217,10 +226,18 @@ impl Boxer {
 
     fn start(&mut self, lib: &Library, action: Action, clip: usize, frame: usize, mode: Mode) {
         let reactive = matches!(mode, Mode::Defend | Mode::Hit | Mode::Down);
+        if mode != Mode::Attack {
+            self.body.yaw_offset_goal = 0.0;
+            self.planned = None;
+        }
         self.body.play(clip, frame, if reactive { REACT_BLEND_FRAMES } else { BLEND_FRAMES });
         self.action = action;
         self.mode = mode;
-        self.punch = None;
+        if let Some(p) = self.punch.take() {
+            if !p.resolved {
+                self.abandoned.push(p);
+            }
+        }
         self.body.cut_layer();
         self.began = true;
         debug_assert!(frame < lib.clips[clip].len());
@@ -271,12 +288,14 @@ impl Boxer {
                 self.pending = None;
             }
             Mode::Attack => {
-                if !near_end {
+                // A punch runs at least until its contact window is over.
+                let window_open = self.punch.is_some_and(|p| !p.resolved);
+                if !near_end || window_open {
                     return;
                 }
                 if self.combo_next {
                     self.combo_next = false;
-                    if self.try_attack(lib, f, opp, rng) {
+                    if self.try_attack(lib, f, opp, rng, 3) {
                         return;
                     }
                 }
@@ -301,6 +320,21 @@ impl Boxer {
                     return;
                 }
             }
+        }
+        if let Some((clip, deadline)) = self.planned {
+            let err = wrap_angle(self.facing_yaw(opp.root) + self.body.yaw_offset_goal - self.body.yaw);
+            if err.abs() < 8f64.to_radians() || f >= deadline {
+                self.planned = None;
+                self.launch(lib, clip, opp, rng);
+            } else if near_end && matches!(self.mode, Mode::Idle | Mode::Step) {
+                // Keep the guard moving while turning into the punch.
+                let goal = self.body.yaw_offset_goal;
+                let (g, start) = lib.best_entry(Action::Guard, self.stance, &self.body.key(), BLEND_FRAMES + 12);
+                self.start(lib, Action::Guard, g, start, Mode::Idle);
+                self.planned = Some((clip, deadline));
+                self.body.yaw_offset_goal = goal;
+            }
+            return;
         }
         let busy = match self.mode {
             Mode::Idle => f < self.idle_until && !near_end,
@@ -356,14 +390,21 @@ impl Boxer {
         best.1
     }
 
-    fn try_attack(&mut self, lib: &Library, f: usize, opp: &View, rng: &mut Pcg64Mcg) -> bool {
+    /// Chooses a punch that fits the distance and starts turning so that its apex points at the opponent;
+    /// [`Boxer::decide`] throws it once the heading is within 8° or after `max_wait` frames.
+    fn try_attack(&mut self, lib: &Library, f: usize, opp: &View, rng: &mut Pcg64Mcg, max_wait: usize) -> bool {
         let dist = (opp.root - self.body.root).length();
+        // Heading error now: how far the body must still turn for a punch along the mean direction.
+        let now = wrap_angle(self.facing_yaw(opp.root) - self.body.yaw);
         let mut options: Vec<(usize, f64)> = Vec::new();
         for (i, action) in PUNCHES.iter().enumerate() {
             for c in lib.clips_of(*action, self.stance) {
                 let d = Boxer::punch_distance(lib, c);
-                if (dist - d).abs() < 0.3 {
-                    options.push((c, self.style.punch_mix[i]));
+                let turn = wrap_angle(now + self.bearing - lib.clips[c].apex_angle);
+                if (dist - d).abs() < 0.3 && turn.abs() < 60f64.to_radians() {
+                    // Prefer punches that fit the distance and need little turning.
+                    let fit = (-((dist - d) / 0.15).powi(2) - (turn / 30f64.to_radians()).powi(2)).exp();
+                    options.push((c, self.style.punch_mix[i] * fit));
                 }
             }
         }
@@ -380,36 +421,66 @@ impl Boxer {
             }
             r -= w;
         }
+        self.planned = Some((clip, f + max_wait));
+        self.body.yaw_offset_goal = wrap_angle(self.bearing - lib.clips[clip].apex_angle);
+        true
+    }
+
+    fn launch(&mut self, lib: &Library, clip: usize, opp: &View, rng: &mut Pcg64Mcg) {
+        // Hold the heading reached: the aim below is computed for it, and the IK takes the rest.
+        let goal = wrap_angle(self.body.yaw - self.facing_yaw(opp.root) - self.body.twist);
+        self.body.yaw_offset = goal;
         let lc = &lib.clips[clip];
         let apex = lc.apex.expect("punch has an apex");
         let entry = lib.best_frame(clip, &self.body.key(), (lc.len() / 6).min(apex.saturating_sub(5)));
         self.start(lib, lc.action, clip, entry, Mode::Attack);
+        self.body.yaw_offset_goal = goal;
         let to_body = rng.random_bool(self.style.body_shots);
         let e = self.style.accuracy_m;
         let error = DVec3::new(gaussian(rng) * e, gaussian(rng) * e, gaussian(rng) * e);
         let hand = lc.hand.expect("punch has a hand");
-        self.punch = Some(Punch { clip, hand, apex: lc.apex.expect("punch has an apex"), to_body, error, resolved: false, closest_head_m: f64::INFINITY });
+        self.punch = Some(Punch { clip, hand, apex, to_body, error, resolved: false, closest_head_m: f64::INFINITY });
         let nominal = self.body.root + yaw_quat(self.body.yaw) * lc.apex_wrist_from(entry);
         self.body.aim = Some(Aim { nominal_apex: nominal, target_wrist: nominal, entry });
         self.aim_at(opp);
+        if super::synthesis::diag(6) {
+            if let Some(a) = self.body.aim {
+                let inv = yaw_quat(self.body.yaw).inverse();
+                let d = inv * (a.target_wrist - a.nominal_apex);
+                let herr = wrap_angle(self.facing_yaw(opp.root) + self.body.yaw_offset_goal - self.body.yaw).to_degrees();
+                eprintln!("AIMDBG {:?} entry {} local corr x {:.2} y {:.2} z {:.2} dist {:.2} want {:.2} heading err {:.0}", lc.action, entry, d.x, d.y, d.z, (opp.root - self.body.root).length(), Boxer::punch_distance(lib, clip), herr);
+            }
+        }
         self.attack_onset = Some(hand);
         self.combo_next = rng.random_bool(self.style.combo);
-        let _ = f;
-        true
     }
 
-    /// Points the punch at the opponent's head (or chest) as it is launched; the aim is then fixed, so a
-    /// defender who moves after the launch makes it miss.
-    pub fn aim_at(&mut self, opp: &View) {
-        let (Some(p), Some(aim)) = (self.punch, self.body.aim.as_mut()) else { return };
-        if self.body.shown > aim.entry {
+    /// Points the punch at the opponent's head (or chest) as it is launched.
+    fn aim_at(&mut self, opp: &View) {
+        let (Some(p), Some(aim)) = (self.punch, self.body.aim) else { return };
+        let target = self.wrist_target(opp);
+        self.body.aim = Some(Aim { target_wrist: target, ..aim });
+        let _ = p;
+    }
+
+    /// Follows the target with a lag (30 % of the gap per frame) until 0.1 s before the apex: a defender who
+    /// moves late makes the punch miss, one who moves early is partly followed.
+    pub fn track(&mut self, opp: &View) {
+        let (Some(p), Some(aim)) = (self.punch, self.body.aim) else { return };
+        if p.resolved || self.body.shown + 3 >= p.apex {
             return;
         }
+        let target = self.wrist_target(opp);
+        self.body.aim = Some(Aim { target_wrist: aim.target_wrist.lerp(target, 0.3), ..aim });
+    }
+
+    fn wrist_target(&self, opp: &View) -> DVec3 {
+        let p = self.punch.expect("a punch in flight");
         let (centre, radius) = if p.to_body { (opp.chest, TORSO_RADIUS_M) } else { (opp.head, HEAD_RADIUS_M) };
         let shoulder = self.body.pose.positions[ringside_motion::skeleton::parent(ringside_motion::skeleton::parent(p.hand).unwrap()).unwrap()];
         let u = (centre - shoulder).normalize_or(DVec3::Z);
-        let fist = centre - u * (radius + FIST_RADIUS_M - 0.04) + p.error;
-        aim.target_wrist = fist - u * FIST_OFFSET_M;
+        let fist = centre - u * (radius + FIST_RADIUS_M - AIM_DEPTH_M) + p.error;
+        fist - u * FIST_OFFSET_M
     }
 
     fn choose(&mut self, lib: &Library, f: usize, opp: &View, rng: &mut Pcg64Mcg) {
@@ -429,7 +500,7 @@ impl Boxer {
         let opp_down = matches!(opp.mode, Mode::Down | Mode::GetUp);
         let want = if opp_down { range + 0.8 } else { range };
         let radial = (dist - want) / 0.4;
-        if !opp_down && radial.abs() < 1.0 && f >= self.next_attack_at && centre_pull.length() < 0.8 && self.try_attack(lib, f, opp, rng) {
+        if !opp_down && radial.abs() < 1.0 && f >= self.next_attack_at && centre_pull.length() < 0.8 && self.try_attack(lib, f, opp, rng, 15) {
             return;
         }
         let mut dir = u * radial.clamp(-1.5, 1.5) + centre_pull;

@@ -151,7 +151,7 @@ pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
                 continue;
             }
             let k = boxers[a].body.shown;
-            if k + 3 < p.apex {
+            if k + 4 < p.apex {
                 continue;
             }
             let gap = (boxers[a].body.fist(p.hand) - head_centre(&boxers[1 - a].body.pose.positions)).length() - HEAD_RADIUS_M - FIST_RADIUS_M;
@@ -177,6 +177,12 @@ pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
                 }
             }
         }
+        for a in 0..2 {
+            for p in std::mem::take(&mut boxers[a].abandoned) {
+                let action = lib.clips[p.clip].action.name();
+                out.punches.push(PunchEvent { frame: f, attacker: a, action, outcome: None, closest_head_m: p.closest_head_m, aim_correction_m: f64::NAN });
+            }
+        }
         // 5. Record.
         for i in 0..2 {
             out.fighters[i].push(boxers[i].body.pose);
@@ -193,7 +199,7 @@ pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
             }
             let b = &mut boxers[i];
             b.decide(lib, f, &v, &mut rng);
-            b.aim_at(&v);
+            b.track(&v);
         }
     }
     out.knockdowns = [boxers[0].knockdowns, boxers[1].knockdowns];

@@ -65,6 +65,9 @@ pub struct LibClip {
     /// Punches: the wrist at the apex, in the root frame of the clip's first frame (the frame the punch is
     /// aimed in), and its forward distance along the stance's opponent direction.
     pub apex_wrist: DVec3,
+    /// Punches: heading angle of the apex wrist in that root frame (0 = ahead, + = to the left).
+    pub apex_angle: f64,
+    /// Punches: horizontal distance of the apex wrist from the root.
     pub reach: f64,
 }
 
@@ -103,7 +106,7 @@ pub struct Library {
     pub skeleton: Skeleton,
     pub clips: Vec<LibClip>,
     /// Direction of the opponent in a fighter's root frame, as a heading angle (0 = straight ahead, positive
-    /// = to its left), per stance of [`Library::stances`]: measured from the punches of the capture.
+    /// = to its left), per stance of [`Library::stances`]: the mean direction of the punches' apex wrists.
     pub opponent_bearing: [f64; 2],
     /// `[capture stance, mirrored stance]`.
     pub stances: [Stance; 2],
@@ -181,6 +184,7 @@ impl Library {
                     apex: None,
                     hand: None,
                     apex_wrist: DVec3::ZERO,
+                    apex_angle: 0.0,
                     reach: 0.0,
                 };
                 if let (Some(apex), Some(hand)) = (seg.apex, seg.hand) {
@@ -196,8 +200,9 @@ impl Library {
                     clip.apex = Some(k);
                     clip.hand = Some(joint);
                     clip.apex_wrist = wrist;
-                    let d = wrist - start;
-                    bearing[si].push(d.x.atan2(d.z));
+                    let _ = start;
+                    clip.apex_angle = wrist.x.atan2(wrist.z);
+                    bearing[si].push(clip.apex_angle);
                     clips.push(clip);
                 } else {
                     clips.push(clip);
@@ -211,9 +216,7 @@ impl Library {
         let opponent_bearing = [mean_angle(&bearing[0]), mean_angle(&bearing[1])];
         for clip in &mut clips {
             if clip.apex.is_some() {
-                let b = opponent_bearing[if clip.stance == stances[0] { 0 } else { 1 }];
-                let dir = DVec3::new(b.sin(), 0.0, b.cos());
-                clip.reach = DVec3::new(clip.apex_wrist.x, 0.0, clip.apex_wrist.z).dot(dir);
+                clip.reach = DVec3::new(clip.apex_wrist.x, 0.0, clip.apex_wrist.z).length();
             }
         }
         if opponent_bearing.iter().any(|b| !b.is_finite()) {

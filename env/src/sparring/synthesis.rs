@@ -26,7 +26,7 @@ pub const TORSO_RADIUS_M: f64 = 0.15;
 /// Radius of the defender's glove capsule (wrist to fist centre), for blocks.
 pub const FOREARM_RADIUS_M: f64 = 0.06;
 /// Largest correction the aiming IK adds to a punch's wrist, metres.
-pub const MAX_AIM_M: f64 = 0.3;
+pub const MAX_AIM_M: f64 = 0.4;
 /// A foot lock is dropped when holding it would pull the toe further than this from the clip's toe.
 const MAX_LOCK_STRETCH_M: f64 = 0.15;
 
@@ -140,6 +140,10 @@ pub struct Body {
     pub impulse: DVec3,
     /// Recent turning of the clips, radians (see `step_root`).
     pub twist: f64,
+    /// Extra heading for the punch being set up or thrown (its apex direction differs from the mean), and
+    /// the value it is moving toward.
+    pub yaw_offset: f64,
+    pub yaw_offset_goal: f64,
     locks: [Option<DVec3>; 2],
     release: [DVec3; 2],
     /// Frames since each foot's lock was released (the offset fades out with a smoothstep).
@@ -169,6 +173,8 @@ impl Body {
             push: DVec3::ZERO,
             impulse: DVec3::ZERO,
             twist: 0.0,
+            yaw_offset: 0.0,
+            yaw_offset_goal: 0.0,
             locks: [None; 2],
             release: [DVec3::ZERO; 2],
             released: [RELEASE_FRAMES; 2],
@@ -237,8 +243,9 @@ impl Body {
         // The clip's own turning (the hips' twist in a cross, a hook) is let through: the heading is steered
         // toward the target plus the recent turning of the clip, which fades with a 0.6 s time constant.
         self.twist = self.twist * (-1.0 / (TWIST_TIME_S * FPS)).exp() + frame.d_yaw;
+        self.yaw_offset += (self.yaw_offset_goal - self.yaw_offset) * 0.2;
         if let (Some(t), false) = (target_yaw, diag(3)) {
-            let err = wrap_angle(t + self.twist - (self.yaw + turn));
+            let err = wrap_angle(t + self.twist + self.yaw_offset - (self.yaw + turn));
             turn += (gain * err).clamp(-max_turn, max_turn) / FPS;
         }
         self.yaw = wrap_angle(self.yaw + turn);

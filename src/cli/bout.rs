@@ -1,0 +1,128 @@
+//! `ringside bout`: the main job — a two-fighter bout through the coupled loop, written as a bout `.npz`
+//! with its physics annotations, and a short summary.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use ringside_env::{ControllerKind, Env, EnvConfig};
+use ringside_motion::metrics;
+use ringside_motion::Pose;
+use ringside_physics::correction::Mode;
+use ringside_physics::volume::{penetration_volumes_cm3, summarize_penetration};
+use ringside_physics::{ContactWorld, PenetrationSummary};
+use serde_json::json;
+
+use crate::cli::physics::parse_mode;
+use crate::progress::bar;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Red's controller: replay (the bundled capture).
+    #[arg(long, default_value = "replay", value_parser = ControllerKind::parse)]
+    pub red: ControllerKind,
+    /// Blue's controller: replay (the bundled capture, mirrored).
+    #[arg(long, default_value = "replay", value_parser = ControllerKind::parse)]
+    pub blue: ControllerKind,
+    /// Physics mode: resolve (default), detect or off.
+    #[arg(long, default_value = "resolve", value_parser = parse_mode)]
+    pub physics: Mode,
+    /// Frames to generate (30 fps).
+    #[arg(long, default_value_t = 1800)]
+    pub frames: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Distance between the roots at the start, metres.
+    #[arg(long, default_value_t = 0.9)]
+    pub start_distance: f64,
+    /// Where to write the bout.
+    #[arg(long, default_value = "out/bout.npz")]
+    pub out: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Penetration of the written frames measured afresh (independent of the mode the bout ran with).
+fn measured_penetration(env: &Env, frames: &[[Pose; 2]], tolerance: f64) -> (usize, usize, f64) {
+    let models = env.models().expect("reset before measuring");
+    let mut world = ContactWorld::new(models[0].clone(), models[1].clone(), 0.0);
+    let mut any = 0;
+    let mut over = 0;
+    let mut worst: f64 = 0.0;
+    for [a, b] in frames {
+        let s = PenetrationSummary::of(world.contacts(a, b));
+        any += (s.count > 0) as usize;
+        over += (s.max_depth_m > tolerance) as usize;
+        worst = worst.max(s.max_depth_m);
+    }
+    (any, over, worst)
+}
+
+pub fn run(args: Args) -> Result<()> {
+    if args.red == ControllerKind::External || args.blue == ControllerKind::External {
+        anyhow::bail!("the command line has no external fighter: use the Python env for that");
+    }
+    let mut config = EnvConfig {
+        controllers: [args.red, args.blue],
+        max_frames: args.frames,
+        start_distance_m: args.start_distance,
+        ..EnvConfig::default()
+    };
+    config.physics.mode = args.physics;
+    let tolerance = config.physics.tolerance_m;
+    let mut env = Env::new(config)?;
+    env.set_recording(true);
+    env.reset(args.seed)?;
+    let progress = bar(args.frames as u64, "bout");
+    let mut hits = [0usize; 2];
+    let mut blocks = [0usize; 2];
+    let mut corrected = 0usize;
+    let ended = loop {
+        let s = env.step([None, None])?;
+        for i in 0..2 {
+            hits[i] += s.info.hits[i];
+            blocks[i] += s.info.blocks[i];
+        }
+        corrected += (s.info.max_depth_before_m > tolerance && args.physics == Mode::Resolve) as usize;
+        progress.inc(1);
+        if s.terminated || s.truncated {
+            break s.info.termination;
+        }
+    };
+    progress.finish_and_clear();
+    let bout = env.bout();
+    if let Some(dir) = args.out.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    bout.write(&args.out)?;
+    let frames: Vec<[Pose; 2]> = (0..bout.frames()).map(|t| [bout.fighters[0].poses[t], bout.fighters[1].poses[t]]).collect();
+    let (pen_frames, over_frames, worst) = measured_penetration(&env, &frames, tolerance);
+    let (a, b): (Vec<Pose>, Vec<Pose>) = frames.iter().map(|p| (p[0], p[1])).unzip();
+    let volume = summarize_penetration(&penetration_volumes_cm3(&a, &b)?, 0.0);
+    let ro = metrics::root_orient(&a, &b)?;
+    let mut slide = metrics::foot_slide(&bout.fighters[0].positions());
+    slide.extend(metrics::foot_slide(&bout.fighters[1].positions()));
+    let summary = json!({
+        "out": args.out.display().to_string(), "frames": bout.frames(), "seed": args.seed,
+        "controllers": [args.red.name(), args.blue.name()], "physics": args.physics.name(), "ended": ended,
+        "hits": hits, "blocks": blocks, "frames_corrected": corrected,
+        "penetrating_frames": pen_frames, "frames_over_tolerance": over_frames, "max_depth_m": worst,
+        "penetration_volume_cm3_mean": volume.mean_volume_cm3_all_frames, "penetration_volume_frames": volume.penetrating_frames,
+        "root_orient": ro, "foot_slide_cm": metrics::mean(&slide),
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+        return Ok(());
+    }
+    println!("bout: {} vs {}, physics {}, {} frames, seed {} -> {}", args.red.name(), args.blue.name(), args.physics.name(), bout.frames(), args.seed, args.out.display());
+    if !ended.is_empty() {
+        println!("  ended early: {ended}");
+    }
+    println!("  hits          red {:>4}   blue {:>4}", hits[0], hits[1]);
+    println!("  blocks        red {:>4}   blue {:>4}", blocks[0], blocks[1]);
+    println!("  penetration of the written frames (measured afresh): {} frames with contact depth > 0, {} over the {:.0} cm tolerance, deepest {:.1} cm",
+        pen_frames, over_frames, 100.0 * tolerance, 100.0 * worst);
+    println!("  penetration volume (prisms): {} frames, mean {:.1} cm3 per frame; frames corrected: {}", volume.penetrating_frames, volume.mean_volume_cm3_all_frames, corrected);
+    println!("  root orient (RO) {:.1} %   foot sliding {:.2} cm/frame", 100.0 * ro, metrics::mean(&slide));
+    Ok(())
+}
