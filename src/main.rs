@@ -23,6 +23,8 @@ enum Command {
     Convert(cli::convert::Args),
     /// Motion-quality metrics of a file at the model rate: jitter, foot sliding, root orientation, feature round trip.
     Report(cli::report::Args),
+    /// Generate the synthetic sparring set: N bouts of two scripted boxers on the real capture, with labels.
+    Synth(cli::synth::Args),
     /// Generate a two-fighter bout through the coupled loop (the main job) and summarise it.
     Bout(cli::bout::Args),
     /// Run the physics over a two-fighter bout: contacts, penetration, hits, blocks; correct it (mode resolve).
@@ -40,6 +42,7 @@ fn main() -> ExitCode {
         Command::Inspect(a) => cli::inspect::run(a),
         Command::Convert(a) => cli::convert::run(a),
         Command::Report(a) => cli::report::run(a),
+        Command::Synth(a) => cli::synth::run(a),
         Command::Bout(a) => cli::bout::run(a),
         Command::Physics(a) => cli::physics::run(a),
         Command::Crosscheck(a) => cli::crosscheck::run(a),

@@ -10,11 +10,14 @@ use serde::Serialize;
 
 use super::labels::{Action, Stance};
 use super::library::Library;
-use super::synthesis::{head_centre, BLEND_FRAMES, REACT_BLEND_FRAMES, wrap_angle, yaw_quat, Aim, Body, Overlay, FIST_OFFSET_M, FIST_RADIUS_M, HEAD_RADIUS_M, TORSO_RADIUS_M};
+use super::synthesis::{
+    head_centre, wrap_angle, yaw_quat, Aim, Body, Overlay, BLEND_FRAMES, FIST_OFFSET_M,
+    FIST_RADIUS_M, HEAD_RADIUS_M, REACT_BLEND_FRAMES, TORSO_RADIUS_M,
+};
 use super::{FPS, RING_HALF_M};
 
 /// How deep into the target sphere or capsule a punch is aimed, metres.
-const AIM_DEPTH_M: f64 = 0.1;
+const AIM_DEPTH_M: f64 = 0.14;
 
 /// A boxer's style: what makes bouts differ. All probabilities are per opportunity.
 #[derive(Clone, Debug, Serialize)]
@@ -55,9 +58,9 @@ impl Style {
     pub fn preset(name: &str) -> Option<Style> {
         let base = Style {
             name: name.to_string(),
-            attack_gap_s: 2.3,
+            attack_gap_s: 2.6,
             combo: 0.25,
-            defence: 0.75,
+            defence: 0.85,
             reaction_mean_s: 0.2,
             reaction_sd_s: 0.05,
             block: 0.45,
@@ -72,10 +75,46 @@ impl Style {
             body_shots: 0.2,
         };
         Some(match name {
-            "outboxer" => Style { attack_gap_s: 2.7, combo: 0.2, footwork: 0.45, range_bias_m: 0.1, punch_mix: [0.55, 0.25, 0.1, 0.1], slip: 0.3, ..base },
-            "pressure" => Style { attack_gap_s: 1.8, combo: 0.35, footwork: 0.2, range_bias_m: -0.08, defence: 0.65, block: 0.6, slip: 0.15, ..base },
-            "counter" => Style { attack_gap_s: 2.8, combo: 0.2, defence: 0.85, reaction_mean_s: 0.17, slip: 0.35, duck: 0.25, block: 0.3, ..base },
-            "brawler" => Style { attack_gap_s: 2.0, combo: 0.4, defence: 0.6, reaction_mean_s: 0.24, accuracy_m: 0.045, power: 0.5, punch_mix: [0.2, 0.3, 0.27, 0.23], body_shots: 0.3, ..base },
+            "outboxer" => Style {
+                attack_gap_s: 3.1,
+                combo: 0.2,
+                footwork: 0.45,
+                range_bias_m: 0.1,
+                punch_mix: [0.55, 0.25, 0.1, 0.1],
+                slip: 0.3,
+                ..base
+            },
+            "pressure" => Style {
+                attack_gap_s: 2.1,
+                combo: 0.35,
+                footwork: 0.2,
+                range_bias_m: -0.08,
+                defence: 0.75,
+                block: 0.6,
+                slip: 0.15,
+                ..base
+            },
+            "counter" => Style {
+                attack_gap_s: 3.2,
+                combo: 0.2,
+                defence: 0.95,
+                reaction_mean_s: 0.17,
+                slip: 0.35,
+                duck: 0.25,
+                block: 0.3,
+                ..base
+            },
+            "brawler" => Style {
+                attack_gap_s: 2.3,
+                combo: 0.4,
+                defence: 0.70,
+                reaction_mean_s: 0.24,
+                accuracy_m: 0.045,
+                power: 0.5,
+                punch_mix: [0.2, 0.3, 0.27, 0.23],
+                body_shots: 0.3,
+                ..base
+            },
             _ => return None,
         })
     }
@@ -134,6 +173,7 @@ pub enum Outcome {
 }
 
 /// What the opponent shows a boxer at decision time.
+#[derive(Clone, Copy, Debug)]
 pub struct View {
     pub root: DVec3,
     pub mode: Mode,
@@ -157,6 +197,8 @@ pub struct Boxer {
     pub punch: Option<Punch>,
     next_attack_at: usize,
     combo_next: bool,
+    /// The frame of the current decision.
+    frame_now: usize,
     /// Punches cut short before their contact window closed (the generator records them as misses).
     pub abandoned: Vec<Punch>,
     /// A punch being set up: clip, and the frame by which it is thrown whatever the heading.
@@ -176,11 +218,28 @@ fn draw_clip(lib: &Library, action: Action, stance: Stance, rng: &mut Pcg64Mcg) 
 }
 
 /// Clips a boxer may step with.
-const STEPS: [Action; 4] = [Action::StepForward, Action::StepBack, Action::StepLeft, Action::StepRight];
-const PUNCHES: [Action; 4] = [Action::Jab, Action::Cross, Action::LeadHook, Action::LeadUppercut];
+const STEPS: [Action; 4] = [
+    Action::StepForward,
+    Action::StepBack,
+    Action::StepLeft,
+    Action::StepRight,
+];
+const PUNCHES: [Action; 4] = [
+    Action::Jab,
+    Action::Cross,
+    Action::LeadHook,
+    Action::LeadUppercut,
+];
 
 impl Boxer {
-    pub fn new(lib: &Library, style: Style, stance: Stance, root: DVec3, yaw: f64, rng: &mut Pcg64Mcg) -> Boxer {
+    pub fn new(
+        lib: &Library,
+        style: Style,
+        stance: Stance,
+        root: DVec3,
+        yaw: f64,
+        rng: &mut Pcg64Mcg,
+    ) -> Boxer {
         let clip = draw_clip(lib, Action::Guard, stance, rng);
         let start = rng.random_range(0..lib.clips[clip].len() / 2);
         let body = Body::new(lib, clip, start, root, yaw);
@@ -199,6 +258,7 @@ impl Boxer {
             combo_next: false,
             planned: None,
             abandoned: Vec::new(),
+            frame_now: 0,
             damage: 0.0,
             knockdowns: 0,
             attack_onset: None,
@@ -214,8 +274,10 @@ impl Boxer {
     }
 
     /// Whether the boxer steers its heading this frame.
+    /// Not while down, and not during a punch: a thrown punch follows its clip's own root motion, so that
+    /// the aim computed at the launch holds.
     pub fn steers(&self) -> bool {
-        !matches!(self.mode, Mode::Down | Mode::GetUp)
+        !matches!(self.mode, Mode::Down | Mode::GetUp | Mode::Attack)
     }
 
     /// Preferred distance for a punch clip: its reach plus the fist, the target's radius (less a little
@@ -230,7 +292,16 @@ impl Boxer {
             self.body.yaw_offset_goal = 0.0;
             self.planned = None;
         }
-        self.body.play(clip, frame, if reactive { REACT_BLEND_FRAMES } else { BLEND_FRAMES });
+        self.body.play_with(
+            clip,
+            frame,
+            if reactive {
+                REACT_BLEND_FRAMES
+            } else {
+                BLEND_FRAMES
+            },
+            mode == Mode::Attack,
+        );
         self.action = action;
         self.mode = mode;
         if let Some(p) = self.punch.take() {
@@ -246,9 +317,14 @@ impl Boxer {
     /// Reacts to a landed punch: a hit reaction, or going down.
     pub fn take_hit(&mut self, lib: &Library, heavy: bool, from: DVec3, rng: &mut Pcg64Mcg) {
         self.damage += if heavy { 2.5 } else { 1.0 };
-        let away = DVec3::new(self.body.root.x - from.x, 0.0, self.body.root.z - from.z).normalize_or_zero();
+        let away = DVec3::new(self.body.root.x - from.x, 0.0, self.body.root.z - from.z)
+            .normalize_or_zero();
         self.pending = None;
-        if heavy && self.damage > self.style.chin && rng.random_bool(0.35) && !lib.clips_of(Action::Down, self.stance).is_empty() {
+        if heavy
+            && self.damage > self.style.chin
+            && rng.random_bool(0.35)
+            && !lib.clips_of(Action::Down, self.stance).is_empty()
+        {
             let clip = draw_clip(lib, Action::Down, self.stance, rng);
             self.start(lib, Action::Down, clip, 0, Mode::Down);
             self.body.impulse = away * 0.6;
@@ -256,7 +332,11 @@ impl Boxer {
             self.damage = 0.0;
             return;
         }
-        let action = if heavy && !lib.clips_of(Action::HitHeavy, self.stance).is_empty() { Action::HitHeavy } else { Action::HitLight };
+        let action = if heavy && !lib.clips_of(Action::HitHeavy, self.stance).is_empty() {
+            Action::HitHeavy
+        } else {
+            Action::HitLight
+        };
         let clip = draw_clip(lib, action, self.stance, rng);
         self.start(lib, action, clip, 0, Mode::Hit);
         self.body.impulse = away * if heavy { 1.0 } else { 0.6 };
@@ -265,8 +345,12 @@ impl Boxer {
     /// Chooses what to do next, at the end of frame `f` (the choice shows from frame f + 1).
     pub fn decide(&mut self, lib: &Library, f: usize, opp: &View, rng: &mut Pcg64Mcg) {
         self.attack_onset = None;
+        self.frame_now = f;
         // Schedule a defence against an attack that begins now.
-        if opp.attack_onset.is_some() && self.pending.is_none() && rng.random_bool(self.style.defence) {
+        if opp.attack_onset.is_some()
+            && self.pending.is_none()
+            && rng.random_bool(self.style.defence)
+        {
             let lat: f64 = self.style.reaction_mean_s + self.style.reaction_sd_s * gaussian(rng);
             let lat = lat.clamp(0.1, 0.45);
             self.pending = Some((f + (lat * FPS).round() as usize, opp.hand_lateral));
@@ -299,10 +383,12 @@ impl Boxer {
                         return;
                     }
                 }
-                self.next_attack_at = f + ((self.style.attack_gap_s * exp_sample(rng)).max(0.3) * FPS) as usize;
             }
             Mode::Defend => {
-                if self.body.layer_active() && !near_end {
+                // A defence already under way can be renewed against the next punch of a combination.
+                let renew = self.pending.is_some_and(|(at, _)| f >= at)
+                    && self.body.overlay.is_some_and(|o| o.frame >= 6);
+                if self.body.layer_active() && !near_end && !renew {
                     return;
                 }
             }
@@ -315,21 +401,31 @@ impl Boxer {
                 self.pending = None;
             } else if f >= at {
                 self.pending = None;
-                if matches!(self.mode, Mode::Idle | Mode::Step | Mode::Hit | Mode::GetUp | Mode::Attack) && opp.mode == Mode::Attack {
+                if matches!(
+                    self.mode,
+                    Mode::Idle | Mode::Step | Mode::Hit | Mode::GetUp | Mode::Attack | Mode::Defend
+                ) && opp.mode == Mode::Attack
+                {
                     self.defend(lib, lateral, opp, rng);
                     return;
                 }
             }
         }
         if let Some((clip, deadline)) = self.planned {
-            let err = wrap_angle(self.facing_yaw(opp.root) + self.body.yaw_offset_goal - self.body.yaw);
+            let err =
+                wrap_angle(self.facing_yaw(opp.root) + self.body.yaw_offset_goal - self.body.yaw);
             if err.abs() < 8f64.to_radians() || f >= deadline {
                 self.planned = None;
                 self.launch(lib, clip, opp, rng);
             } else if near_end && matches!(self.mode, Mode::Idle | Mode::Step) {
                 // Keep the guard moving while turning into the punch.
                 let goal = self.body.yaw_offset_goal;
-                let (g, start) = lib.best_entry(Action::Guard, self.stance, &self.body.key(), BLEND_FRAMES + 12);
+                let (g, start) = lib.best_entry(
+                    Action::Guard,
+                    self.stance,
+                    &self.body.key(),
+                    BLEND_FRAMES + 12,
+                );
                 self.start(lib, Action::Guard, g, start, Mode::Idle);
                 self.planned = Some((clip, deadline));
                 self.body.yaw_offset_goal = goal;
@@ -362,12 +458,18 @@ impl Boxer {
         if kind == Action::StepBack {
             let clip = self.best_step(lib, (self.body.root - opp.root).normalize_or_zero(), rng);
             let action = lib.clips[clip].action;
-            let entry = lib.best_frame(clip, &self.body.key(), (lib.clips[clip].len() / 4).min(lib.clips[clip].len().saturating_sub(BLEND_FRAMES + 8)));
+            let entry = lib.best_frame(
+                clip,
+                &self.body.key(),
+                (lib.clips[clip].len() / 4)
+                    .min(lib.clips[clip].len().saturating_sub(BLEND_FRAMES + 8)),
+            );
             self.start(lib, action, clip, entry, Mode::Step);
             return;
         }
         let duration = rng.random_range(15..19usize);
-        let (clip, start) = lib.best_entry(Action::Guard, self.stance, &self.body.key(), duration + 2);
+        let (clip, start) =
+            lib.best_entry(Action::Guard, self.stance, &self.body.key(), duration + 2);
         self.start(lib, kind, clip, start, Mode::Defend);
         // Slip away from the punching hand: a hand on the boxer's left (+) means leaning right (+1).
         let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
@@ -392,7 +494,14 @@ impl Boxer {
 
     /// Chooses a punch that fits the distance and starts turning so that its apex points at the opponent;
     /// [`Boxer::decide`] throws it once the heading is within 8° or after `max_wait` frames.
-    fn try_attack(&mut self, lib: &Library, f: usize, opp: &View, rng: &mut Pcg64Mcg, max_wait: usize) -> bool {
+    fn try_attack(
+        &mut self,
+        lib: &Library,
+        f: usize,
+        opp: &View,
+        rng: &mut Pcg64Mcg,
+        max_wait: usize,
+    ) -> bool {
         let dist = (opp.root - self.body.root).length();
         // Heading error now: how far the body must still turn for a punch along the mean direction.
         let now = wrap_angle(self.facing_yaw(opp.root) - self.body.yaw);
@@ -401,9 +510,11 @@ impl Boxer {
             for c in lib.clips_of(*action, self.stance) {
                 let d = Boxer::punch_distance(lib, c);
                 let turn = wrap_angle(now + self.bearing - lib.clips[c].apex_angle);
-                if (dist - d).abs() < 0.3 && turn.abs() < 60f64.to_radians() {
+                if (-0.25..0.02).contains(&(dist - d)) && turn.abs() < 60f64.to_radians() {
                     // Prefer punches that fit the distance and need little turning.
-                    let fit = (-((dist - d) / 0.15).powi(2) - (turn / 30f64.to_radians()).powi(2)).exp();
+                    let fit = (-((dist - d + 0.1) / 0.1).powi(2)
+                        - (turn / 30f64.to_radians()).powi(2))
+                    .exp();
                     options.push((c, self.style.punch_mix[i] * fit));
                 }
             }
@@ -432,59 +543,92 @@ impl Boxer {
         self.body.yaw_offset = goal;
         let lc = &lib.clips[clip];
         let apex = lc.apex.expect("punch has an apex");
-        let entry = lib.best_frame(clip, &self.body.key(), (lc.len() / 6).min(apex.saturating_sub(5)));
+        let entry = lib.best_frame(
+            clip,
+            &self.body.key(),
+            (lc.len() / 6).min(apex.saturating_sub(5)),
+        );
         self.start(lib, lc.action, clip, entry, Mode::Attack);
         self.body.yaw_offset_goal = goal;
         let to_body = rng.random_bool(self.style.body_shots);
         let e = self.style.accuracy_m;
         let error = DVec3::new(gaussian(rng) * e, gaussian(rng) * e, gaussian(rng) * e);
         let hand = lc.hand.expect("punch has a hand");
-        self.punch = Some(Punch { clip, hand, apex, to_body, error, resolved: false, closest_head_m: f64::INFINITY });
+        self.punch = Some(Punch {
+            clip,
+            hand,
+            apex,
+            to_body,
+            error,
+            resolved: false,
+            closest_head_m: f64::INFINITY,
+        });
         let nominal = self.body.root + yaw_quat(self.body.yaw) * lc.apex_wrist_from(entry);
-        self.body.aim = Some(Aim { nominal_apex: nominal, target_wrist: nominal, entry });
+        self.body.aim = Some(Aim {
+            nominal_apex: nominal,
+            target_wrist: nominal,
+            entry,
+        });
         self.aim_at(opp);
-        if super::synthesis::diag(6) {
-            if let Some(a) = self.body.aim {
-                let inv = yaw_quat(self.body.yaw).inverse();
-                let d = inv * (a.target_wrist - a.nominal_apex);
-                let herr = wrap_angle(self.facing_yaw(opp.root) + self.body.yaw_offset_goal - self.body.yaw).to_degrees();
-                eprintln!("AIMDBG {:?} entry {} local corr x {:.2} y {:.2} z {:.2} dist {:.2} want {:.2} heading err {:.0}", lc.action, entry, d.x, d.y, d.z, (opp.root - self.body.root).length(), Boxer::punch_distance(lib, clip), herr);
-            }
-        }
         self.attack_onset = Some(hand);
         self.combo_next = rng.random_bool(self.style.combo);
+        // The pause to the next attack counts from this launch, however this punch ends.
+        let gap = (self.style.attack_gap_s * exp_sample(rng)).max(0.3) + lc.duration_s();
+        self.next_attack_at = self
+            .next_attack_at
+            .max(self.frame_now + (gap * FPS) as usize);
     }
 
     /// Points the punch at the opponent's head (or chest) as it is launched.
     fn aim_at(&mut self, opp: &View) {
-        let (Some(p), Some(aim)) = (self.punch, self.body.aim) else { return };
+        let (Some(_), Some(aim)) = (self.punch, self.body.aim) else {
+            return;
+        };
         let target = self.wrist_target(opp);
-        self.body.aim = Some(Aim { target_wrist: target, ..aim });
-        let _ = p;
+        self.body.aim = Some(Aim {
+            target_wrist: target,
+            ..aim
+        });
     }
 
     /// Follows the target with a lag (30 % of the gap per frame) until 0.1 s before the apex: a defender who
     /// moves late makes the punch miss, one who moves early is partly followed.
     pub fn track(&mut self, opp: &View) {
-        let (Some(p), Some(aim)) = (self.punch, self.body.aim) else { return };
+        let (Some(p), Some(aim)) = (self.punch, self.body.aim) else {
+            return;
+        };
         if p.resolved || self.body.shown + 3 >= p.apex {
             return;
         }
         let target = self.wrist_target(opp);
-        self.body.aim = Some(Aim { target_wrist: aim.target_wrist.lerp(target, 0.3), ..aim });
+        self.body.aim = Some(Aim {
+            target_wrist: aim.target_wrist.lerp(target, 0.3),
+            ..aim
+        });
     }
 
     fn wrist_target(&self, opp: &View) -> DVec3 {
         let p = self.punch.expect("a punch in flight");
-        let (centre, radius) = if p.to_body { (opp.chest, TORSO_RADIUS_M) } else { (opp.head, HEAD_RADIUS_M) };
-        let shoulder = self.body.pose.positions[ringside_motion::skeleton::parent(ringside_motion::skeleton::parent(p.hand).unwrap()).unwrap()];
+        let (centre, radius) = if p.to_body {
+            (opp.chest, TORSO_RADIUS_M)
+        } else {
+            (opp.head, HEAD_RADIUS_M)
+        };
+        let shoulder = self.body.pose.positions[ringside_motion::skeleton::parent(
+            ringside_motion::skeleton::parent(p.hand).unwrap(),
+        )
+        .unwrap()];
         let u = (centre - shoulder).normalize_or(DVec3::Z);
         let fist = centre - u * (radius + FIST_RADIUS_M - AIM_DEPTH_M) + p.error;
         fist - u * FIST_OFFSET_M
     }
 
     fn choose(&mut self, lib: &Library, f: usize, opp: &View, rng: &mut Pcg64Mcg) {
-        let to_opp = DVec3::new(opp.root.x - self.body.root.x, 0.0, opp.root.z - self.body.root.z);
+        let to_opp = DVec3::new(
+            opp.root.x - self.body.root.x,
+            0.0,
+            opp.root.z - self.body.root.z,
+        );
         let dist = to_opp.length();
         let u = to_opp.normalize_or(DVec3::Z);
         let range = self.preferred_range(lib);
@@ -492,15 +636,21 @@ impl Boxer {
             let r = self.body.root;
             let edge = r.x.abs().max(r.z.abs());
             if edge > 0.55 * RING_HALF_M {
-                -DVec3::new(r.x, 0.0, r.z).normalize_or_zero() * ((edge - 0.55 * RING_HALF_M) / (0.3 * RING_HALF_M)).min(1.5)
+                -DVec3::new(r.x, 0.0, r.z).normalize_or_zero()
+                    * ((edge - 0.55 * RING_HALF_M) / (0.3 * RING_HALF_M)).min(1.5)
             } else {
                 DVec3::ZERO
             }
         };
         let opp_down = matches!(opp.mode, Mode::Down | Mode::GetUp);
         let want = if opp_down { range + 0.8 } else { range };
-        let radial = (dist - want) / 0.4;
-        if !opp_down && radial.abs() < 1.0 && f >= self.next_attack_at && centre_pull.length() < 0.8 && self.try_attack(lib, f, opp, rng, 15) {
+        let radial = (dist - want) / 0.3;
+        if !opp_down
+            && radial.abs() < 1.0
+            && f >= self.next_attack_at
+            && centre_pull.length() < 0.8
+            && self.try_attack(lib, f, opp, rng, 15)
+        {
             return;
         }
         let mut dir = u * radial.clamp(-1.5, 1.5) + centre_pull;
@@ -517,12 +667,22 @@ impl Boxer {
         if dir.length() > 0.6 {
             let clip = self.best_step(lib, dir.normalize(), rng);
             let action = lib.clips[clip].action;
-            let entry = lib.best_frame(clip, &self.body.key(), (lib.clips[clip].len() / 4).min(lib.clips[clip].len().saturating_sub(BLEND_FRAMES + 8)));
+            let entry = lib.best_frame(
+                clip,
+                &self.body.key(),
+                (lib.clips[clip].len() / 4)
+                    .min(lib.clips[clip].len().saturating_sub(BLEND_FRAMES + 8)),
+            );
             self.start(lib, action, clip, entry, Mode::Step);
         } else {
             let hold = rng.random_range(18..45usize);
             if self.mode != Mode::Idle || self.body.remaining(lib) <= BLEND_FRAMES {
-                let (clip, start) = lib.best_entry(Action::Guard, self.stance, &self.body.key(), BLEND_FRAMES + 12);
+                let (clip, start) = lib.best_entry(
+                    Action::Guard,
+                    self.stance,
+                    &self.body.key(),
+                    BLEND_FRAMES + 12,
+                );
                 self.start(lib, Action::Guard, clip, start, Mode::Idle);
             }
             self.idle_until = f + hold;
@@ -531,9 +691,13 @@ impl Boxer {
 
     /// The distance this boxer keeps: the median punch distance of its library plus its range bias.
     pub fn preferred_range(&self, lib: &Library) -> f64 {
-        let mut d: Vec<f64> = PUNCHES.iter().flat_map(|a| lib.clips_of(*a, self.stance)).map(|c| Boxer::punch_distance(lib, c)).collect();
+        let mut d: Vec<f64> = PUNCHES
+            .iter()
+            .flat_map(|a| lib.clips_of(*a, self.stance))
+            .map(|c| Boxer::punch_distance(lib, c))
+            .collect();
         d.sort_by(f64::total_cmp);
-        d.get(d.len() / 2).copied().unwrap_or(1.0) + self.style.range_bias_m
+        d.get(d.len() / 2).copied().unwrap_or(1.0) - 0.1 + self.style.range_bias_m
     }
 
     /// The view of this boxer that its opponent gets.

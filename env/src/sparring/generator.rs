@@ -15,8 +15,14 @@ use serde::Serialize;
 use super::boxer::{Boxer, Outcome, Style, View};
 use super::labels::{Action, Stance};
 use super::library::Library;
-use super::synthesis::{fist_of, head_centre, FIST_RADIUS_M, FOREARM_RADIUS_M, HEAD_RADIUS_M, TORSO_RADIUS_M};
+use super::synthesis::{
+    fist_of, head_centre, FIST_RADIUS_M, FOREARM_RADIUS_M, HEAD_RADIUS_M, TORSO_RADIUS_M,
+};
 use super::{FPS, MIN_ROOT_DISTANCE_M, RING_HALF_M};
+use ringside_motion::skeleton::{LEFT_HAND, RIGHT_HAND};
+use ringside_physics::hits::{DEFAULT_COOLDOWN_S, DEFAULT_HIT_SPEED_MPS};
+use ringside_physics::{BodyModel, ContactWorld, Hand, HitDetector, Region, Segment, N_CAPSULES};
+use std::sync::Arc;
 
 /// Heading control of the boxers: gain (1/s) and the fastest correction (rad/s).
 const STEER_GAIN: f64 = 3.0;
@@ -28,6 +34,28 @@ const MIN_CLOSING_MPS: f64 = 1.5;
 
 pub const FIGHTER_NAMES: [&str; 2] = ["red", "blue"];
 
+/// How punches are decided to land, be blocked or miss.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ContactModel {
+    /// The physics crate: capsule bodies in the Rapier contact world and its `HitDetector` (a glove's
+    /// contact onset with the head, neck or torso above 1.5 m/s closing speed is a hit; with a glove or
+    /// forearm, a block).
+    #[default]
+    Physics,
+    /// A geometric test between the fist and the target: fist sphere against head sphere, torso and glove
+    /// capsules ([`contact`]).
+    Geometric,
+}
+
+impl ContactModel {
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactModel::Physics => "physics",
+            ContactModel::Geometric => "geometric",
+        }
+    }
+}
+
 /// Options of one bout.
 #[derive(Clone, Debug)]
 pub struct BoutOptions {
@@ -35,6 +63,78 @@ pub struct BoutOptions {
     pub seed: u64,
     /// Stance of both fighters; `None` draws one per bout (both the same, so they face each other square).
     pub stance: Option<Stance>,
+    pub contacts: ContactModel,
+}
+
+impl BoutOptions {
+    pub fn new(seconds: f64, seed: u64) -> BoutOptions {
+        BoutOptions {
+            seconds,
+            seed,
+            stance: None,
+            contacts: ContactModel::default(),
+        }
+    }
+}
+
+/// The physics crate's contact world and hit detector for one bout.
+struct PhysicsContacts {
+    models: [Arc<BodyModel>; 2],
+    world: ContactWorld,
+    detector: HitDetector,
+    prev: Option<[[Segment; N_CAPSULES]; 2]>,
+}
+
+impl PhysicsContacts {
+    fn new(lib: &Library) -> PhysicsContacts {
+        let model = Arc::new(BodyModel::new(&lib.skeleton));
+        PhysicsContacts {
+            models: [model.clone(), model.clone()],
+            world: ContactWorld::new(model.clone(), model, 0.0),
+            detector: HitDetector::new(DEFAULT_HIT_SPEED_MPS, DEFAULT_COOLDOWN_S),
+            prev: None,
+        }
+    }
+
+    /// Hits and blocks of this frame as (attacker, hand joint, outcome).
+    fn step(&mut self, frame: usize, poses: [&Pose; 2]) -> Vec<(usize, usize, Outcome)> {
+        let now = [
+            self.models[0].placed(poses[0]),
+            self.models[1].placed(poses[1]),
+        ];
+        let contacts = self.world.contacts_of_segments(&now).to_vec();
+        self.detector.detect(
+            frame as u64,
+            1.0 / FPS,
+            [&self.models[0], &self.models[1]],
+            self.prev.as_ref(),
+            &now,
+            &contacts,
+        );
+        self.prev = Some(now);
+        let joint = |h: Hand| {
+            if h == Hand::Left {
+                LEFT_HAND
+            } else {
+                RIGHT_HAND
+            }
+        };
+        let mut out: Vec<(usize, usize, Outcome)> = self
+            .detector
+            .blocks()
+            .iter()
+            .map(|b| (b.attacker, joint(b.hand), Outcome::Blocked))
+            .collect();
+        for h in self.detector.hits() {
+            let o = if matches!(h.target.region, Region::Head | Region::Neck) {
+                Outcome::HitHead
+            } else {
+                Outcome::HitBody
+            };
+            out.push((h.attacker, joint(h.hand), o));
+        }
+        out
+    }
 }
 
 /// A punch event of a bout.
@@ -64,6 +164,7 @@ pub struct SynthBout {
     pub onsets: [Vec<bool>; 2],
     pub punches: Vec<PunchEvent>,
     pub knockdowns: [u32; 2],
+    pub contacts: ContactModel,
 }
 
 /// Seed of bout `index` of a set generated with `seed`: independent streams, so bouts can be made in any
@@ -77,10 +178,15 @@ pub fn bout_seed(seed: u64, index: u64) -> u64 {
 }
 
 /// Runs one bout.
+#[allow(clippy::needless_range_loop)] // both fighters are indexed together
 pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
     let mut rng = Pcg64Mcg::seed_from_u64(opts.seed);
     let frames = (opts.seconds * FPS).round().max(1.0) as usize;
-    let stance = opts.stance.unwrap_or(if rng.random_bool(0.5) { lib.stances[0] } else { lib.stances[1] });
+    let stance = opts.stance.unwrap_or(if rng.random_bool(0.5) {
+        lib.stances[0]
+    } else {
+        lib.stances[1]
+    });
     let styles = [Style::sample(&mut rng), Style::sample(&mut rng)];
     // Start facing each other across the centre, at a random angle and a little out of range.
     let angle = rng.random_range(0.0..std::f64::consts::TAU);
@@ -92,7 +198,14 @@ pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
             let other = starts[1 - i];
             let d = other - starts[i];
             let bearing = lib.opponent_bearing[lib.stance_index(stance)];
-            Boxer::new(lib, styles[i].clone(), stance, starts[i], d.x.atan2(d.z) - bearing, &mut rng)
+            Boxer::new(
+                lib,
+                styles[i].clone(),
+                stance,
+                starts[i],
+                d.x.atan2(d.z) - bearing,
+                &mut rng,
+            )
         })
         .collect();
     let mut out = SynthBout {
@@ -104,7 +217,9 @@ pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
         onsets: [Vec::with_capacity(frames), Vec::with_capacity(frames)],
         punches: Vec::new(),
         knockdowns: [0, 0],
+        contacts: opts.contacts,
     };
+    let mut physics = (opts.contacts == ContactModel::Physics).then(|| PhysicsContacts::new(lib));
     for f in 0..frames {
         // 1. Roots: clip motion and heading toward the opponent.
         for i in 0..2 {
@@ -144,33 +259,76 @@ pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
         for b in boxers.iter_mut() {
             b.body.build_pose(lib);
         }
-        // 4. Contacts: the geometric hand-versus-target test of every punch near its apex.
+        // 4. Contacts of every punch near its apex: the physics crate's hit detection, or the geometric test.
+        let physics_events = physics
+            .as_mut()
+            .map(|p| p.step(f, [&boxers[0].body.pose, &boxers[1].body.pose]));
         for a in 0..2 {
-            let Some(mut p) = boxers[a].punch else { continue };
+            let Some(mut p) = boxers[a].punch else {
+                continue;
+            };
             if p.resolved {
                 continue;
             }
             let k = boxers[a].body.shown;
-            if k + 4 < p.apex {
+            // The physics decides on any contact onset of the punching glove during the punch; the geometric
+            // test looks only around the apex.
+            if k + 4 < p.apex && physics_events.is_none() {
                 continue;
             }
-            let gap = (boxers[a].body.fist(p.hand) - head_centre(&boxers[1 - a].body.pose.positions)).length() - HEAD_RADIUS_M - FIST_RADIUS_M;
+            let gap = (boxers[a].body.fist(p.hand)
+                - head_centre(&boxers[1 - a].body.pose.positions))
+            .length()
+                - HEAD_RADIUS_M
+                - FIST_RADIUS_M;
             p.closest_head_m = p.closest_head_m.min(gap);
             boxers[a].punch = Some(p);
             if k > p.apex + 3 {
                 p.resolved = true;
                 boxers[a].punch = Some(p);
-                out.punches.push(PunchEvent { frame: f, attacker: a, action: boxers[a].action.name(), outcome: None, closest_head_m: p.closest_head_m, aim_correction_m: boxers[a].body.aim.map_or(0.0, |m| (m.target_wrist - m.nominal_apex).length()) });
+                out.punches.push(PunchEvent {
+                    frame: f,
+                    attacker: a,
+                    action: boxers[a].action.name(),
+                    outcome: None,
+                    closest_head_m: p.closest_head_m,
+                    aim_correction_m: boxers[a]
+                        .body
+                        .aim
+                        .map_or(0.0, |m| (m.target_wrist - m.nominal_apex).length()),
+                });
                 continue;
             }
-            let outcome = contact(&boxers[a].body.prev_pose, &boxers[a].body.pose, p.hand, &boxers[1 - a].body.pose);
+            let outcome = match &physics_events {
+                Some(events) => events
+                    .iter()
+                    .find(|e| e.0 == a && e.1 == p.hand)
+                    .map(|e| e.2),
+                None => contact(
+                    &boxers[a].body.prev_pose,
+                    &boxers[a].body.pose,
+                    p.hand,
+                    &boxers[1 - a].body.pose,
+                ),
+            };
             if let Some(o) = outcome {
                 p.resolved = true;
                 boxers[a].punch = Some(p);
                 let action = boxers[a].action;
-                out.punches.push(PunchEvent { frame: f, attacker: a, action: action.name(), outcome: Some(o), closest_head_m: p.closest_head_m, aim_correction_m: boxers[a].body.aim.map_or(0.0, |m| (m.target_wrist - m.nominal_apex).length()) });
+                out.punches.push(PunchEvent {
+                    frame: f,
+                    attacker: a,
+                    action: action.name(),
+                    outcome: Some(o),
+                    closest_head_m: p.closest_head_m,
+                    aim_correction_m: boxers[a]
+                        .body
+                        .aim
+                        .map_or(0.0, |m| (m.target_wrist - m.nominal_apex).length()),
+                });
                 if o != Outcome::Blocked {
-                    let power = boxers[a].style.power * if action == Action::Jab { 0.4 } else { 1.0 };
+                    let power =
+                        boxers[a].style.power * if action == Action::Jab { 0.4 } else { 1.0 };
                     let heavy = rng.random_bool(power.clamp(0.0, 1.0));
                     let from = boxers[a].body.root;
                     boxers[1 - a].take_hit(lib, heavy, from, &mut rng);
@@ -180,7 +338,14 @@ pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
         for a in 0..2 {
             for p in std::mem::take(&mut boxers[a].abandoned) {
                 let action = lib.clips[p.clip].action.name();
-                out.punches.push(PunchEvent { frame: f, attacker: a, action, outcome: None, closest_head_m: p.closest_head_m, aim_correction_m: f64::NAN });
+                out.punches.push(PunchEvent {
+                    frame: f,
+                    attacker: a,
+                    action,
+                    outcome: None,
+                    closest_head_m: p.closest_head_m,
+                    aim_correction_m: f64::NAN,
+                });
             }
         }
         // 5. Record.
@@ -190,10 +355,12 @@ pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
             out.onsets[i].push(std::mem::take(&mut boxers[i].began));
         }
         // 6. Decisions for the next frame, each on what the other showed this frame.
-        let views: Vec<View> = (0..2).map(|i| boxers[i].view_for(boxers[1 - i].body.root, boxers[1 - i].body.yaw)).collect();
+        let views: Vec<View> = (0..2)
+            .map(|i| boxers[i].view_for(boxers[1 - i].body.root, boxers[1 - i].body.yaw))
+            .collect();
         let onsets: Vec<bool> = (0..2).map(|i| boxers[i].attack_onset.is_some()).collect();
         for i in 0..2 {
-            let mut v = View { ..clone_view(&views[1 - i]) };
+            let mut v = views[1 - i];
             if !onsets[1 - i] {
                 v.attack_onset = None;
             }
@@ -204,10 +371,6 @@ pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
     }
     out.knockdowns = [boxers[0].knockdowns, boxers[1].knockdowns];
     out
-}
-
-fn clone_view(v: &View) -> View {
-    View { root: v.root, mode: v.mode, attack_onset: v.attack_onset, head: v.head, chest: v.chest, hand_lateral: v.hand_lateral }
 }
 
 /// Distance from point `p` to the segment `a`–`b`.
@@ -226,12 +389,15 @@ pub fn contact(prev: &Pose, pose: &Pose, hand: usize, defender: &Pose) -> Option
     let dp = &defender.positions;
     for hand in [8usize, 12] {
         // The glove: from the wrist to the fist centre.
-        if segment_distance(fist, dp[hand], fist_of(defender, hand)) < FIST_RADIUS_M + FOREARM_RADIUS_M {
+        if segment_distance(fist, dp[hand], fist_of(defender, hand))
+            < FIST_RADIUS_M + FOREARM_RADIUS_M
+        {
             return Some(Outcome::Blocked);
         }
     }
     let head = head_centre(dp);
-    let closing = |centre: DVec3| velocity.dot((centre - fist).normalize_or_zero()) > MIN_CLOSING_MPS;
+    let closing =
+        |centre: DVec3| velocity.dot((centre - fist).normalize_or_zero()) > MIN_CLOSING_MPS;
     if (fist - head).length() < FIST_RADIUS_M + HEAD_RADIUS_M && closing(head) {
         return Some(Outcome::HitHead);
     }
@@ -255,7 +421,12 @@ impl SynthBout {
 
     /// Landed punches (head or body) of fighter `i`.
     pub fn landed(&self, i: usize) -> usize {
-        self.punches.iter().filter(|p| p.attacker == i && matches!(p.outcome, Some(Outcome::HitHead | Outcome::HitBody))).count()
+        self.punches
+            .iter()
+            .filter(|p| {
+                p.attacker == i && matches!(p.outcome, Some(Outcome::HitHead | Outcome::HitBody))
+            })
+            .count()
     }
 
     /// The bout file: both fighters at 30 fps, `action_labels` (2, T) int32, `action_onsets` (2, T) int32
@@ -264,7 +435,11 @@ impl SynthBout {
     /// styles, stance and label names.
     pub fn to_bout(&self, extra: serde_json::Value) -> Bout {
         let t = self.frames();
-        let clips: Vec<Clip> = self.fighters.iter().map(|p| Clip::new(FPS, p.clone())).collect();
+        let clips: Vec<Clip> = self
+            .fighters
+            .iter()
+            .map(|p| Clip::new(FPS, p.clone()))
+            .collect();
         let mut int_arrays: BTreeMap<String, ArrayD<i32>> = BTreeMap::new();
         let labels = Array2::from_shape_fn((2, t), |(i, k)| self.labels[i][k]);
         int_arrays.insert("action_labels".into(), labels.into_dyn());
@@ -289,7 +464,7 @@ impl SynthBout {
             "styles": self.styles,
             "action_label_names": Action::names(),
             "knockdowns": self.knockdowns,
-            "contacts": "geometric hand-versus-target test (fist sphere vs head sphere, torso and forearm capsules)",
+            "contacts": self.contacts.name(),
         });
         if let (Some(m), serde_json::Value::Object(e)) = (metadata.as_object_mut(), extra) {
             m.extend(e);

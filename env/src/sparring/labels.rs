@@ -85,7 +85,10 @@ impl Action {
 
     /// Punches: the attack onsets of the reaction statistics.
     pub fn is_attack(self) -> bool {
-        matches!(self, Action::Jab | Action::Cross | Action::LeadHook | Action::LeadUppercut)
+        matches!(
+            self,
+            Action::Jab | Action::Cross | Action::LeadHook | Action::LeadUppercut
+        )
     }
 
     /// Defensive actions: what the reaction statistics look for after an attack onset.
@@ -99,7 +102,14 @@ impl Action {
     }
 
     pub fn is_step(self) -> bool {
-        matches!(self, Action::StepForward | Action::StepBack | Action::StepLeft | Action::StepRight | Action::Pivot)
+        matches!(
+            self,
+            Action::StepForward
+                | Action::StepBack
+                | Action::StepLeft
+                | Action::StepRight
+                | Action::Pivot
+        )
     }
 
     /// The names of all labels, in id order.
@@ -166,9 +176,10 @@ pub struct LabelFile {
 
 impl LabelFile {
     pub fn read(path: &Path) -> Result<LabelFile> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-        let file: LabelFile =
-            serde_json::from_str(&text).with_context(|| format!("{}: not a sparring labels file", path.display()))?;
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let file: LabelFile = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a sparring labels file", path.display()))?;
         Ok(file)
     }
 
@@ -176,15 +187,25 @@ impl LabelFile {
     /// the capture, punches with an apex inside their range and a hand, no apex or hand on other labels.
     pub fn validate(&self, frames: usize, fps: f64, what: &str) -> Result<()> {
         if (self.fps - fps).abs() > 1e-6 {
-            bail!("{what}: labels are at {} fps, the capture at {fps}", self.fps);
+            bail!(
+                "{what}: labels are at {} fps, the capture at {fps}",
+                self.fps
+            );
         }
         if self.frames != frames {
-            bail!("{what}: labels are for {} frames, the capture has {frames}", self.frames);
+            bail!(
+                "{what}: labels are for {} frames, the capture has {frames}",
+                self.frames
+            );
         }
         for (i, s) in self.segments.iter().enumerate() {
             let at = || format!("{what}: segment {i} (`{}` {}..{})", s.label, s.start, s.end);
             let Some(action) = Action::from_name(&s.label) else {
-                bail!("{}: unknown label; known: {}", at(), Action::names().join(", "));
+                bail!(
+                    "{}: unknown label; known: {}",
+                    at(),
+                    Action::names().join(", ")
+                );
             };
             if action.is_procedural() {
                 bail!("{}: `{}` is procedural and has no segment", at(), s.label);
@@ -203,12 +224,24 @@ impl LabelFile {
                 (false, _, _) => bail!("{}: only punches have `apex` and `hand`", at()),
             }
         }
-        for action in [Action::Guard, Action::StepForward, Action::StepBack, Action::HitLight] {
+        for action in [
+            Action::Guard,
+            Action::StepForward,
+            Action::StepBack,
+            Action::HitLight,
+        ] {
             if !self.segments.iter().any(|s| s.label == action.name()) {
-                bail!("{what}: no `{}` segment; the scripted boxer needs one", action.name());
+                bail!(
+                    "{what}: no `{}` segment; the scripted boxer needs one",
+                    action.name()
+                );
             }
         }
-        if !self.segments.iter().any(|s| Action::from_name(&s.label).is_some_and(Action::is_attack)) {
+        if !self
+            .segments
+            .iter()
+            .any(|s| Action::from_name(&s.label).is_some_and(Action::is_attack))
+        {
             bail!("{what}: no punch segment");
         }
         Ok(())

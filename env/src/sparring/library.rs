@@ -10,7 +10,9 @@ use ringside_motion::formats::retarget::{bvh_to_clip, JointMap};
 use ringside_motion::kinematics::to_local;
 use ringside_motion::resample::resample;
 use ringside_motion::root::root_frames;
-use ringside_motion::skeleton::{joint_index, Skeleton, JOINT_NAMES, J, LEFT_HAND, RIGHT_HAND, TOES};
+use ringside_motion::skeleton::{
+    joint_index, Skeleton, J, JOINT_NAMES, LEFT_HAND, RIGHT_HAND, TOES,
+};
 use ringside_motion::{Clip, Pose};
 
 use super::labels::{Action, LabelFile, Stance, StanceHand};
@@ -47,7 +49,10 @@ pub const MATCH_JOINTS: [usize; 6] = [0, 4, 8, 12, 16, 20];
 
 /// Squared distance between two sets of key joints.
 pub fn key_distance(a: &Key, b: &Key) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (*x - *y).length_squared()).sum()
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (*x - *y).length_squared())
+        .sum()
 }
 
 /// A clip of the library.
@@ -142,7 +147,8 @@ pub fn mirror_joint(j: usize) -> usize {
 /// Reads the capture as a 21-joint clip at its own rate (100 fps).
 pub fn load_capture(path: &Path) -> Result<Clip> {
     let bvh = Bvh::read(path)?;
-    let map = JointMap::detect(&bvh).with_context(|| format!("{}: joints do not map onto the skeleton", path.display()))?;
+    let map = JointMap::detect(&bvh)
+        .with_context(|| format!("{}: joints do not map onto the skeleton", path.display()))?;
     Ok(bvh_to_clip(&bvh, &map, Unit::Centimetre, UpAxis::Y)?)
 }
 
@@ -159,7 +165,11 @@ impl Library {
         let mirrored = Clip::new(capture.fps, capture.poses.iter().map(mirror_pose).collect());
         let stances = [labels.stance, labels.stance.mirrored()];
         // Ground contacts on the full-rate capture (the mirror swaps them).
-        let floor = capture.poses.iter().flat_map(|p| TOES.map(|t| p.positions[t].y)).fold(f64::INFINITY, f64::min);
+        let floor = capture
+            .poses
+            .iter()
+            .flat_map(|p| TOES.map(|t| p.positions[t].y))
+            .fold(f64::INFINITY, f64::min);
         let contact_at = |clip: &Clip, t: usize, toe: usize| -> bool {
             let p = clip.poses[t].positions[toe];
             let q = clip.poses[t.saturating_sub(1)].positions[toe];
@@ -174,7 +184,8 @@ impl Library {
                 let sub = Clip::new(source.fps, source.poses[seg.start..seg.end].to_vec());
                 let at30 = resample(&sub, FPS, 0.0)?;
                 let ratio = FPS / source.fps;
-                let src_frame = |k: usize| (seg.start + (k as f64 / ratio).round() as usize).min(seg.end - 1);
+                let src_frame =
+                    |k: usize| (seg.start + (k as f64 / ratio).round() as usize).min(seg.end - 1);
                 let frames = decompose(&at30.poses, |k, toe| contact_at(source, src_frame(k), toe));
                 let mut clip = LibClip {
                     action,
@@ -195,12 +206,10 @@ impl Library {
                     let k = (((apex - seg.start) as f64) * ratio).round() as usize;
                     let k = k.min(clip.frames.len() - 1);
                     let root0 = root_frames(&at30.poses[..1])[0];
-                    let start = root0.to_local_point(at30.poses[0].positions[joint]);
                     let wrist = root0.to_local_point(at30.poses[k].positions[joint]);
                     clip.apex = Some(k);
                     clip.hand = Some(joint);
                     clip.apex_wrist = wrist;
-                    let _ = start;
                     clip.apex_angle = wrist.x.atan2(wrist.z);
                     bearing[si].push(clip.apex_angle);
                     clips.push(clip);
@@ -210,7 +219,9 @@ impl Library {
             }
         }
         let mean_angle = |v: &[f64]| -> f64 {
-            let (s, c) = v.iter().fold((0.0, 0.0), |(s, c), a| (s + a.sin(), c + a.cos()));
+            let (s, c) = v
+                .iter()
+                .fold((0.0, 0.0), |(s, c), a| (s + a.sin(), c + a.cos()));
             s.atan2(c)
         };
         let opponent_bearing = [mean_angle(&bearing[0]), mean_angle(&bearing[1])];
@@ -223,14 +234,20 @@ impl Library {
             bail!("labels: no punch to measure the opponent direction from");
         }
         let capture_30fps = resample(capture, FPS, 0.0)?;
-        Ok(Library { skeleton, clips, opponent_bearing, stances, capture_30fps })
+        Ok(Library {
+            skeleton,
+            clips,
+            opponent_bearing,
+            stances,
+            capture_30fps,
+        })
     }
 
     /// Loads the capture and its labels file and builds the library.
     pub fn load(bvh: &Path, labels: &Path) -> Result<Library> {
         let capture = load_capture(bvh)?;
         let labels = LabelFile::read(labels)?;
-        Library::build(&capture, &labels).with_context(|| format!("{}", labels_name(bvh)))
+        Library::build(&capture, &labels).with_context(|| labels_name(bvh))
     }
 
     /// Index into `stances`/`opponent_bearing` of a stance.
@@ -244,11 +261,20 @@ impl Library {
 
     /// The clip of `action` and the frame, leaving at least `min_remaining` frames to play, closest to the
     /// key joints `key` (a pose in its root frame): where to enter with the least visible transition.
-    pub fn best_entry(&self, action: Action, stance: Stance, key: &Key, min_remaining: usize) -> (usize, usize) {
+    pub fn best_entry(
+        &self,
+        action: Action,
+        stance: Stance,
+        key: &Key,
+        min_remaining: usize,
+    ) -> (usize, usize) {
         let mut best = (f64::INFINITY, 0, 0);
         for c in self.clips_of(action, stance) {
             let clip = &self.clips[c];
-            let last = clip.len().saturating_sub(min_remaining).clamp(1, clip.len());
+            let last = clip
+                .len()
+                .saturating_sub(min_remaining)
+                .clamp(1, clip.len());
             for (k, f) in clip.frames[..last].iter().enumerate() {
                 let d = key_distance(&f.key, key);
                 if d < best.0 {
@@ -263,12 +289,19 @@ impl Library {
     pub fn best_frame(&self, c: usize, key: &Key, last: usize) -> usize {
         let clip = &self.clips[c];
         let last = last.clamp(1, clip.len());
-        (0..last).min_by(|&a, &b| key_distance(&clip.frames[a].key, key).total_cmp(&key_distance(&clip.frames[b].key, key))).unwrap_or(0)
+        (0..last)
+            .min_by(|&a, &b| {
+                key_distance(&clip.frames[a].key, key)
+                    .total_cmp(&key_distance(&clip.frames[b].key, key))
+            })
+            .unwrap_or(0)
     }
 
     /// Clips of one action in one stance.
     pub fn clips_of(&self, action: Action, stance: Stance) -> Vec<usize> {
-        (0..self.clips.len()).filter(|&i| self.clips[i].action == action && self.clips[i].stance == stance).collect()
+        (0..self.clips.len())
+            .filter(|&i| self.clips[i].action == action && self.clips[i].stance == stance)
+            .collect()
     }
 }
 
@@ -293,7 +326,10 @@ fn decompose(poses: &[Pose], contact: impl Fn(usize, usize) -> bool) -> Vec<LibF
             (DVec3::ZERO, 0.0)
         } else {
             let prev = &roots[k - 1];
-            (prev.to_local_vector(r.position - prev.position), wrap(r.yaw() - prev.yaw()))
+            (
+                prev.to_local_vector(r.position - prev.position),
+                wrap(r.yaw() - prev.yaw()),
+            )
         };
         out.push(LibFrame {
             hips: r.to_local_point(pose.positions[0]),
@@ -306,7 +342,8 @@ fn decompose(poses: &[Pose], contact: impl Fn(usize, usize) -> bool) -> Vec<LibF
                 let mut key = [DVec3::ZERO; 2 * MATCH_JOINTS.len()];
                 for (i, &j) in MATCH_JOINTS.iter().enumerate() {
                     key[i] = r.to_local_point(pose.positions[j]);
-                    key[MATCH_JOINTS.len() + i] = r.to_local_vector(pose.positions[j] - prev.positions[j]) * 3.0;
+                    key[MATCH_JOINTS.len() + i] =
+                        r.to_local_vector(pose.positions[j] - prev.positions[j]) * 3.0;
                 }
                 key
             },

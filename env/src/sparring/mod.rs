@@ -3,13 +3,24 @@
 //!
 //! - [`labels`]: action labels and the reviewed cut-point file `assets/mocap/Boxing_Toes.labels.json`;
 //! - [`library`]: clips cut from the capture and its left-right mirror, at 30 fps, root-relative;
-//! - [`synthesis`]: playing clips along a steered root, 0.2 s cross-fades, procedural block/slip/duck,
-//!   IK aiming of punches, foot locking;
+//! - [`synthesis`]: playing clips along a root steered to face the opponent, cross-fades (0.23 s into
+//!   reactions, 0.3 s otherwise: the capture's clips are short, and shorter fades put the jitter above 1.5x
+//!   the capture's), procedural block/slip/duck, two-bone IK aiming of punches (with a lean when the target
+//!   is out of reach), foot locking;
 //! - [`boxer`]: the behaviour state machine and its [`boxer::Style`];
 //! - [`generator`]: a bout of N seconds, deterministic by seed, and its bout `.npz`;
-//! - [`stats`]: the figures of the issue (RO, FS, jitter, ring, distance, reactions, hits).
+//! - [`stats`]: the figures of the issue (RO, FS, jitter, ring, distance, reactions, hits);
+//! - [`set`]: N bouts written with a `manifest.json`.
 //!
-//! Contacts use a geometric hand-versus-target test until the physics crate's hit detection exists.
+//! Both fighters of a bout share a stance (drawn per bout: the capture's southpaw or its mirror, orthodox):
+//! the capture's punches leave the root frame about 50° to the side, so an orthodox-against-southpaw pair
+//! would stand turned by twice that relative to each other and fail RO (spec §6.3).
+//!
+//! Contacts (hit, block or miss) are decided by the physics crate's capsule bodies and `HitDetector` by
+//! default, or by a geometric fist-versus-target test ([`generator::ContactModel`]).
+//!
+//! The acceptance figures of the issue are printed by
+//! `ringside synth --bouts 20 --seconds 60 --seed 0 --out out/sparring --stats`.
 
 pub mod boxer;
 pub mod generator;

@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use serde_json::json;
 
-use super::generator::{bout_seed, generate, BoutOptions};
+use super::generator::{bout_seed, generate, BoutOptions, ContactModel};
 use super::labels::{Action, Stance};
 use super::library::Library;
 use super::stats::{capture_reference, Figures, Stats};
@@ -20,6 +20,7 @@ pub struct SetOptions {
     pub seed: u64,
     pub out: PathBuf,
     pub stance: Option<Stance>,
+    pub contacts: ContactModel,
 }
 
 /// What a set run measured.
@@ -46,14 +47,20 @@ impl SetReport {
 /// Writes `value` as pretty JSON atomically (temporary name, then rename).
 fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
     let tmp = path.with_extension("json.tmp");
-    std::fs::write(&tmp, serde_json::to_string_pretty(value)? + "\n").with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::write(&tmp, serde_json::to_string_pretty(value)? + "\n")
+        .with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
 }
 
 /// Generates and writes the set; `progress` is called after each bout with the number done.
-pub fn generate_set(lib: &Library, opts: &SetOptions, mut progress: impl FnMut(usize)) -> Result<SetReport> {
-    std::fs::create_dir_all(&opts.out).with_context(|| format!("cannot create {}", opts.out.display()))?;
+pub fn generate_set(
+    lib: &Library,
+    opts: &SetOptions,
+    mut progress: impl FnMut(usize),
+) -> Result<SetReport> {
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("cannot create {}", opts.out.display()))?;
     let mut stats = Stats::new();
     let mut entries = Vec::new();
     let mut files = Vec::new();
@@ -61,12 +68,21 @@ pub fn generate_set(lib: &Library, opts: &SetOptions, mut progress: impl FnMut(u
     for i in 0..opts.bouts {
         let seed = bout_seed(opts.seed, i as u64);
         let t0 = Instant::now();
-        let bout = generate(lib, &BoutOptions { seconds: opts.seconds, seed, stance: opts.stance });
+        let bout = generate(
+            lib,
+            &BoutOptions {
+                seconds: opts.seconds,
+                seed,
+                stance: opts.stance,
+                contacts: opts.contacts,
+            },
+        );
         generate_s += t0.elapsed().as_secs_f64();
         let name = format!("bout_{i:04}.npz");
         let path = opts.out.join(&name);
         let t1 = Instant::now();
-        bout.to_bout(json!({ "set_seed": opts.seed, "index": i })).write(&path)?;
+        bout.to_bout(json!({ "set_seed": opts.seed, "index": i }))
+            .write(&path)?;
         write_s += t1.elapsed().as_secs_f64();
         let mut one = Stats::new();
         one.add(&bout);
@@ -96,6 +112,7 @@ pub fn generate_set(lib: &Library, opts: &SetOptions, mut progress: impl FnMut(u
             "seconds": opts.seconds,
             "fps": FPS,
             "fighters": super::generator::FIGHTER_NAMES,
+            "contacts": opts.contacts.name(),
             "action_label_names": Action::names(),
             "statistics": figures,
             "capture_reference": { "fs_cm_per_frame": capture.0, "jitter": capture.1, "fps": FPS },
@@ -108,5 +125,13 @@ pub fn generate_set(lib: &Library, opts: &SetOptions, mut progress: impl FnMut(u
             "bout_files": entries,
         }),
     )?;
-    Ok(SetReport { figures, capture, generate_s, write_s, generated_s, files, manifest })
+    Ok(SetReport {
+        figures,
+        capture,
+        generate_s,
+        write_s,
+        generated_s,
+        files,
+        manifest,
+    })
 }

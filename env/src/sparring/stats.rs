@@ -66,11 +66,19 @@ pub struct Figures {
 
 /// Frames where a fighter begins an action (the `action_onsets` array of a bout).
 pub fn defensive_onsets(b: &SynthBout, i: usize) -> Vec<usize> {
-    (0..b.frames()).filter(|&t| b.onsets[i][t] && Action::from_id(b.labels[i][t]).is_some_and(Action::is_defence)).collect()
+    (0..b.frames())
+        .filter(|&t| {
+            b.onsets[i][t] && Action::from_id(b.labels[i][t]).is_some_and(Action::is_defence)
+        })
+        .collect()
 }
 
 pub fn attack_onsets(b: &SynthBout, i: usize) -> Vec<usize> {
-    (0..b.frames()).filter(|&t| b.onsets[i][t] && Action::from_id(b.labels[i][t]).is_some_and(Action::is_attack)).collect()
+    (0..b.frames())
+        .filter(|&t| {
+            b.onsets[i][t] && Action::from_id(b.labels[i][t]).is_some_and(Action::is_attack)
+        })
+        .collect()
 }
 
 fn inside(p: glam::DVec3) -> bool {
@@ -79,7 +87,10 @@ fn inside(p: glam::DVec3) -> bool {
 
 impl Stats {
     pub fn new() -> Stats {
-        Stats { min_root_distance_m: f64::INFINITY, ..Default::default() }
+        Stats {
+            min_root_distance_m: f64::INFINITY,
+            ..Default::default()
+        }
     }
 
     /// Adds one bout.
@@ -107,7 +118,11 @@ impl Stats {
             if inside(ra) && inside(rc) {
                 self.in_ring_roots += 1;
             }
-            if a.positions.iter().chain(c.positions.iter()).all(|&p| inside(p)) {
+            if a.positions
+                .iter()
+                .chain(c.positions.iter())
+                .all(|&p| inside(p))
+            {
                 self.in_ring_joints += 1;
             }
             self.min_root_distance_m = self.min_root_distance_m.min((ra - rc).length());
@@ -132,14 +147,23 @@ impl Stats {
             }
             self.thrown[att] += b.punches.iter().filter(|p| p.attacker == att).count();
             self.landed[att] += b.landed(att);
-            self.blocked[att] +=
-                b.punches.iter().filter(|p| p.attacker == att && p.outcome == Some(super::boxer::Outcome::Blocked)).count();
+            self.blocked[att] += b
+                .punches
+                .iter()
+                .filter(|p| p.attacker == att && p.outcome == Some(super::boxer::Outcome::Blocked))
+                .count();
             self.knockdowns[att] += b.knockdowns[att];
         }
     }
 
     pub fn figures(&self) -> Figures {
-        let pct = |a: usize, b: usize| if b == 0 { f64::NAN } else { 100.0 * a as f64 / b as f64 };
+        let pct = |a: usize, b: usize| {
+            if b == 0 {
+                f64::NAN
+            } else {
+                100.0 * a as f64 / b as f64
+            }
+        };
         let per_min = |n: usize| n as f64 / (self.seconds / 60.0);
         Figures {
             bouts: self.bouts,
@@ -166,7 +190,10 @@ pub fn capture_reference(capture_30fps: &Clip) -> (f64, f64) {
     let pos = capture_30fps.positions();
     let fs = foot_slide(&pos);
     let jit = jitter(&pos, capture_30fps.fps);
-    (fs.iter().sum::<f64>() / fs.len() as f64, jit.iter().sum::<f64>() / jit.len() as f64)
+    (
+        fs.iter().sum::<f64>() / fs.len() as f64,
+        jit.iter().sum::<f64>() / jit.len() as f64,
+    )
 }
 
 /// The acceptance figures as a plain-text table; `generation_x` is generated seconds per wall second.
@@ -174,25 +201,109 @@ pub fn table(fig: &Figures, capture: (f64, f64), generation_x: Option<f64>) -> S
     let ok = |b: bool| if b { "ok" } else { "FAIL" };
     let mut s = String::new();
     let mut row = |name: &str, value: String, target: &str, pass: bool| {
-        s.push_str(&format!("{name:<44} {value:>22}  {target:<26} {}\n", ok(pass)));
+        s.push_str(&format!(
+            "{name:<44} {value:>22}  {target:<26} {}\n",
+            ok(pass)
+        ));
     };
-    row("bouts x seconds", format!("{} x {:.0} s", fig.bouts, fig.seconds / fig.bouts.max(1) as f64), "", true);
-    row("RO, % of frames", format!("{:.1}", fig.ro_percent), "<= 30", fig.ro_percent <= 30.0);
-    row("FS, cm/frame (real capture)", format!("{:.3} ({:.3})", fig.fs_cm_per_frame, capture.0), "<= 2", fig.fs_cm_per_frame <= 2.0);
+    row(
+        "bouts x seconds",
+        format!(
+            "{} x {:.0} s",
+            fig.bouts,
+            fig.seconds / fig.bouts.max(1) as f64
+        ),
+        "",
+        true,
+    );
+    row(
+        "RO, % of frames",
+        format!("{:.1}", fig.ro_percent),
+        "<= 30",
+        fig.ro_percent <= 30.0,
+    );
+    row(
+        "FS, cm/frame (real capture)",
+        format!("{:.3} ({:.3})", fig.fs_cm_per_frame, capture.0),
+        "<= 2",
+        fig.fs_cm_per_frame <= 2.0,
+    );
     let ratio = fig.jitter / capture.1;
-    row("jitter, 10 m/s^3 (real capture; ratio)", format!("{:.2} ({:.2}; {:.2}x)", fig.jitter, capture.1, ratio), "within 1.5x", (1.0 / 1.5..=1.5).contains(&ratio));
-    row("both roots inside the ring, % of frames", format!("{:.2}", fig.in_ring_roots_percent), ">= 99", fig.in_ring_roots_percent >= 99.0);
-    row("every joint inside the ring, % of frames", format!("{:.2}", fig.in_ring_joints_percent), "(stricter, info)", true);
-    row("closest roots, m", format!("{:.3}", fig.min_root_distance_m), ">= 0.5", fig.min_root_distance_m >= 0.5);
-    row("defence within 0.5 s of an attack onset, %", format!("{:.1} (n={})", fig.reaction_after_onset_percent, fig.attack_onsets), ">= 40", fig.reaction_after_onset_percent >= 40.0);
-    row("defence within 0.5 s of a random time, %", format!("{:.1}", fig.reaction_after_random_percent), "<= 10", fig.reaction_after_random_percent <= 10.0);
+    row(
+        "jitter, 10 m/s^3 (real capture; ratio)",
+        format!("{:.2} ({:.2}; {:.2}x)", fig.jitter, capture.1, ratio),
+        "within 1.5x",
+        (1.0 / 1.5..=1.5).contains(&ratio),
+    );
+    row(
+        "both roots inside the ring, % of frames",
+        format!("{:.2}", fig.in_ring_roots_percent),
+        ">= 99",
+        fig.in_ring_roots_percent >= 99.0,
+    );
+    row(
+        "every joint inside the ring, % of frames",
+        format!("{:.2}", fig.in_ring_joints_percent),
+        "(stricter, info)",
+        true,
+    );
+    row(
+        "closest roots, m",
+        format!("{:.3}", fig.min_root_distance_m),
+        ">= 0.5",
+        fig.min_root_distance_m >= 0.5,
+    );
+    row(
+        "defence within 0.5 s of an attack onset, %",
+        format!(
+            "{:.1} (n={})",
+            fig.reaction_after_onset_percent, fig.attack_onsets
+        ),
+        ">= 40",
+        fig.reaction_after_onset_percent >= 40.0,
+    );
+    row(
+        "defence within 0.5 s of a random time, %",
+        format!("{:.1}", fig.reaction_after_random_percent),
+        "<= 10",
+        fig.reaction_after_random_percent <= 10.0,
+    );
     let lo = fig.landed_per_fighter_minute[0].min(fig.landed_per_fighter_minute[1]);
     let hi = fig.landed_per_fighter_minute[0].max(fig.landed_per_fighter_minute[1]);
-    row("landed hits per minute (red, blue)", format!("{:.1}, {:.1}", fig.landed_per_fighter_minute[0], fig.landed_per_fighter_minute[1]), "5..40 each", lo >= 5.0 && hi <= 40.0);
-    row("thrown / blocked per minute (red, blue)", format!("{:.0}/{:.0}, {:.0}/{:.0}", fig.thrown_per_fighter_minute[0], fig.blocked_per_fighter_minute[0], fig.thrown_per_fighter_minute[1], fig.blocked_per_fighter_minute[1]), "(info)", true);
-    row("knockdowns (red, blue)", format!("{}, {}", fig.knockdowns[0], fig.knockdowns[1]), "(info)", true);
+    row(
+        "landed hits per minute (red, blue)",
+        format!(
+            "{:.1}, {:.1}",
+            fig.landed_per_fighter_minute[0], fig.landed_per_fighter_minute[1]
+        ),
+        "5..40 each",
+        lo >= 5.0 && hi <= 40.0,
+    );
+    row(
+        "thrown / blocked per minute (red, blue)",
+        format!(
+            "{:.0}/{:.0}, {:.0}/{:.0}",
+            fig.thrown_per_fighter_minute[0],
+            fig.blocked_per_fighter_minute[0],
+            fig.thrown_per_fighter_minute[1],
+            fig.blocked_per_fighter_minute[1]
+        ),
+        "(info)",
+        true,
+    );
+    row(
+        "knockdowns (red, blue)",
+        format!("{}, {}", fig.knockdowns[0], fig.knockdowns[1]),
+        "(info)",
+        true,
+    );
     if let Some(x) = generation_x {
-        row("generation speed, x real time (one core)", format!("{x:.0}"), ">= 100", x >= 100.0);
+        row(
+            "generation speed, x real time (one core)",
+            format!("{x:.0}"),
+            ">= 100",
+            x >= 100.0,
+        );
     }
     s
 }

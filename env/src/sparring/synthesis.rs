@@ -12,12 +12,12 @@ use super::FPS;
 
 /// Cross-fade between clips for guard, footwork and punch starts: 9 frames = 0.3 s at 30 fps.
 pub const BLEND_FRAMES: usize = 9;
-/// Cross-fade into reactions (defences, hit reactions, going down): 6 frames = 0.2 s.
-pub const REACT_BLEND_FRAMES: usize = 6;
+/// Cross-fade into reactions (defences, hit reactions, going down): 7 frames = 0.23 s.
+pub const REACT_BLEND_FRAMES: usize = 7;
 /// Distance from the wrist joint to the centre of the fist, along the forearm.
 pub const FIST_OFFSET_M: f64 = 0.08;
-/// Radius of the fist sphere of the geometric hit test.
-pub const FIST_RADIUS_M: f64 = 0.05;
+/// Radius of the gloved fist's sphere in the geometric hit test (a boxing glove is about 0.16 m across).
+pub const FIST_RADIUS_M: f64 = 0.08;
 /// Head sphere: centre this far above the Head joint along the neck, radius.
 pub const HEAD_CENTRE_M: f64 = 0.09;
 pub const HEAD_RADIUS_M: f64 = 0.11;
@@ -38,15 +38,6 @@ const LOCK_EASE_FRAMES: f64 = 4.0;
 
 /// Frames over which a released foot returns to where the clip puts it.
 const RELEASE_FRAMES: usize = 6;
-
-/// Diagnostics switches (bit 0: no foot locking, bit 1: no aiming, bit 2: no layers).
-pub static DIAG: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-thread_local! {
-    pub static BLENDING: std::cell::RefCell<Vec<bool>> = const { std::cell::RefCell::new(Vec::new()) };
-}
-pub fn diag(bit: u32) -> bool {
-    DIAG.load(std::sync::atomic::Ordering::Relaxed) & (1 << bit) != 0
-}
 
 /// Joints of the legs (hip, knee, ankle, toe) and arms (shoulder, elbow, wrist), left then right.
 const LEGS: [[usize; 4]; 2] = [[13, 14, 15, 16], [17, 18, 19, 20]];
@@ -91,7 +82,13 @@ const CUT_FRAMES: usize = 5;
 
 impl Overlay {
     pub fn new(kind: Action, side: f64, duration: usize) -> Overlay {
-        Overlay { kind, side, frame: 0, duration, cut: None }
+        Overlay {
+            kind,
+            side,
+            frame: 0,
+            duration,
+            cut: None,
+        }
     }
 
     /// Envelope 0..1..0: up in 5 frames (0.17 s), down over the last 6.
@@ -127,6 +124,8 @@ pub struct Body {
     prev: Option<(Playback, usize, usize)>,
     /// A held frame to fade from instead of `prev`'s clip.
     hold: Option<LibFrame>,
+    /// The root follows the current clip alone during the fade.
+    own_root: bool,
     pub overlay: Option<Overlay>,
     pub aim: Option<Aim>,
     /// Correction last applied by the aim (hand, vector), and one being faded out after a cut (hand,
@@ -162,9 +161,13 @@ impl Body {
         let mut body = Body {
             root,
             yaw,
-            cur: Playback { clip, frame: start_frame },
+            cur: Playback {
+                clip,
+                frame: start_frame,
+            },
             prev: None,
             hold: None,
+            own_root: false,
             overlay: None,
             aim: None,
             last_aim: None,
@@ -191,8 +194,19 @@ impl Body {
 
     /// Starts `clip` at `frame`, fading the current one out.
     pub fn play(&mut self, clip: usize, frame: usize, blend_frames: usize) {
+        self.play_with(clip, frame, blend_frames, false);
+    }
+
+    /// [`Body::play`]; with `own_root` the root follows the new clip at once (only the pose is faded), so
+    /// that a punch turns and travels exactly as captured and lands where its aim predicts.
+    pub fn play_with(&mut self, clip: usize, frame: usize, blend_frames: usize, own_root: bool) {
+        self.own_root = own_root;
         // Fading out of a fade already under way: hold the frame last shown instead of jumping.
-        self.hold = if self.prev.is_some() { Some(self.frame) } else { None };
+        self.hold = if self.prev.is_some() {
+            Some(self.frame)
+        } else {
+            None
+        };
         self.prev = Some((self.cur, 0, blend_frames.max(1)));
         self.cur = Playback { clip, frame };
         self.aim = None;
@@ -201,7 +215,9 @@ impl Body {
 
     /// Frames left in the current clip (0 when holding its last frame).
     pub fn remaining(&self, lib: &Library) -> usize {
-        lib.clips[self.cur.clip].len().saturating_sub(self.cur.frame)
+        lib.clips[self.cur.clip]
+            .len()
+            .saturating_sub(self.cur.frame)
     }
 
     fn sample(lib: &Library, p: &Playback) -> LibFrame {
@@ -229,7 +245,18 @@ impl Body {
                     from.d_pos = DVec3::ZERO;
                     from.d_yaw = 0.0;
                 }
-                blend(&from, &cur, smoothstep((*k as f64 + 1.0) / (*n as f64 + 1.0)))
+                let mut out = blend(
+                    &from,
+                    &cur,
+                    smoothstep((*k as f64 + 1.0) / (*n as f64 + 1.0)),
+                );
+                if self.own_root {
+                    // The root takes the new clip's motion within 3 frames.
+                    let w = smoothstep((*k as f64 + 1.0) / 3.0);
+                    out.d_pos = from.d_pos.lerp(cur.d_pos, w);
+                    out.d_yaw = from.d_yaw * (1.0 - w) + cur.d_yaw * w;
+                }
+                out
             }
             None => cur,
         };
@@ -244,14 +271,12 @@ impl Body {
         // toward the target plus the recent turning of the clip, which fades with a 0.6 s time constant.
         self.twist = self.twist * (-1.0 / (TWIST_TIME_S * FPS)).exp() + frame.d_yaw;
         self.yaw_offset += (self.yaw_offset_goal - self.yaw_offset) * 0.2;
-        if let (Some(t), false) = (target_yaw, diag(3)) {
+        if let Some(t) = target_yaw {
             let err = wrap_angle(t + self.twist + self.yaw_offset - (self.yaw + turn));
             turn += (gain * err).clamp(-max_turn, max_turn) / FPS;
         }
         self.yaw = wrap_angle(self.yaw + turn);
         self.frame = frame;
-        let b = self.prev.is_some();
-        BLENDING.with(|v| v.borrow_mut().push(b));
         self.shown = self.cur.frame;
         self.envelope = self.overlay.map(|o| (o.kind, o.side, o.envelope()));
         // Advance for the next frame.
@@ -300,7 +325,7 @@ impl Body {
         // Procedural layers that change the pose before forward kinematics.
         let mut spine_turn = DQuat::IDENTITY;
         let hips_height = f.hips.y;
-        let env = if diag(2) { 0.0 } else { self.envelope.map_or(0.0, |e| e.2) };
+        let env = self.envelope.map_or(0.0, |e| e.2);
         if let Some((kind, side, _)) = self.envelope {
             match kind {
                 Action::Duck => {
@@ -316,7 +341,26 @@ impl Body {
                 _ => {}
             }
         }
-        let (mut p, mut q) = forward_kinematics(skel, self.root + heading * f.hips, heading * f.local[0], &f.local, spine_turn);
+        // Leaning into a punch whose target is beyond the arm's reach: the upper body bends toward it (up to
+        // 0.2 rad, with the aim's weight), judged on the previous frame's shoulder.
+        if let Some((w, hand, target)) = self.aim_weight(lib) {
+            let arm = if hand == LEFT_HAND { ARMS[0] } else { ARMS[1] };
+            let reach = skel.bone_length(arm[1]) + skel.bone_length(arm[2]);
+            let shoulder = self.pose.positions[arm[0]];
+            let excess = (target - shoulder).length() - 0.95 * reach;
+            let dir = DVec3::new(target.x - shoulder.x, 0.0, target.z - shoulder.z);
+            if let (true, Some(axis)) = (excess > 0.0, DVec3::Y.cross(dir).try_normalize()) {
+                let lean = (excess / 0.6).clamp(0.0, 0.2) * w;
+                spine_turn = DQuat::from_axis_angle(axis, lean) * spine_turn;
+            }
+        }
+        let (mut p, mut q) = forward_kinematics(
+            skel,
+            self.root + heading * f.hips,
+            heading * f.local[0],
+            &f.local,
+            spine_turn,
+        );
         // Block: both wrists in front of the face.
         if let Some((kind, _, _)) = self.envelope {
             if kind == Action::Block && env > 0.0 {
@@ -332,15 +376,12 @@ impl Body {
             }
         }
         // Aiming: move the punching wrist toward the target, most at the apex.
-        let clip = &lib.clips[self.cur.clip];
-        if let (Some(aim), Some(apex), Some(hand), false) = (self.aim, clip.apex, clip.hand, diag(1)) {
-            let k = self.shown as f64;
-            let a = apex as f64;
-            let e = aim.entry as f64;
-            // Up from the entry to the apex, back down by the time the next clip takes over.
-            let end = (clip.len() as f64 - BLEND_FRAMES as f64).max(a + 2.0);
-            let w = if k <= a { smoothstep((k - e) / (a - e).max(1.0)) } else { smoothstep(1.0 - (k - a) / (end - a)) };
-            let correction = (aim.target_wrist - aim.nominal_apex).clamp_length_max(MAX_AIM_M) * w;
+
+        if let Some((w, hand, _)) = self.aim_weight(lib) {
+            let aim = self.aim.expect("aim weight implies an aim");
+            // Toward the target itself (not by the predicted error): blends and the root motion then do not
+            // throw the punch off.
+            let correction = (aim.target_wrist - p[hand]).clamp_length_max(MAX_AIM_M) * w;
             let arm = if hand == LEFT_HAND { ARMS[0] } else { ARMS[1] };
             let t = p[hand] + correction;
             two_bone_ik(&mut p, &mut q, arm[0], arm[1], arm[2], &[], t, -DVec3::Y);
@@ -360,13 +401,11 @@ impl Body {
         }
         // Foot locking.
         for side in 0..2 {
-            if diag(0) {
-                break;
-            }
             let leg = LEGS[side];
             let toe = p[TOES[side]];
             let target = if f.contact[side] {
-                let carried = self.release[side] * (1.0 - smoothstep(self.released[side] as f64 / RELEASE_FRAMES as f64));
+                let carried = self.release[side]
+                    * (1.0 - smoothstep(self.released[side] as f64 / RELEASE_FRAMES as f64));
                 let lock = *self.locks[side].get_or_insert(toe + carried);
                 self.released[side] = 0;
                 // Ease into the lock over a few frames (the clip's toe may still be moving a little).
@@ -385,14 +424,24 @@ impl Body {
                 self.locks[side] = None;
                 self.locked_for[side] = 0;
                 self.released[side] = (self.released[side] + 1).min(RELEASE_FRAMES);
-                toe + self.release[side] * (1.0 - smoothstep(self.released[side] as f64 / RELEASE_FRAMES as f64))
+                toe + self.release[side]
+                    * (1.0 - smoothstep(self.released[side] as f64 / RELEASE_FRAMES as f64))
             };
             // Layers that lower the hips keep the feet at the clip's height.
             let target = target + DVec3::Y * (hips_height - f.hips.y);
             if (target - toe).length_squared() > 1e-12 {
                 let ankle = target - (toe - p[leg[2]]);
                 let fwd = heading * DVec3::Z;
-                two_bone_ik(&mut p, &mut q, leg[0], leg[1], leg[2], &[leg[3]], ankle, fwd);
+                two_bone_ik(
+                    &mut p,
+                    &mut q,
+                    leg[0],
+                    leg[1],
+                    leg[2],
+                    &[leg[3]],
+                    ankle,
+                    fwd,
+                );
             }
         }
         let mut pose = Pose::default();
@@ -404,6 +453,23 @@ impl Body {
         self.pose = pose;
     }
 
+    /// Weight of the aiming correction on this frame (0 at the entry, 1 at the apex, 0 again when the next
+    /// clip takes over), the punching hand and the wrist target.
+    fn aim_weight(&self, lib: &Library) -> Option<(f64, usize, DVec3)> {
+        let clip = &lib.clips[self.cur.clip];
+        let (aim, apex, hand) = (self.aim?, clip.apex?, clip.hand?);
+        let k = self.shown as f64;
+        let a = apex as f64;
+        let e = aim.entry as f64;
+        let end = (clip.len() as f64 - BLEND_FRAMES as f64).max(a + 2.0);
+        let w = if k <= a {
+            smoothstep((k - e) / (a - e).max(1.0))
+        } else {
+            smoothstep(1.0 - (k - a) / (end - a))
+        };
+        Some((w, hand, aim.target_wrist))
+    }
+
     /// Key joints of the current pose in the current root frame, for [`Library::best_entry`].
     pub fn key(&self) -> super::library::Key {
         use super::library::MATCH_JOINTS;
@@ -411,7 +477,8 @@ impl Body {
         let mut key = [DVec3::ZERO; 2 * MATCH_JOINTS.len()];
         for (i, &j) in MATCH_JOINTS.iter().enumerate() {
             key[i] = inv * (self.pose.positions[j] - self.root);
-            key[MATCH_JOINTS.len() + i] = inv * (self.pose.positions[j] - self.prev_pose.positions[j]) * 3.0;
+            key[MATCH_JOINTS.len() + i] =
+                inv * (self.pose.positions[j] - self.prev_pose.positions[j]) * 3.0;
         }
         key
     }
@@ -449,7 +516,13 @@ fn blend(a: &LibFrame, b: &LibFrame, w: f64) -> LibFrame {
 
 /// Forward kinematics with quaternions; `spine_turn` (a world rotation) is applied at Spine and Spine1 (half
 /// each), bending the upper body about its own joints.
-fn forward_kinematics(skel: &Skeleton, hips: DVec3, hips_rot: DQuat, local: &[DQuat; J], spine_turn: DQuat) -> ([DVec3; J], [DQuat; J]) {
+fn forward_kinematics(
+    skel: &Skeleton,
+    hips: DVec3,
+    hips_rot: DQuat,
+    local: &[DQuat; J],
+    spine_turn: DQuat,
+) -> ([DVec3; J], [DQuat; J]) {
     let mut p = [DVec3::ZERO; J];
     let mut q = [DQuat::IDENTITY; J];
     p[0] = hips;
@@ -469,26 +542,47 @@ fn forward_kinematics(skel: &Skeleton, hips: DVec3, hips_rot: DQuat, local: &[DQ
 /// Two-bone IK: moves joint `c` (its global rotation kept) to `target` by rotating the bones a→b and b→c,
 /// keeping the bend plane of the current pose (or `pole` when the chain is straight); `desc` are the joints
 /// below `c`, translated with it.
-pub fn two_bone_ik(p: &mut [DVec3; J], q: &mut [DQuat; J], a: usize, b: usize, c: usize, desc: &[usize], target: DVec3, pole: DVec3) {
+#[allow(clippy::too_many_arguments)]
+pub fn two_bone_ik(
+    p: &mut [DVec3; J],
+    q: &mut [DQuat; J],
+    a: usize,
+    b: usize,
+    c: usize,
+    desc: &[usize],
+    target: DVec3,
+    pole: DVec3,
+) {
     let l1 = (p[b] - p[a]).length();
     let l2 = (p[c] - p[b]).length();
     let to = target - p[a];
-    let Some(dir) = to.try_normalize() else { return };
+    let Some(dir) = to.try_normalize() else {
+        return;
+    };
     let dist = to.length().clamp((l1 - l2).abs() + 1e-4, l1 + l2 - 1e-4);
     let mid = p[b] - p[a];
     let mut bend = mid - dir * mid.dot(dir);
     if bend.length_squared() < 1e-8 {
         bend = pole - dir * pole.dot(dir);
     }
-    let Some(bend) = bend.try_normalize() else { return };
+    let Some(bend) = bend.try_normalize() else {
+        return;
+    };
     let ca = ((l1 * l1 + dist * dist - l2 * l2) / (2.0 * l1 * dist)).clamp(-1.0, 1.0);
     let sa = (1.0 - ca * ca).max(0.0).sqrt();
     let new_b = p[a] + (dir * ca + bend * sa) * l1;
     let new_c = p[a] + dir * dist;
-    let (Some(u0), Some(u1)) = ((p[b] - p[a]).try_normalize(), (new_b - p[a]).try_normalize()) else { return };
+    let (Some(u0), Some(u1)) = (
+        (p[b] - p[a]).try_normalize(),
+        (new_b - p[a]).try_normalize(),
+    ) else {
+        return;
+    };
     let r1 = DQuat::from_rotation_arc(u0, u1);
     let lower = r1 * (p[c] - p[b]);
-    let (Some(v0), Some(v1)) = (lower.try_normalize(), (new_c - new_b).try_normalize()) else { return };
+    let (Some(v0), Some(v1)) = (lower.try_normalize(), (new_c - new_b).try_normalize()) else {
+        return;
+    };
     let r2 = DQuat::from_rotation_arc(v0, v1);
     q[a] = (r1 * q[a]).normalize();
     q[b] = (r2 * r1 * q[b]).normalize();
