@@ -148,31 +148,36 @@ pub fn exact_contacts(models: [&BodyModel; 2], segs: &[[Segment; N_CAPSULES]; 2]
             if lo.x > hi_b.x || lo.y > hi_b.y || lo.z > hi_b.z || lo_b.x > hi.x || lo_b.y > hi.y || lo_b.z > hi.z {
                 continue;
             }
-            let sb = &segs[1][j];
-            let rb = models[1].radius(j);
-            let (s, t) = segment_closest_params(sa, sb);
-            let (p, q) = (sa.at(s), sb.at(t));
-            let d = q - p;
-            let dist = d.length();
-            let depth = ra + rb - dist;
-            if depth <= -margin_m {
-                continue;
+            let c = capsule_pair(i, sa, ra, j, &segs[1][j], models[1].radius(j));
+            if c.depth_m > -margin_m {
+                out.push(c);
             }
-            let normal = if dist > 1e-9 {
-                d / dist
-            } else {
-                let towards = (sb.a + sb.b - sa.a - sa.b) * 0.5;
-                let perp = (sa.b - sa.a).cross(sb.b - sb.a);
-                match perp.try_normalize() {
-                    Some(n) if n.dot(towards) < 0.0 => -n,
-                    Some(n) => n,
-                    None => towards.try_normalize().unwrap_or(DVec3::Z),
-                }
-            };
-            let (pa, pb) = (p + normal * ra, q - normal * rb);
-            out.push(Contact { capsule_a: i, capsule_b: j, depth_m: depth, normal, point: (pa + pb) * 0.5, param_a: s, param_b: t });
         }
     }
+}
+
+/// The exact contact of capsule `ia` of fighter A (segment `sa`, radius `ra`) with capsule `ib` of B: depth
+/// `ra + rb − distance of the segments`, the normal from A's closest point to B's (where the segments cross,
+/// the common perpendicular oriented from A's midpoint towards B's, then that midpoint difference, then +Z),
+/// and the surface points.
+pub fn capsule_pair(ia: usize, sa: &Segment, ra: f64, ib: usize, sb: &Segment, rb: f64) -> Contact {
+    let (s, t) = segment_closest_params(sa, sb);
+    let (p, q) = (sa.at(s), sb.at(t));
+    let d = q - p;
+    let dist = d.length();
+    let normal = if dist > 1e-9 {
+        d / dist
+    } else {
+        let towards = (sb.a + sb.b - sa.a - sa.b) * 0.5;
+        let perp = (sa.b - sa.a).cross(sb.b - sb.a);
+        match perp.try_normalize() {
+            Some(n) if n.dot(towards) < 0.0 => -n,
+            Some(n) => n,
+            None => towards.try_normalize().unwrap_or(DVec3::Z),
+        }
+    };
+    let (pa, pb) = (p + normal * ra, q - normal * rb);
+    Contact { capsule_a: ia, capsule_b: ib, depth_m: ra + rb - dist, normal, point: (pa + pb) * 0.5, param_a: s, param_b: t }
 }
 
 /// Parameters `(s, t)` of the closest points of two segments (Ericson, Real-Time Collision Detection §5.1.9).

@@ -41,7 +41,7 @@ use ringside_motion::Pose;
 use serde::Serialize;
 
 use crate::body::{BodyModel, Segment, N_CAPSULES};
-use crate::contacts::segment_closest_params;
+use crate::contacts::capsule_pair;
 
 /// Default reporting margin: pairs closer than this (signed distance < 5 mm) are reported.
 pub const DEFAULT_CONTACT_MARGIN_M: f64 = 0.005;
@@ -275,29 +275,10 @@ impl ContactWorld {
                 continue;
             }
             let (ia, ib) = if f1 == 0 { (i1, i2) } else { (i2, i1) };
-            let sa = &self.segments[0][ia];
-            let sb = &self.segments[1][ib];
-            let ra = self.models[0].radius(ia);
-            let rb = self.models[1].radius(ib);
-            let (ta, tb) = segment_closest_params(sa, sb);
-            let (qa, qb) = (sa.at(ta), sb.at(tb));
-            let d = qb - qa;
-            let dist = d.length();
-            let depth = ra + rb - dist;
-            if depth <= -margin {
-                continue;
+            let c = capsule_pair(ia, &self.segments[0][ia], self.models[0].radius(ia), ib, &self.segments[1][ib], self.models[1].radius(ib));
+            if c.depth_m > -margin {
+                self.contacts.push(c);
             }
-            let normal = if dist > 1e-9 { d / dist } else { (sb.at(0.5) - sa.at(0.5)).normalize_or(DVec3::Y) };
-            let (pa, pb) = (qa + normal * ra, qb - normal * rb);
-            self.contacts.push(Contact {
-                capsule_a: ia,
-                capsule_b: ib,
-                depth_m: depth,
-                normal,
-                point: (pa + pb) * 0.5,
-                param_a: ta,
-                param_b: tb,
-            });
         }
         self.contacts.sort_unstable_by_key(|c| (c.capsule_a, c.capsule_b));
     }
