@@ -138,3 +138,16 @@ def test_bad_input_raises_clear_python_exceptions():
         raw.step(np.zeros(256, dtype=np.float32), None)
     with pytest.raises(ValueError, match="physics"):
         BoxingEnv(physics="rigid")
+
+
+def test_ppo_example_smoke_run():
+    import pathlib
+    import subprocess
+    import sys
+
+    repo = pathlib.Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, str(repo / "examples" / "ppo.py"), "--updates", "2", "--smoke", "--json"],
+                         check=True, capture_output=True, text=True, timeout=300)
+    summary = json.loads(out.stdout.strip().splitlines()[-1])
+    assert summary["updates"] == 2
+    assert np.isfinite(summary["random_policy_return"]) and np.isfinite(summary["trained_policy_return"])

@@ -1,0 +1,191 @@
+"""A short PPO (plain PyTorch, no RL library) for the red fighter of ``ringside/Boxing-v0``.
+
+The agent acts with pose actions (normalised agent features, one frame per step) against the chosen
+opponent, through the Rust vector env (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``,
+next-step autoreset). It prints, per update, the mean return of the episodes that ended, and at the end
+the mean return of a uniformly random policy measured the same way, so a run shows whether learning beats
+random.
+
+    .venv/bin/python examples/ppo.py --updates 150           # the documented run (README)
+    .venv/bin/python examples/ppo.py --updates 2 --smoke     # the smoke run of the tests
+"""
+
+import argparse
+import json
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch
+from torch import nn
+
+import ringside  # noqa: F401  (registers ringside/Boxing-v0)
+
+
+class RunningNorm:
+    """Running mean and variance of the observations (Welford, batched)."""
+
+    def __init__(self, dim):
+        self.mean = np.zeros(dim)
+        self.var = np.ones(dim)
+        self.count = 1e-4
+
+    def update(self, x):
+        m, v, n = x.mean(0), x.var(0), x.shape[0]
+        delta = m - self.mean
+        total = self.count + n
+        self.mean = self.mean + delta * n / total
+        self.var = (self.var * self.count + v * n + delta**2 * self.count * n / total) / total
+        self.count = total
+
+    def __call__(self, x):
+        return np.clip((x - self.mean) / np.sqrt(self.var + 1e-8), -10, 10).astype(np.float32)
+
+
+class ActorCritic(nn.Module):
+    def __init__(self, obs_dim, act_dim, hidden=256):
+        super().__init__()
+        self.actor = nn.Sequential(nn.Linear(obs_dim, hidden), nn.Tanh(), nn.Linear(hidden, hidden), nn.Tanh(),
+                                   nn.Linear(hidden, act_dim))
+        self.critic = nn.Sequential(nn.Linear(obs_dim, hidden), nn.Tanh(), nn.Linear(hidden, hidden), nn.Tanh(),
+                                    nn.Linear(hidden, 1))
+        self.log_std = nn.Parameter(torch.full((act_dim,), -1.0))
+        nn.init.zeros_(self.actor[-1].weight)
+        nn.init.zeros_(self.actor[-1].bias)
+
+    def dist(self, obs):
+        return torch.distributions.Normal(self.actor(obs), self.log_std.exp())
+
+    def value(self, obs):
+        return self.critic(obs).squeeze(-1)
+
+
+def episode_returns(envs, act, steps, seed):
+    """Mean return over the episodes that end within `steps` vector steps (next-step autoreset aware)."""
+    obs, _ = envs.reset(seed=seed)
+    ret = np.zeros(envs.num_envs)
+    done_prev = np.zeros(envs.num_envs, dtype=bool)
+    finished = []
+    for _ in range(steps):
+        obs, rew, term, trunc, _ = envs.step(act(obs))
+        ret += np.where(done_prev, 0.0, rew)
+        done = term | trunc
+        finished += list(ret[done])
+        ret[done] = 0.0
+        done_prev = done
+    return float(np.mean(finished)) if finished else float("nan"), len(finished)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--updates", type=int, default=150)
+    p.add_argument("--num-envs", type=int, default=16)
+    p.add_argument("--rollout", type=int, default=128, help="vector steps per update")
+    p.add_argument("--episode-frames", type=int, default=300, help="max_frames of each bout")
+    p.add_argument("--opponent", default="replay")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--lr", type=float, default=3e-4)
+    p.add_argument("--smoke", action="store_true", help="tiny sizes, for the tests")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    a = p.parse_args()
+    if a.smoke:
+        a.num_envs, a.rollout, a.episode_frames = 2, 16, 20
+    torch.manual_seed(a.seed)
+    torch.set_num_threads(1)
+    make = lambda: gym.make_vec("ringside/Boxing-v0", num_envs=a.num_envs, vectorization_mode="vector_entry_point",
+                                opponent=a.opponent, max_frames=a.episode_frames)
+    envs = make()
+    obs_dim = envs.single_observation_space.shape[0]
+    act_dim = envs.single_action_space.shape[0]
+    bound = float(envs.single_action_space.high[0])
+    norm = RunningNorm(obs_dim)
+    model = ActorCritic(obs_dim, act_dim)
+    opt = torch.optim.Adam(model.parameters(), lr=a.lr)
+    gamma, lam, clip, epochs, minibatches = 0.99, 0.95, 0.2, 4, 4
+    obs, _ = envs.reset(seed=a.seed)
+    ret = np.zeros(a.num_envs)
+    done_prev = np.zeros(a.num_envs, dtype=bool)
+    history = []
+    t0 = time.time()
+    for update in range(a.updates):
+        buf = {k: [] for k in ["obs", "act", "logp", "rew", "val", "mask"]}
+        finished = []
+        for _ in range(a.rollout):
+            norm.update(obs)
+            o = torch.as_tensor(norm(obs))
+            with torch.no_grad():
+                d = model.dist(o)
+                act = d.sample()
+                logp = d.log_prob(act).sum(-1)
+                val = model.value(o)
+            env_act = np.clip(act.numpy(), -bound, bound)
+            nobs, rew, term, trunc, _ = envs.step(env_act)
+            # Next-step autoreset: a step right after a done is a reset step; it is not trained on.
+            mask = ~done_prev
+            buf["obs"].append(o); buf["act"].append(act); buf["logp"].append(logp); buf["val"].append(val)
+            buf["rew"].append(torch.as_tensor(np.where(done_prev, 0.0, rew), dtype=torch.float32))
+            done = term | trunc
+            buf["mask"].append(torch.as_tensor(mask))
+            ret += np.where(done_prev, 0.0, rew)
+            finished += list(ret[done])
+            ret[done] = 0.0
+            # Episode boundaries cut the advantage recursion; truncations are treated as ends too (simple).
+            buf.setdefault("done", []).append(torch.as_tensor(done, dtype=torch.float32))
+            done_prev = done
+            obs = nobs
+        with torch.no_grad():
+            last_val = model.value(torch.as_tensor(norm(obs)))
+        rews, vals, dones = torch.stack(buf["rew"]), torch.stack(buf["val"]), torch.stack(buf["done"])
+        adv = torch.zeros_like(rews)
+        gae = torch.zeros(a.num_envs)
+        for t in reversed(range(a.rollout)):
+            nv = last_val if t == a.rollout - 1 else vals[t + 1]
+            nonterminal = 1.0 - dones[t]
+            delta = rews[t] + gamma * nv * nonterminal - vals[t]
+            gae = delta + gamma * lam * nonterminal * gae
+            adv[t] = gae
+        targets = adv + vals
+        flat = lambda x: x.reshape(-1, *x.shape[2:])
+        O, A, LP = flat(torch.stack(buf["obs"])), flat(torch.stack(buf["act"])), flat(torch.stack(buf["logp"]))
+        ADV, TGT, M = flat(adv), flat(targets), flat(torch.stack(buf["mask"]))
+        O, A, LP, ADV, TGT = O[M], A[M], LP[M], ADV[M], TGT[M]
+        ADV = (ADV - ADV.mean()) / (ADV.std() + 1e-8)
+        n = O.shape[0]
+        for _ in range(epochs):
+            perm = torch.randperm(n)
+            for idx in perm.chunk(minibatches):
+                d = model.dist(O[idx])
+                ratio = (d.log_prob(A[idx]).sum(-1) - LP[idx]).exp()
+                pg = -torch.min(ratio * ADV[idx], ratio.clamp(1 - clip, 1 + clip) * ADV[idx]).mean()
+                vf = 0.5 * (model.value(O[idx]) - TGT[idx]).pow(2).mean()
+                loss = pg + 0.5 * vf - 0.0 * d.entropy().sum(-1).mean()
+                opt.zero_grad()
+                loss.backward()
+                nn.utils.clip_grad_norm_(model.parameters(), 0.5)
+                opt.step()
+        mean_ret = float(np.mean(finished)) if finished else float("nan")
+        history.append(mean_ret)
+        if not a.json:
+            print(f"update {update + 1:3d}/{a.updates}  episodes {len(finished):3d}  mean return {mean_ret:9.3f}  "
+                  f"std {model.log_std.exp().mean().item():.3f}  {time.time() - t0:6.1f} s", flush=True)
+    eval_steps = a.episode_frames * 2 + 2
+    rng = np.random.default_rng(a.seed)
+    random_ret, n_random = episode_returns(make(), lambda o: rng.uniform(-bound, bound, (a.num_envs, act_dim)).astype(np.float32),
+                                           eval_steps, a.seed + 1000)
+    def greedy(o):
+        with torch.no_grad():
+            return np.clip(model.actor(torch.as_tensor(norm(o))).numpy(), -bound, bound)
+    trained_ret, n_trained = episode_returns(make(), greedy, eval_steps, a.seed + 1000)
+    summary = {"updates": a.updates, "num_envs": a.num_envs, "rollout": a.rollout, "episode_frames": a.episode_frames,
+               "opponent": a.opponent, "seconds": time.time() - t0, "training_mean_return_first": history[0],
+               "training_mean_return_last": history[-1], "random_policy_return": random_ret,
+               "trained_policy_return": trained_ret, "episodes_evaluated": [n_random, n_trained]}
+    if a.json:
+        print(json.dumps(summary))
+    else:
+        print(f"random policy: mean return {random_ret:.3f} over {n_random} episodes")
+        print(f"trained policy (mean action): mean return {trained_ret:.3f} over {n_trained} episodes")
+
+
+if __name__ == "__main__":
+    main()
