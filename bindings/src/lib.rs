@@ -17,12 +17,7 @@ fn err(e: EnvError) -> PyErr {
 }
 
 fn mode(s: &str) -> PyResult<Mode> {
-    match s {
-        "off" => Ok(Mode::Off),
-        "detect" => Ok(Mode::Detect),
-        "resolve" => Ok(Mode::Resolve),
-        _ => Err(PyValueError::new_err(format!("physics = {s:?}: expected 'off', 'detect' or 'resolve'"))),
-    }
+    s.parse().map_err(|e: String| PyValueError::new_err(format!("physics: {e}")))
 }
 
 /// The environment configuration from keyword arguments (the Python layer documents them).

@@ -132,16 +132,22 @@ fn env_fps(controllers: [ControllerKind; 2], args: &EnvArgs) -> Result<f64> {
 
 fn env(args: EnvArgs) -> Result<()> {
     let threads = if args.threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { args.threads };
+    let scripted = env_fps([ControllerKind::Scripted, ControllerKind::Scripted], &args)?;
     let replay = env_fps([ControllerKind::Replay, ControllerKind::Replay], &args)?;
     let external = env_fps([ControllerKind::External, ControllerKind::Replay], &args)?;
+    let external_scripted = env_fps([ControllerKind::External, ControllerKind::Scripted], &args)?;
     let report = json!({"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "physics": "resolve",
-        "replay_vs_replay_fps": replay, "external_pose_vs_replay_fps": external});
+        "scripted_vs_scripted_fps": scripted, "scripted_target_fps_on_2_cores": 100_000,
+        "replay_vs_replay_fps": replay, "external_pose_vs_replay_fps": external,
+        "external_pose_vs_scripted_fps": external_scripted});
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
     println!("bench env: {} bouts, {} thread(s), {} steps, physics resolve", args.num_envs, threads, args.steps);
-    println!("  replay vs replay                {:>10.0} frames/s", replay);
-    println!("  external (pose actions) vs replay {:>8.0} frames/s", external);
+    println!("  scripted vs scripted              {:>10.0} frames/s (target 100000 on 2 cores)", scripted);
+    println!("  replay vs replay                  {:>10.0} frames/s", replay);
+    println!("  external (pose actions) vs replay {:>10.0} frames/s", external);
+    println!("  external (pose actions) vs scripted {:>8.0} frames/s", external_scripted);
     Ok(())
 }

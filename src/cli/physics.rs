@@ -41,13 +41,9 @@ pub struct Args {
     pub json: bool,
 }
 
+/// Physics mode from the command line (the physics crate's own parser).
 pub fn parse_mode(s: &str) -> Result<Mode, String> {
-    match s {
-        "off" => Ok(Mode::Off),
-        "detect" => Ok(Mode::Detect),
-        "resolve" => Ok(Mode::Resolve),
-        _ => Err(format!("unknown physics mode `{s}` (off, detect, resolve)")),
-    }
+    s.parse()
 }
 
 #[derive(Serialize)]
