@@ -162,3 +162,24 @@ fn bout_with_resolve_penetrates_less_than_with_physics_off() {
         assert!(resolve.1 < off.1, "seed {seed}: volume {resolve:?} vs {off:?}");
     }
 }
+
+#[test]
+fn bout_defaults_to_two_scripted_boxers_and_replay_stays_selectable() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, expect) in [(vec![], ["scripted", "scripted"]), (vec!["--red", "replay", "--blue", "replay"], ["replay", "replay"]), (vec!["--blue", "replay"], ["scripted", "replay"])] {
+        let out = dir.path().join("bout.npz");
+        let mut a = vec!["bout", "--frames", "60", "--seed", "3", "--out", out.to_str().unwrap(), "--json"];
+        a.extend(args.iter().copied());
+        let o = ringside(&a);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["controllers"], serde_json::json!(expect), "{args:?}");
+        assert_eq!(v["frames"], 61);
+        if expect[0] == expect[1] {
+            assert!(v["root_orient"].as_f64().unwrap() <= 0.3, "{args:?}: {v}");
+        }
+    }
+    let o = ringside(&["bout", "--red", "robot"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("unknown controller `robot`"), "{}", stderr(&o));
+}

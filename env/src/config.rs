@@ -11,6 +11,9 @@ pub enum ControllerKind {
     External,
     /// The bundled capture (or a given clip), replayed from a seeded start frame.
     Replay,
+    /// The scripted boxer of [`crate::sparring`] (a seeded style; it reacts to the opponent's corrected
+    /// pose, whatever drives the opponent).
+    Scripted,
 }
 
 impl ControllerKind {
@@ -18,14 +21,16 @@ impl ControllerKind {
         match s {
             "external" => Ok(ControllerKind::External),
             "replay" => Ok(ControllerKind::Replay),
-            "scripted" | "policy" => Err(format!("controller `{s}` is not available yet (see the README)")),
-            _ => Err(format!("unknown controller `{s}` (external, replay)")),
+            "scripted" => Ok(ControllerKind::Scripted),
+            "policy" => Err(format!("controller `{s}` is not available yet (see the README)")),
+            _ => Err(format!("unknown controller `{s}` (external, replay, scripted)")),
         }
     }
     pub fn name(self) -> &'static str {
         match self {
             ControllerKind::External => "external",
             ControllerKind::Replay => "replay",
+            ControllerKind::Scripted => "scripted",
         }
     }
 }

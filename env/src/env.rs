@@ -21,7 +21,9 @@ use ringside_physics::{BodyModel, Physics};
 use serde::Serialize;
 
 use crate::config::{ControllerKind, EnvConfig};
-use crate::fighter::{starting_fighter, Fighter};
+use crate::fighter::{starting_fighter, Fighter, Opponent};
+use crate::sparring::scripted::bundled_library;
+use crate::sparring::{Library, ScriptedFighter, Style};
 use crate::observation::{write_observation, StepContact, OBS_DIM};
 use crate::start::{Assets, STANDING_FRAMES_30FPS};
 
@@ -94,6 +96,8 @@ pub const FIGHTER_NAMES: [&str; 2] = ["red", "blue"];
 pub struct Env {
     config: EnvConfig,
     assets: Arc<Assets>,
+    /// The sparring library (loaded once per process), when a fighter is scripted.
+    library: Option<Arc<Library>>,
     rng: Pcg64Mcg,
     fighters: Option<[Fighter; 2]>,
     physics: Option<Physics>,
@@ -113,9 +117,15 @@ impl Env {
     pub fn new(config: EnvConfig) -> Result<Env, EnvError> {
         config.validate().map_err(EnvError::Config)?;
         let assets = Assets::bundled().map_err(EnvError::Assets)?;
+        let library = if config.controllers.contains(&ControllerKind::Scripted) {
+            Some(bundled_library().map_err(EnvError::Assets)?)
+        } else {
+            None
+        };
         Ok(Env {
             config,
             assets,
+            library,
             rng: Pcg64Mcg::seed_from_u64(0),
             fighters: None,
             physics: None,
@@ -160,8 +170,35 @@ impl Env {
         let k: [usize; 2] = [self.rng.random_range(0..n), self.rng.random_range(0..n)];
         let d = self.config.start_distance_m;
         let jitter = self.rng.random_range(-0.1..0.1);
-        let red = starting_fighter(self.config.controllers[0], &self.assets, false, k[0], DVec3::new(jitter, 0.0, -d / 2.0), 0.0);
-        let blue = starting_fighter(self.config.controllers[1], &self.assets, true, k[1], DVec3::new(-jitter, 0.0, d / 2.0), std::f64::consts::PI);
+        let at = [DVec3::new(jitter, 0.0, -d / 2.0), DVec3::new(-jitter, 0.0, d / 2.0)];
+        let kinds = self.config.controllers;
+        let mut scripted: [Option<ScriptedFighter>; 2] = [None, None];
+        if let Some(lib) = &self.library {
+            // One stance for both (the library's punches leave the root frame to one side: fighters of
+            // opposite stances would stand turned away from each other); against a capture, the capture's
+            // (red plays it as captured, blue mirrored).
+            let stance = match kinds {
+                [ControllerKind::Scripted, ControllerKind::Scripted] => lib.stances[self.rng.random_range(0..2usize)],
+                [ControllerKind::Scripted, _] => lib.stances[1],
+                _ => lib.stances[0],
+            };
+            for i in 0..2 {
+                if kinds[i] == ControllerKind::Scripted {
+                    let style = Style::sample(&mut self.rng);
+                    let seed: u64 = self.rng.random();
+                    scripted[i] = Some(ScriptedFighter::new(lib.clone(), i, style, stance, at[i], at[1 - i], seed));
+                }
+            }
+        }
+        let [s0, s1] = scripted;
+        let red = match s0 {
+            Some(s) => Fighter::scripted(s),
+            None => starting_fighter(kinds[0], &self.assets, false, k[0], at[0], 0.0),
+        };
+        let blue = match s1 {
+            Some(s) => Fighter::scripted(s),
+            None => starting_fighter(kinds[1], &self.assets, true, k[1], at[1], std::f64::consts::PI),
+        };
         let models = [Arc::new(BodyModel::from_pose(red.pose())), Arc::new(BodyModel::from_pose(blue.pose()))];
         self.physics = Some(Physics::new(models[0].clone(), models[1].clone(), self.config.physics)?);
         self.centre = (red.root().position + blue.root().position) * 0.5;
@@ -232,8 +269,12 @@ impl Env {
                 }
             }
             let fighters = self.fighters.as_mut().expect("checked above");
-            let (p0, r0) = fighters[0].propose(features[0].as_ref(), FPS);
-            let (p1, r1) = fighters[1].propose(features[1].as_ref(), FPS);
+            // Each proposes on the other's corrected state of the previous frame (and its cues, read before
+            // either proposes).
+            let [f0, f1] = &mut *fighters;
+            let cues = [f0.as_opponent().cues, f1.as_opponent().cues];
+            let (p0, r0) = f0.propose(features[0].as_ref(), Opponent { pose: f1.pose(), cues: cues[1] }, FPS);
+            let (p1, r1) = f1.propose(features[1].as_ref(), Opponent { pose: f0.pose(), cues: cues[0] }, FPS);
             let mut poses = [p0, p1];
             let physics = self.physics.as_mut().expect("set at reset");
             let report = physics.step(&mut poses, 1.0 / FPS)?;
@@ -275,6 +316,8 @@ impl Env {
             }
             fighters[0].commit(&p0, r0, poses[0]);
             fighters[1].commit(&p1, r1, poses[1]);
+            fighters[0].contacts(&poses[1], &report.hits, &report.blocks);
+            fighters[1].contacts(&poses[0], &report.hits, &report.blocks);
             let facing = metrics::root_orient(&[*fighters[0].pose()], &[*fighters[1].pose()]).unwrap_or(0.0) > 0.5;
             for i in 0..2 {
                 if facing {

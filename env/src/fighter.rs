@@ -3,7 +3,8 @@
 //! The state is always the **corrected** pose of the last frame (after physics), so a controller reacts to
 //! what physically happened: an external fighter's next pose action is reconstructed from it, and a replayed
 //! capture is shifted by the correction's accumulated horizontal displacement so it does not walk back into
-//! the opponent.
+//! the opponent, and a scripted boxer moves its body's root by the correction and builds its next frame on
+//! the corrected pose (and plays a hit reaction when the physics reports a hit on it).
 
 use std::sync::Arc;
 
@@ -14,7 +15,10 @@ use ringside_motion::root::{root_frame, RootFrame};
 use ringside_motion::skeleton::HIPS;
 use ringside_motion::{Clip, Pose, Skeleton};
 
+use ringside_physics::{Block, Hit};
+
 use crate::config::ControllerKind;
+use crate::sparring::{Cues, ScriptedFighter};
 use crate::start::{Assets, Placement, STANDING_FRAMES_30FPS};
 
 /// What drives the fighter.
@@ -25,6 +29,16 @@ pub enum Controller {
     /// A clip replayed from `next`, looping over its first `frames`, placed by `placement`, then moved by
     /// `shift` (the corrections so far).
     Replay { clip: Arc<Clip>, frames: usize, next: usize, placement: Placement, shift: DVec3 },
+    /// The scripted boxer (its own seeded generator and state machine).
+    Scripted(Box<ScriptedFighter>),
+}
+
+/// What a fighter's controller may see of the other fighter when it proposes: its corrected pose of the
+/// previous frame and, when it is a scripted boxer, its [`Cues`] (mode, punch onset).
+#[derive(Clone, Copy, Debug)]
+pub struct Opponent<'a> {
+    pub pose: &'a Pose,
+    pub cues: Option<Cues>,
 }
 
 #[derive(Clone, Debug)]
@@ -40,8 +54,10 @@ pub struct Fighter {
 }
 
 impl Fighter {
-    /// A fighter standing at `pose` (already placed); a replay continues the clip from `next`.
+    /// A fighter standing at `pose` (already placed); a replay continues the clip from `next`. A scripted
+    /// fighter is made by [`Fighter::scripted`].
     pub fn new(kind: ControllerKind, pose: Pose, replay: Option<(Arc<Clip>, usize, Placement)>) -> Fighter {
+        debug_assert!(kind != ControllerKind::Scripted, "a scripted fighter is made by Fighter::scripted");
         let controller = match (kind, replay) {
             (ControllerKind::Replay, Some((clip, next, placement))) => {
                 let frames = STANDING_FRAMES_30FPS.min(clip.len());
@@ -58,6 +74,36 @@ impl Fighter {
         }
     }
 
+    /// A scripted boxer standing at its first frame (the boxer is built at its start position, facing the
+    /// opponent: see `Env::reset`).
+    pub fn scripted(scripted: ScriptedFighter) -> Fighter {
+        let pose = *scripted.pose();
+        Fighter {
+            kind: ControllerKind::Scripted,
+            controller: Controller::Scripted(Box::new(scripted)),
+            skeleton: Skeleton::measure(&pose),
+            state: AgentState { root: root_frame(&pose), pose },
+            previous: pose,
+        }
+    }
+
+    /// This fighter as its opponent's controller sees it.
+    pub fn as_opponent(&self) -> Opponent<'_> {
+        let cues = match &self.controller {
+            Controller::Scripted(s) => Some(s.cues()),
+            _ => None,
+        };
+        Opponent { pose: &self.state.pose, cues }
+    }
+
+    /// The scripted boxer, when this fighter is one.
+    pub fn scripted_boxer(&self) -> Option<&ScriptedFighter> {
+        match &self.controller {
+            Controller::Scripted(s) => Some(s),
+            _ => None,
+        }
+    }
+
     pub fn root(&self) -> &RootFrame {
         &self.state.root
     }
@@ -67,10 +113,14 @@ impl Fighter {
     }
 
     /// The proposed next frame and its root: from a de-normalised agent feature (external: the integrated
-    /// root of §2.8) or the clip (replay: the pose's own root frame). Without a feature an external fighter
-    /// holds its pose.
-    pub fn propose(&mut self, feature: Option<&AgentFeature>, fps: f64) -> (Pose, RootFrame) {
+    /// root of §2.8), the clip (replay: the pose's own root frame) or the scripted boxer (reacting to
+    /// `opponent`; the pose's own root frame). Without a feature an external fighter holds its pose.
+    pub fn propose(&mut self, feature: Option<&AgentFeature>, opponent: Opponent<'_>, fps: f64) -> (Pose, RootFrame) {
         match (&mut self.controller, feature) {
+            (Controller::Scripted(s), _) => {
+                let pose = s.propose(opponent.pose, opponent.cues);
+                (pose, root_frame(&pose))
+            }
             (Controller::External, Some(f)) => {
                 let (next, _) = reconstruct_frame(ReconstructOptions::default(), &self.skeleton, fps, &self.state, f);
                 (next.pose, next.root)
@@ -90,11 +140,21 @@ impl Fighter {
         let d = corrected.positions[HIPS] - proposed.positions[HIPS];
         let delta = DVec3::new(d.x, 0.0, d.z);
         root.position += delta;
-        if let Controller::Replay { shift, .. } = &mut self.controller {
-            *shift += delta;
+        match &mut self.controller {
+            Controller::Replay { shift, .. } => *shift += delta,
+            Controller::Scripted(s) => s.correct(proposed, &corrected),
+            Controller::External => {}
         }
         self.previous = self.state.pose;
         self.state = AgentState { root, pose: corrected };
+    }
+
+    /// The frame's hits and blocks (after [`Fighter::commit`] of both fighters; `opponent` is the
+    /// opponent's corrected pose): a scripted boxer learns the fate of its punch and reacts to hits.
+    pub fn contacts(&mut self, opponent: &Pose, hits: &[Hit], blocks: &[Block]) {
+        if let Controller::Scripted(s) = &mut self.controller {
+            s.contacts(opponent, hits, blocks);
+        }
     }
 }
 

@@ -12,6 +12,7 @@ pub mod start;
 pub mod vec_env;
 
 pub use config::{ActionMode, ControllerKind, EnvConfig, RewardWeights};
+pub use fighter::{Fighter, Opponent};
 pub use env::{Env, EnvError, Step, StepInfo, FIGHTER_NAMES, FPS};
 pub use observation::OBS_DIM;
 pub use vec_env::{VecEnv, VecStep};

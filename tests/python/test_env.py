@@ -21,12 +21,50 @@ def test_gymnasium_check_env(frames_per_step, physics):
     check_env(env.unwrapped, skip_render_check=False)
 
 
+@pytest.mark.parametrize("frames_per_step", [1, 4])
+def test_gymnasium_check_env_against_the_scripted_boxer(frames_per_step):
+    env = gym.make("ringside/Boxing-v0", opponent="scripted", frames_per_step=frames_per_step, max_frames=120)
+    check_env(env.unwrapped, skip_render_check=False)
+
+
+def test_the_scripted_opponent_is_seeded_moves_and_works_in_the_vector_env(tmp_path):
+    def trajectory(seed, tmp):
+        env = BoxingEnv(opponent="scripted", max_frames=60, record=True)
+        env.reset(seed=seed)
+        for _ in range(60):
+            *_, te, tr, _ = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+            if te or tr:
+                break
+        path = tmp / f"bout_{seed}.npz"
+        env.save_bout(path)
+        with np.load(path) as z:
+            meta = json.loads(str(z["metadata"]))
+            assert meta["controllers"] == ["external", "scripted"]
+            return z["positions"].copy()
+
+    a, b, c = trajectory(3, tmp_path), trajectory(3, tmp_path), trajectory(4, tmp_path)
+    assert a.tobytes() == b.tobytes()
+    assert a.tobytes() != c.tobytes()
+    hips = a[1, :, 0, :]
+    assert np.linalg.norm(np.diff(hips, axis=0), axis=1).sum() > 0.1, "the scripted boxer moves"
+    envs = gym.make_vec("ringside/Boxing-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        opponent="scripted", max_frames=10)
+    obs, _ = envs.reset(seed=0)
+    for _ in range(12):
+        obs, rew, term, trunc, info = envs.step(np.zeros(envs.action_space.shape, dtype=np.float32))
+        assert np.isfinite(obs).all() and np.isfinite(rew).all()
+    envs.close()
+
+
 def test_unavailable_action_modes_and_controllers_are_clear_errors():
     for mode in ["latent", "residual", "sparse"]:
         with pytest.raises(ValueError, match="needs the reaction policy"):
             BoxingEnv(action_mode=mode)
     with pytest.raises(ValueError, match="not available yet"):
-        BoxingEnv(opponent="scripted")
+        BoxingEnv(opponent="policy")
+    with pytest.raises(ValueError, match="unknown controller"):
+        BoxingEnv(opponent="robot")
+    BoxingEnv(opponent="scripted")  # available
     with pytest.raises(ValueError, match="frames_per_step"):
         BoxingEnv(frames_per_step=2)
     with pytest.raises(ValueError, match="rewards: unknown term"):

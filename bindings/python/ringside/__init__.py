@@ -1,7 +1,8 @@
 """ringside: a physics-coupled two-fighter boxing environment.
 
 - ``gymnasium.make("ringside/Boxing-v0", opponent="replay", ...)``: one external fighter (red) against an
-  opponent (see :class:`ringside.gym_env.BoxingEnv`);
+  opponent, ``"replay"`` (the bundled capture) or ``"scripted"`` (the scripted boxer) (see
+  :class:`ringside.gym_env.BoxingEnv`);
 - ``gymnasium.make_vec("ringside/Boxing-v0", num_envs=N, vectorization_mode="vector_entry_point")``: the
   Rust vector env (:class:`ringside.vector.BoxingVectorEnv`), next-step autoreset;
 - ``ringside.parallel_env(...)``: PettingZoo parallel env with agents ``red`` and ``blue``.

@@ -10,7 +10,8 @@ from ringside._ringside import Env
 class BoxingEnv(gymnasium.Env):
     """One bout of ringside: red (the agent) against ``opponent``.
 
-    Keyword arguments: ``opponent`` ("replay": the bundled capture), ``physics`` ("resolve", "detect",
+    Keyword arguments: ``opponent`` ("replay": the bundled capture; "scripted": the scripted boxer, a seeded
+    style reacting to the agent's corrected pose; "external" is for the PettingZoo env), ``physics`` ("resolve", "detect",
     "off"), ``action_mode`` ("pose": normalised agent features, Eq. 2, one per frame), ``frames_per_step``
     (1 or 4), ``max_frames`` (truncation, default 1800 = 60 s at 30 fps), ``start_distance`` (m),
     ``tolerance`` (m), ``rewards`` (weights: hit_landed, hit_received, penetration, out_of_ring,

@@ -186,6 +186,7 @@ pub struct View {
 }
 
 /// One fighter: style, synthesised body and behaviour state.
+#[derive(Clone, Debug)]
 pub struct Boxer {
     pub style: Style,
     pub stance: Stance,

@@ -15,20 +15,15 @@ use serde::Serialize;
 use super::boxer::{Boxer, Outcome, Style, View};
 use super::labels::{Action, Stance};
 use super::library::Library;
+use super::scripted::{contact_events, separate_pair, ContactEvent};
 use super::synthesis::{
     fist_of, head_centre, FIST_RADIUS_M, FOREARM_RADIUS_M, HEAD_RADIUS_M, TORSO_RADIUS_M,
 };
-use super::{FPS, MIN_ROOT_DISTANCE_M, RING_HALF_M};
-use ringside_motion::skeleton::{LEFT_HAND, RIGHT_HAND};
+use super::FPS;
 use ringside_physics::hits::{DEFAULT_COOLDOWN_S, DEFAULT_HIT_SPEED_MPS};
-use ringside_physics::{BodyModel, ContactWorld, Hand, HitDetector, Region, Segment, N_CAPSULES};
+use ringside_physics::{BodyModel, ContactWorld, HitDetector, Segment, N_CAPSULES};
 use std::sync::Arc;
 
-/// Heading control of the boxers: gain (1/s) and the fastest correction (rad/s).
-const STEER_GAIN: f64 = 3.0;
-const STEER_MAX: f64 = 2.5;
-/// Roots are pushed back inside this half-width of the ring.
-const RING_SOFT_M: f64 = RING_HALF_M - 0.35;
 /// A hit needs the fist closing on the target faster than this (m/s), like the physics crate's default.
 const MIN_CLOSING_MPS: f64 = 1.5;
 
@@ -96,44 +91,33 @@ impl PhysicsContacts {
         }
     }
 
-    /// Hits and blocks of this frame as (attacker, hand joint, outcome).
-    fn step(&mut self, frame: usize, poses: [&Pose; 2]) -> Vec<(usize, usize, Outcome)> {
+    /// Hits and blocks of this frame as (attacker, hand joint, outcome), into `out`.
+    fn step(&mut self, frame: usize, poses: [&Pose; 2], out: &mut Vec<ContactEvent>) {
         let now = [
             self.models[0].placed(poses[0]),
             self.models[1].placed(poses[1]),
         ];
-        let contacts = self.world.contacts_of_segments(&now).to_vec();
+        let contacts = self.world.contacts_of_segments(&now);
         self.detector.detect(
             frame as u64,
             1.0 / FPS,
             [&self.models[0], &self.models[1]],
             self.prev.as_ref(),
             &now,
-            &contacts,
+            contacts,
         );
         self.prev = Some(now);
-        let joint = |h: Hand| {
-            if h == Hand::Left {
-                LEFT_HAND
-            } else {
-                RIGHT_HAND
-            }
-        };
-        let mut out: Vec<(usize, usize, Outcome)> = self
-            .detector
-            .blocks()
-            .iter()
-            .map(|b| (b.attacker, joint(b.hand), Outcome::Blocked))
-            .collect();
-        for h in self.detector.hits() {
-            let o = if matches!(h.target.region, Region::Head | Region::Neck) {
-                Outcome::HitHead
-            } else {
-                Outcome::HitBody
-            };
-            out.push((h.attacker, joint(h.hand), o));
-        }
-        out
+        contact_events(self.detector.hits(), self.detector.blocks(), out);
+    }
+}
+
+/// Both boxers, the one at `a` first.
+fn pair_mut(boxers: &mut [Boxer], a: usize) -> (&mut Boxer, &mut Boxer) {
+    let (x, y) = boxers.split_at_mut(1);
+    if a == 0 {
+        (&mut x[0], &mut y[0])
+    } else {
+        (&mut y[0], &mut x[0])
     }
 }
 
@@ -220,133 +204,50 @@ pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
         contacts: opts.contacts,
     };
     let mut physics = (opts.contacts == ContactModel::Physics).then(|| PhysicsContacts::new(lib));
+    let mut events: Vec<ContactEvent> = Vec::with_capacity(8);
     for f in 0..frames {
         // 1. Roots: clip motion and heading toward the opponent.
         for i in 0..2 {
-            let opp = boxers[1 - i].body.root;
-            let target = boxers[i].steers().then(|| boxers[i].facing_yaw(opp));
-            boxers[i].body.step_root(lib, target, STEER_GAIN, STEER_MAX);
+            let opp = boxers[i ^ 1].body.root;
+            boxers[i].step_root_toward(lib, opp);
         }
         // 2. Ring and separation.
         // Soft springs (a fraction of the overshoot per frame) keep the motion smooth; the hard limits
         // behind them are never reached in practice (see the statistics).
         for b in boxers.iter_mut() {
-            for k in [0usize, 2] {
-                let v = b.body.root[k];
-                if v.abs() > RING_SOFT_M {
-                    b.body.root[k] = v.signum() * (RING_SOFT_M + (v.abs() - RING_SOFT_M) * 0.75);
-                }
-                b.body.root[k] = b.body.root[k].clamp(-RING_HALF_M + 0.2, RING_HALF_M - 0.2);
-            }
+            b.keep_in_ring();
         }
-        let soft = MIN_ROOT_DISTANCE_M + 0.3;
-        let d = boxers[1].body.root - boxers[0].body.root;
-        let dist = d.length();
-        let u = d.try_normalize().unwrap_or(DVec3::X);
-        if dist < soft {
-            let push = u * (soft - dist) * 0.2;
-            boxers[0].body.root -= push;
-            boxers[1].body.root += push;
-        }
-        let hard = MIN_ROOT_DISTANCE_M + 0.05;
-        let dist = (boxers[1].body.root - boxers[0].body.root).length();
-        if dist < hard {
-            let push = u * (hard - dist) * 0.5;
-            boxers[0].body.root -= push;
-            boxers[1].body.root += push;
+        {
+            let (a, b) = boxers.split_at_mut(1);
+            separate_pair(&mut a[0].body.root, &mut b[0].body.root);
         }
         // 3. Poses.
         for b in boxers.iter_mut() {
             b.body.build_pose(lib);
         }
         // 4. Contacts of every punch near its apex: the physics crate's hit detection, or the geometric test.
-        let physics_events = physics
-            .as_mut()
-            .map(|p| p.step(f, [&boxers[0].body.pose, &boxers[1].body.pose]));
+        let physics_events = match physics.as_mut() {
+            Some(p) => {
+                p.step(f, [&boxers[0].body.pose, &boxers[1].body.pose], &mut events);
+                Some(&events[..])
+            }
+            None => None,
+        };
         for a in 0..2 {
-            let Some(mut p) = boxers[a].punch else {
+            let (attacker, defender) = pair_mut(&mut boxers, a);
+            let Some(event) = attacker.punch_contact(a, f, &defender.body.pose, physics_events)
+            else {
                 continue;
             };
-            if p.resolved {
-                continue;
-            }
-            let k = boxers[a].body.shown;
-            // The physics decides on any contact onset of the punching glove during the punch; the geometric
-            // test looks only around the apex.
-            if k + 4 < p.apex && physics_events.is_none() {
-                continue;
-            }
-            let gap = (boxers[a].body.fist(p.hand)
-                - head_centre(&boxers[1 - a].body.pose.positions))
-            .length()
-                - HEAD_RADIUS_M
-                - FIST_RADIUS_M;
-            p.closest_head_m = p.closest_head_m.min(gap);
-            boxers[a].punch = Some(p);
-            if k > p.apex + 3 {
-                p.resolved = true;
-                boxers[a].punch = Some(p);
-                out.punches.push(PunchEvent {
-                    frame: f,
-                    attacker: a,
-                    action: boxers[a].action.name(),
-                    outcome: None,
-                    closest_head_m: p.closest_head_m,
-                    aim_correction_m: boxers[a]
-                        .body
-                        .aim
-                        .map_or(0.0, |m| (m.target_wrist - m.nominal_apex).length()),
-                });
-                continue;
-            }
-            let outcome = match &physics_events {
-                Some(events) => events
-                    .iter()
-                    .find(|e| e.0 == a && e.1 == p.hand)
-                    .map(|e| e.2),
-                None => contact(
-                    &boxers[a].body.prev_pose,
-                    &boxers[a].body.pose,
-                    p.hand,
-                    &boxers[1 - a].body.pose,
-                ),
-            };
-            if let Some(o) = outcome {
-                p.resolved = true;
-                boxers[a].punch = Some(p);
-                let action = boxers[a].action;
-                out.punches.push(PunchEvent {
-                    frame: f,
-                    attacker: a,
-                    action: action.name(),
-                    outcome: Some(o),
-                    closest_head_m: p.closest_head_m,
-                    aim_correction_m: boxers[a]
-                        .body
-                        .aim
-                        .map_or(0.0, |m| (m.target_wrist - m.nominal_apex).length()),
-                });
-                if o != Outcome::Blocked {
-                    let power =
-                        boxers[a].style.power * if action == Action::Jab { 0.4 } else { 1.0 };
-                    let heavy = rng.random_bool(power.clamp(0.0, 1.0));
-                    let from = boxers[a].body.root;
-                    boxers[1 - a].take_hit(lib, heavy, from, &mut rng);
-                }
+            out.punches.push(event);
+            if matches!(event.outcome, Some(Outcome::HitHead | Outcome::HitBody)) {
+                let heavy = rng.random_bool(attacker.hit_power());
+                let from = attacker.body.root;
+                defender.take_hit(lib, heavy, from, &mut rng);
             }
         }
-        for a in 0..2 {
-            for p in std::mem::take(&mut boxers[a].abandoned) {
-                let action = lib.clips[p.clip].action.name();
-                out.punches.push(PunchEvent {
-                    frame: f,
-                    attacker: a,
-                    action,
-                    outcome: None,
-                    closest_head_m: p.closest_head_m,
-                    aim_correction_m: f64::NAN,
-                });
-            }
+        for (a, b) in boxers.iter_mut().enumerate() {
+            b.drain_abandoned(lib, a, f, &mut out.punches);
         }
         // 5. Record.
         for i in 0..2 {

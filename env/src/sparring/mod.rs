@@ -8,6 +8,9 @@
 //!   the capture's), procedural block/slip/duck, two-bone IK aiming of punches (with a lean when the target
 //!   is out of reach), foot locking;
 //! - [`boxer`]: the behaviour state machine and its [`boxer::Style`];
+//! - [`scripted`]: the per-frame stages of one boxer, and [`scripted::ScriptedFighter`], the scripted boxer
+//!   as a step-wise controller of the coupled environment (reacting to the opponent's corrected pose,
+//!   whatever drives it);
 //! - [`generator`]: a bout of N seconds, deterministic by seed, and its bout `.npz`;
 //! - [`stats`]: the figures of the issue (RO, FS, jitter, ring, distance, reactions, hits);
 //! - [`set`]: N bouts written with a `manifest.json`.
@@ -26,6 +29,7 @@ pub mod boxer;
 pub mod generator;
 pub mod labels;
 pub mod library;
+pub mod scripted;
 pub mod set;
 pub mod stats;
 pub mod synthesis;
@@ -41,3 +45,4 @@ pub use boxer::{Boxer, Style};
 pub use generator::{bout_seed, generate, BoutOptions, SynthBout};
 pub use labels::{Action, LabelFile};
 pub use library::Library;
+pub use scripted::{Cues, ScriptedFighter};

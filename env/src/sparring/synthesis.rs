@@ -303,6 +303,15 @@ impl Body {
         }
     }
 
+    /// Moves the fighter on the ground by `d` (a correction from outside): the root and the feet's locks.
+    pub fn translate(&mut self, d: DVec3) {
+        self.root += d;
+        self.root.y = 0.0;
+        for lock in self.locks.iter_mut().flatten() {
+            *lock += d;
+        }
+    }
+
     /// Whether a layer is on and not fading out after a cut.
     pub fn layer_active(&self) -> bool {
         self.overlay.is_some_and(|o| o.cut.is_none())
