@@ -103,6 +103,11 @@ fn physics(args: PhysicsArgs) -> Result<()> {
     println!("bench physics: the capture against a mirrored copy, {} frames x {} repeats, one thread", result.frames, args.repeats);
     println!("  detect  (contacts, hits, floor, ring)    {:>8.2} us/frame", result.detect_us_per_frame);
     println!("  resolve (detect + correction)            {:>8.2} us/frame", result.resolve_us_per_frame);
+    println!(
+        "    resolve result: deepest penetration after correction {:.2} cm, mean joint displacement {:.2} cm",
+        100.0 * result.max_depth_after_m,
+        100.0 * result.mean_joint_displacement_m
+    );
     println!("  collision only, Rapier                   {:>8.2} us/frame ({} capsules per fighter)", rapier_us, N_CAPSULES);
     match mujoco {
         Some(m) => {
