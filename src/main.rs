@@ -25,6 +25,8 @@ enum Command {
     Report(cli::report::Args),
     /// Generate the synthetic sparring set: N bouts of two scripted boxers on the real capture, with labels.
     Synth(cli::synth::Args),
+    /// Train the reaction policy (VQ-VAE or stage 2) on two-fighter bouts.
+    Train(cli::train::Args),
     /// Generate a two-fighter bout through the coupled loop (the main job) and summarise it.
     Bout(cli::bout::Args),
     /// Run the physics over a two-fighter bout: contacts, penetration, hits, blocks; correct it (mode resolve).
@@ -43,6 +45,7 @@ fn main() -> ExitCode {
         Command::Convert(a) => cli::convert::run(a),
         Command::Report(a) => cli::report::run(a),
         Command::Synth(a) => cli::synth::run(a),
+        Command::Train(a) => cli::train::run(a),
         Command::Bout(a) => cli::bout::run(a),
         Command::Physics(a) => cli::physics::run(a),
         Command::Crosscheck(a) => cli::crosscheck::run(a),

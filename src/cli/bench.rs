@@ -17,6 +17,8 @@ use crate::input::asset;
 pub enum Which {
     /// Detect and resolve per frame, and collision-only Rapier vs MuJoCo on the same capsules.
     Physics(PhysicsArgs),
+    /// ms per generated frame per fighter, Rust vs PyTorch on the same network.
+    Policy(crate::cli::bench_policy::Args),
     /// Frames per second of the vector env (bouts stepped in parallel, physics `resolve`).
     Env(EnvArgs),
 }
@@ -51,6 +53,7 @@ pub fn run(which: Which) -> Result<()> {
     match which {
         Which::Physics(a) => physics(a),
         Which::Env(a) => env(a),
+        Which::Policy(a) => crate::cli::bench_policy::run(a),
     }
 }
 

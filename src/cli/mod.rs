@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod bench_policy;
 pub mod bout;
 pub mod convert;
 pub mod crosscheck;
@@ -8,3 +9,4 @@ pub mod inspect;
 pub mod physics;
 pub mod report;
 pub mod synth;
+pub mod train;

@@ -81,11 +81,13 @@ def test_vqvae_ema_reset_update(dumped):
     try:
         with torch.no_grad():
             z = vq.encoder(io["vq.ema_x"].permute(0, 2, 1))
-            _, idx, _ = q(z)
+            zq, idx, _ = q(z)
     finally:
         vq.eval()
     assert torch.equal(idx.float(), io["vq.ema_indices"])
     rep = {}
+    # The straight-through latents use the codebook from before the update (T2M-GPT order).
+    close("vq.ema_zq", io["vq.ema_zq"], zq, rep)
     close("vq.ema_codebook_after", io["vq.ema_codebook_after"], q.codebook, rep)
     # The update both moved live codes and reset dead ones.
     assert (io["vq.ema_codebook_after"] - io["vq.ema_codebook_before"]).abs().max() > 1e-3

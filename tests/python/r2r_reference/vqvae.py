@@ -105,9 +105,9 @@ class QuantizeEMAReset(nn.Module):
         if self.training and not self.init:
             self.init_codebook(x.detach())
         idx = self.quantize(x)
+        xq = F.embedding(idx, self.codebook)  # looked up before the update, as T2M-GPT
         if self.training:
             self.update_codebook(x.detach(), idx)
-        xq = F.embedding(idx, self.codebook)
         commit = F.mse_loss(x, xq.detach())
         xq = x + (xq - x).detach()
         return xq.view(b, l, c).permute(0, 2, 1), idx.view(b, l), commit

@@ -1,0 +1,157 @@
+//! `ringside bench policy`: milliseconds per generated frame per fighter, for a preset, a thread count and
+//! a batch size, with the same network run by PyTorch (tests/python/r2r_reference/bench.py) in the same
+//! run for the ratio. Weights are random (speed does not depend on them); histories are filled to the full
+//! latent window (15), the steady state of a bout.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use tch::{Device, Kind, Tensor};
+
+use crate::config::PolicyConfig;
+use crate::error::{PolicyError, Result};
+use crate::history::History;
+use crate::model::trainable_params;
+use crate::policy::Policy;
+use crate::testutil::synthetic_bout;
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchRow {
+    pub preset: String,
+    pub ddim: &'static str,
+    pub params_stage2: usize,
+    pub threads: usize,
+    pub batch: usize,
+    /// Full `act` step (features, network, reconstruction), ms per frame per fighter.
+    pub rust_ms_per_frame: f64,
+    /// Network only (condition transformer, 50 DDIM steps, decoder), ms per frame per fighter.
+    pub rust_net_ms_per_frame: f64,
+    /// PyTorch, the same network, ms per frame per fighter (None when Python was not available).
+    pub torch_ms_per_frame: Option<f64>,
+    /// torch / rust (network only): > 1 means Rust is faster.
+    pub ratio: Option<f64>,
+    /// Frames per second per fighter × batch (throughput).
+    pub throughput_fps: f64,
+}
+
+fn filled_pairs(p: &Policy, batch: usize) -> Result<Vec<(History, History)>> {
+    let bout = synthetic_bout(8, p.cfg.train.fps);
+    let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
+    let code = p.cfg.vq.code_dim as i64;
+    let mut out = Vec::with_capacity(batch);
+    for _ in 0..batch {
+        let (mut ha, mut hb) = p.start(&a[..4], &b[..4])?;
+        for h in [&mut ha, &mut hb] {
+            while h.latents.len() < p.cfg.stage2.block_size {
+                let z = Tensor::randn([code], (Kind::Float, Device::Cpu));
+                h.push_latent(Vec::<f32>::try_from(z).unwrap());
+            }
+        }
+        out.push((ha, hb));
+    }
+    Ok(out)
+}
+
+/// Times `steps` policy steps for `batch` fighters.
+pub fn bench_rust(cfg: &PolicyConfig, threads: usize, batch: usize, steps: usize, stepwise: bool) -> Result<(f64, f64)> {
+    crate::set_threads(threads);
+    tch::manual_seed(0);
+    let mut p = Policy::random(cfg.clone(), Device::Cpu);
+    p.collapsed = !stepwise;
+    let mut pairs = filled_pairs(&p, batch)?;
+    let run = |pairs: &mut Vec<(History, History)>| -> Result<()> {
+        let refs: Vec<(&History, &History)> = pairs.iter().map(|(a, b)| (a, b)).collect();
+        let preds = p.predict_batch(&refs)?;
+        for ((a, _), pr) in pairs.iter_mut().zip(&preds) {
+            Policy::commit(a, pr);
+        }
+        Ok(())
+    };
+    run(&mut pairs)?; // warm-up
+    let t = Instant::now();
+    for _ in 0..steps {
+        run(&mut pairs)?;
+    }
+    let full = t.elapsed().as_secs_f64() * 1e3 / (steps * 4 * batch) as f64;
+    // Network only, on fixed normalised inputs.
+    let l = cfg.stage2.block_size;
+    let code = cfg.vq.code_dim;
+    let lat = vec![0.1f32; batch * l * code];
+    let opp = vec![0.1f32; batch * l * 252];
+    let pose = vec![0.1f32; batch * 4 * 256];
+    let root = vec![0.1f32; batch * 4 * 5];
+    p.predict_raw(batch, l, &lat, &opp, &pose, &root)?;
+    let t = Instant::now();
+    for _ in 0..steps {
+        p.predict_raw(batch, l, &lat, &opp, &pose, &root)?;
+    }
+    let net = t.elapsed().as_secs_f64() * 1e3 / (steps * 4 * batch) as f64;
+    Ok((full, net))
+}
+
+/// Runs the PyTorch peer; returns ms per frame per fighter.
+pub fn bench_torch(python: &Path, script: &Path, cfg: &PolicyConfig, threads: usize, batch: usize, steps: usize, stepwise: bool) -> Result<f64> {
+    let tmp = std::env::temp_dir().join(format!("ringside_bench_cfg_{}.json", std::process::id()));
+    std::fs::write(&tmp, cfg.to_json()).map_err(|e| PolicyError::io(&tmp, e))?;
+    let out = Command::new(python)
+        .arg(script)
+        .args(["--config", &tmp.display().to_string()])
+        .args(["--threads", &threads.to_string(), "--batch", &batch.to_string(), "--steps", &steps.to_string()])
+        .args(stepwise.then_some("--stepwise"))
+        .output()
+        .map_err(|e| PolicyError::io(python, e))?;
+    let _ = std::fs::remove_file(&tmp);
+    if !out.status.success() {
+        return Err(PolicyError::Input(format!("{}: {}", script.display(), String::from_utf8_lossy(&out.stderr))));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let v: serde_json::Value = serde_json::from_str(text.trim().lines().last().unwrap_or(""))
+        .map_err(|e| PolicyError::Input(format!("{}: unexpected output `{text}`: {e}", script.display())))?;
+    v["ms_per_frame"].as_f64().ok_or_else(|| PolicyError::Input(format!("{}: no ms_per_frame in `{text}`", script.display())))
+}
+
+pub struct BenchOptions {
+    pub presets: Vec<String>,
+    pub threads: Vec<usize>,
+    pub batches: Vec<usize>,
+    pub steps: usize,
+    /// The Python with torch (the project's .venv) and the peer script; None skips the peer.
+    pub torch: Option<(PathBuf, PathBuf)>,
+    /// Run the 50 DDIM steps one by one (both sides) instead of the collapsed affine map.
+    pub stepwise: bool,
+}
+
+pub fn run(opts: &BenchOptions, mut each: impl FnMut(&BenchRow)) -> Result<Vec<BenchRow>> {
+    let mut rows = Vec::new();
+    for preset in &opts.presets {
+        let cfg = PolicyConfig::preset(preset)?;
+        let params = trainable_params(&crate::model::Stage2Model::new(&cfg, Device::Cpu).vs);
+        for &threads in &opts.threads {
+            for &batch in &opts.batches {
+                // Fewer timed steps for the expensive cases.
+                let steps = if batch > 8 && cfg.stage2.condition.d_model >= 512 { opts.steps.min(3) } else { opts.steps };
+                let (full, net) = bench_rust(&cfg, threads, batch, steps, opts.stepwise)?;
+                let torch = match &opts.torch {
+                    Some((py, script)) => bench_torch(py, script, &cfg, threads, batch, steps, opts.stepwise).ok(),
+                    None => None,
+                };
+                let row = BenchRow {
+                    preset: preset.clone(),
+                    ddim: if opts.stepwise { "stepwise" } else { "collapsed" },
+                    params_stage2: params,
+                    threads,
+                    batch,
+                    rust_ms_per_frame: full,
+                    rust_net_ms_per_frame: net,
+                    torch_ms_per_frame: torch,
+                    ratio: torch.map(|t| t / net),
+                    throughput_fps: 1e3 / full,
+                };
+                each(&row);
+                rows.push(row);
+            }
+        }
+    }
+    Ok(rows)
+}

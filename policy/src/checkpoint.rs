@@ -1,0 +1,111 @@
+//! Checkpoints: a model directory holding `config.json`, `vqvae.safetensors` (stage 1),
+//! `policy.safetensors` (stage 2), the normalisation statistics as (2, C) `.npy` (`pose_series.npy`,
+//! `oppo_pose.npy`, `root_info.npy`, `ctrl_info.npy`), and for resuming `*.optim.safetensors` and
+//! `*.train.json`. Files are written to a temporary name and renamed. Loading checks every tensor's name
+//! and shape against the config and says which file and which tensor is at fault.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use tch::nn::VarStore;
+use tch::Tensor;
+
+use crate::config::PolicyConfig;
+use crate::error::{PolicyError, Result};
+
+pub const CONFIG_FILE: &str = "config.json";
+pub const VQ_FILE: &str = "vqvae.safetensors";
+pub const POLICY_FILE: &str = "policy.safetensors";
+
+/// Writes `config.json` atomically.
+pub fn save_config(dir: &Path, cfg: &PolicyConfig) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| PolicyError::io(dir, e))?;
+    write_atomic(&dir.join(CONFIG_FILE), cfg.to_json().as_bytes())
+}
+
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).map_err(|e| PolicyError::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| PolicyError::io(path, e))
+}
+
+pub fn load_config(dir: &Path) -> Result<PolicyConfig> {
+    let p = dir.join(CONFIG_FILE);
+    let text = std::fs::read_to_string(&p).map_err(|e| PolicyError::checkpoint(&p, format!("cannot read the model config: {e}")))?;
+    PolicyConfig::from_json(&text).map_err(|e| PolicyError::checkpoint(&p, e.to_string()))
+}
+
+/// Saves a var store as safetensors (temporary `*.tmp.safetensors`, then renamed).
+pub fn save_vars(vs: &VarStore, path: &Path) -> Result<()> {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("weights");
+    let tmp = path.with_file_name(format!("{stem}.tmp.safetensors"));
+    vs.save(&tmp).map_err(|e| PolicyError::checkpoint(&tmp, e.to_string()))?;
+    std::fs::rename(&tmp, path).map_err(|e| PolicyError::io(path, e))
+}
+
+/// Loads safetensors `path` into `vs`, requiring every variable of `vs` with its exact shape.
+pub fn load_vars(vs: &mut VarStore, path: &Path) -> Result<()> {
+    if !path.exists() {
+        return Err(PolicyError::checkpoint(path, "no such checkpoint file"));
+    }
+    let named = Tensor::read_safetensors(path)
+        .map_err(|e| PolicyError::checkpoint(path, format!("not a readable safetensors file (corrupt or truncated?): {e}")))?;
+    let file: HashMap<String, Tensor> = named.into_iter().collect();
+    let vars = vs.variables();
+    let mut names: Vec<&String> = vars.keys().collect();
+    names.sort();
+    let mut problems = Vec::new();
+    for n in &names {
+        match file.get(*n) {
+            None => problems.push(format!("lacks `{n}`")),
+            Some(t) if t.size() != vars[*n].size() => {
+                problems.push(format!("`{n}` has shape {:?}, the config needs {:?}", t.size(), vars[*n].size()))
+            }
+            _ => {}
+        }
+    }
+    if !problems.is_empty() {
+        let more = if problems.len() > 5 { format!(" (and {} more)", problems.len() - 5) } else { String::new() };
+        return Err(PolicyError::checkpoint(
+            path,
+            format!("does not match config.json: {}{more}", problems[..problems.len().min(5)].join("; ")),
+        ));
+    }
+    tch::no_grad(|| {
+        for (n, mut v) in vars {
+            let src = &file[&n];
+            v.copy_(&src.to_kind(v.kind()).to_device(v.device()));
+        }
+    });
+    Ok(())
+}
+
+/// Training progress saved beside the weights (`vqvae.train.json`, `policy.train.json`).
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct TrainState {
+    pub stage: String,
+    pub step: usize,
+    pub seed: u64,
+    pub wall_s: f64,
+    /// (step, running training loss).
+    pub train_loss: Vec<(usize, f64)>,
+    /// (step, held-out loss).
+    pub held_out: Vec<(usize, f64)>,
+    /// Named held-out components at the last evaluation.
+    #[serde(default)]
+    pub last_components: Vec<(String, f64)>,
+}
+
+impl TrainState {
+    pub fn path(dir: &Path, stage: &str) -> PathBuf {
+        dir.join(format!("{stage}.train.json"))
+    }
+    pub fn save(&self, dir: &Path) -> Result<()> {
+        write_atomic(&Self::path(dir, &self.stage), serde_json::to_string_pretty(self).unwrap().as_bytes())
+    }
+    pub fn load(dir: &Path, stage: &str) -> Result<TrainState> {
+        let p = Self::path(dir, stage);
+        let t = std::fs::read_to_string(&p).map_err(|e| PolicyError::checkpoint(&p, format!("cannot resume: {e}")))?;
+        serde_json::from_str(&t).map_err(|e| PolicyError::checkpoint(&p, e.to_string()))
+    }
+}

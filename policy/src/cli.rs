@@ -1,0 +1,206 @@
+//! The `ringside train` and `ringside bench policy` subcommands (argument structs and runners), so the
+//! root CLI only wires them: `src/cli/train.rs` and `src/cli/bench_policy.rs` re-export these.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+use clap::{Args, ValueEnum};
+use tch::Device;
+
+use crate::bench::{self, BenchOptions};
+use crate::config::PolicyConfig;
+use crate::data::Dataset;
+use crate::train::{train_policy, train_vqvae, TrainOptions};
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Stage {
+    /// Stage 1: the VQ-VAE motion tokenizer.
+    Vqvae,
+    /// Stage 2: condition transformer, diffusion head and online decoder (needs a trained VQ-VAE).
+    Policy,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq)]
+pub enum DeviceArg {
+    Auto,
+    Cpu,
+    Cuda,
+}
+
+/// Train the reaction policy (Ready-to-React) on two-fighter bout .npz files.
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    /// Which stage to train.
+    #[arg(value_enum)]
+    pub stage: Stage,
+    /// A directory of two-fighter bout .npz files (or one file).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Network sizes: `paper` (spec §3) or `small` (CPU-trainable).
+    #[arg(long, default_value = "small")]
+    pub preset: String,
+    /// The sparse-control variant (head and hands signals).
+    #[arg(long)]
+    pub sparse: bool,
+    /// Deterministic regression head instead of diffusion (the baseline).
+    #[arg(long)]
+    pub regression: bool,
+    /// Total optimisation steps (a resumed run continues up to this number).
+    #[arg(long)]
+    pub steps: usize,
+    /// Model directory (config.json, safetensors, normalisation .npy).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Continue from the checkpoint in --out.
+    #[arg(long)]
+    pub resume: bool,
+    /// Stage 2: directory of the trained VQ-VAE (default: --out).
+    #[arg(long)]
+    pub vqvae: Option<PathBuf>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Batch size (default: the preset's).
+    #[arg(long)]
+    pub batch: Option<usize>,
+    /// Steps between held-out evaluations and checkpoints (default: the preset's).
+    #[arg(long)]
+    pub eval_every: Option<usize>,
+    /// Learning rate (default: the preset's).
+    #[arg(long)]
+    pub lr: Option<f64>,
+    #[arg(long, value_enum, default_value = "auto")]
+    pub device: DeviceArg,
+    /// libtorch intra-op threads.
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn device(d: DeviceArg) -> anyhow::Result<Device> {
+    Ok(match d {
+        DeviceArg::Auto => Device::cuda_if_available(),
+        DeviceArg::Cpu => Device::Cpu,
+        DeviceArg::Cuda => {
+            if !tch::Cuda::is_available() {
+                bail!("--device cuda: no CUDA device is available to libtorch");
+            }
+            Device::Cuda(0)
+        }
+    })
+}
+
+pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
+    crate::set_threads(a.threads);
+    let mut cfg = PolicyConfig::preset(&a.preset)?;
+    if a.sparse {
+        cfg = cfg.with_sparse();
+    }
+    cfg.stage2.regression_head = a.regression;
+    if let Some(lr) = a.lr {
+        cfg.train.lr = lr;
+    }
+    let dev = device(a.device)?;
+    let data = Dataset::load(&a.data, cfg.train.fps).with_context(|| format!("loading training data from {}", a.data.display()))?;
+    eprintln!(
+        "ringside train {:?}: {} bout file(s), {} train sequences ({} frames at {} fps), {} held-out; device {:?}",
+        a.stage,
+        data.files.len(),
+        data.train.len(),
+        data.train_frames(),
+        cfg.train.fps,
+        data.test.len(),
+        dev
+    );
+    let mut o = TrainOptions::new(&a.out, a.steps);
+    o.seed = a.seed;
+    o.resume = a.resume;
+    o.device = dev;
+    o.progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    o.verbose = true;
+    o.eval_every = a.eval_every;
+    o.batch = a.batch;
+    o.vq_dir = a.vqvae.clone();
+    let s = match a.stage {
+        Stage::Vqvae => train_vqvae(&cfg, &data, &o)?,
+        Stage::Policy => train_policy(&cfg, &data, &o)?,
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({
+            "stage": s.state.stage, "steps": s.state.step, "params": s.params, "wall_s": s.state.wall_s,
+            "first_loss": s.first_loss, "last_loss": s.last_loss, "held_out": s.state.held_out,
+            "components": s.state.last_components, "out": a.out,
+        }))?);
+    } else {
+        println!(
+            "{}: {} steps, {} parameters, {:.1} s; train loss {:.4} -> {:.4}; held-out {}; wrote {}",
+            s.state.stage,
+            s.state.step,
+            s.params,
+            s.state.wall_s,
+            s.first_loss,
+            s.last_loss,
+            s.state.held_out.last().map_or("n/a".into(), |(st, h)| format!("{h:.4} at step {st}")),
+            a.out.display()
+        );
+    }
+    Ok(())
+}
+
+/// Time the policy: ms per generated frame per fighter, Rust vs PyTorch on the same network.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Presets to time.
+    #[arg(long, value_delimiter = ',', default_value = "small,paper")]
+    pub presets: Vec<String>,
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub threads: Vec<usize>,
+    #[arg(long, value_delimiter = ',', default_value = "1,2,64")]
+    pub batch: Vec<usize>,
+    /// Timed policy steps (4 frames each) per case.
+    #[arg(long, default_value_t = 10)]
+    pub steps: usize,
+    /// Python with torch 2.13 for the PyTorch peer.
+    #[arg(long, default_value = ".venv/bin/python")]
+    pub python: PathBuf,
+    /// The peer script.
+    #[arg(long, default_value = "tests/python/r2r_reference/bench.py")]
+    pub peer: PathBuf,
+    /// Skip the PyTorch peer.
+    #[arg(long)]
+    pub no_peer: bool,
+    /// Run the 50 DDIM steps one by one (Rust and PyTorch) instead of the collapsed affine map.
+    #[arg(long)]
+    pub stepwise: bool,
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
+    let torch = (!a.no_peer && a.python.exists() && a.peer.exists()).then(|| (a.python.clone(), a.peer.clone()));
+    if torch.is_none() && !a.no_peer {
+        eprintln!("bench policy: PyTorch peer unavailable ({} / {}), timing Rust only", a.python.display(), a.peer.display());
+    }
+    let opts = BenchOptions { presets: a.presets, threads: a.threads, batches: a.batch, steps: a.steps.max(1), torch, stepwise: a.stepwise };
+    if !a.json {
+        println!("DDIM: {}", if a.stepwise { "50 steps one by one" } else { "50 steps collapsed into one affine map" });
+        println!("{:<6} {:>9} {:>7} {:>5} {:>12} {:>12} {:>12} {:>7} {:>12}", "preset", "params", "threads", "batch", "rust ms/f", "rust-net", "torch ms/f", "ratio", "fighter-fps");
+    }
+    let rows = bench::run(&opts, |r| {
+        if !a.json {
+            let f = |x: Option<f64>, p: usize| x.map_or("-".into(), |v| format!("{v:.p$}"));
+            println!(
+                "{:<6} {:>9} {:>7} {:>5} {:>12.3} {:>12.3} {:>12} {:>7} {:>12.0}",
+                r.preset, r.params_stage2, r.threads, r.batch, r.rust_ms_per_frame, r.rust_net_ms_per_frame,
+                f(r.torch_ms_per_frame, 3), f(r.ratio, 2), r.throughput_fps
+            );
+        }
+    })?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!("ms/f = milliseconds per generated frame per fighter (one policy step yields 4 frames); ratio = torch / rust-net (> 1: Rust faster).");
+    }
+    Ok(())
+}

@@ -1,0 +1,128 @@
+//! The history encoder, the causal condition transformer and the diffusion head G (spec §3.2–3.3, §3.6):
+//! the reference's `network.*`.
+//!
+//! Tokens: `embed_latent(Z_k) + embed_oppo(O_4k) [+ embed_ctrl(ctrl_4k)]`, plus the sinusoidal encoding and
+//! dropout, through a causal post-LN transformer → P_k. Head: `x̂0 = poseFinal(mlps.0([x_t, P + temb(t)]))`,
+//! two Linears with no activation; `temb(t) = time_embed(pe[t])` = Linear, SiLU, Linear.
+
+use tch::nn::{self, Module};
+use tch::{Kind, Tensor};
+
+use crate::config::Stage2Config;
+use crate::transformer::{causal_mask, causal_padding_mask, linear, sinusoidal_table, Encoder};
+
+#[derive(Debug)]
+pub struct ConditionNet {
+    pub embed_latent: nn::Linear,
+    pub embed_oppo: nn::Linear,
+    pub embed_ctrl: Option<nn::Linear>,
+    pub time_embed_0: nn::Linear,
+    pub time_embed_2: nn::Linear,
+    pub mlp: nn::Linear,
+    pub pose_final: nn::Linear,
+    /// The reference's unused InputProcess (kept for parameter parity).
+    pub input_process: Option<nn::Linear>,
+    pub encoder: Encoder,
+    /// Sinusoidal table, rows 0..max(T, block).
+    pub pe: Tensor,
+    pub dropout: f64,
+    pub code_dim: usize,
+}
+
+impl ConditionNet {
+    pub fn new(p: nn::Path, c: &Stage2Config, code_dim: usize) -> Self {
+        let d = c.condition.d_model;
+        let te = &p / "embed_timestep" / "time_embed";
+        ConditionNet {
+            embed_latent: linear(&p / "embed_latent", code_dim, d),
+            embed_oppo: linear(&p / "embed_oppo", c.opponent_dim, d),
+            embed_ctrl: c.ctrl_dim.map(|k| linear(&p / "embed_ctrl", k, d)),
+            time_embed_0: linear(&te / 0, d, d),
+            time_embed_2: linear(&te / 2, d, d),
+            mlp: linear(&p / "mlps" / 0, code_dim + d, d),
+            pose_final: linear(&p / "output_process" / "poseFinal", d, code_dim),
+            input_process: c.unused_input_process.then(|| linear(&p / "input_process" / "poseEmbedding", code_dim, d)),
+            encoder: Encoder::new(&p / "seqTransEncoder", &c.condition),
+            pe: sinusoidal_table(c.diffusion_steps.max(c.block_size + 16), d, p.device()),
+            dropout: c.condition.dropout,
+            code_dim,
+        }
+    }
+
+    /// P (B, L, d) from past latents (B, L, code), opponent features (B, L, 252) at frames 4k, optional
+    /// sparse control (B, L, 27) and optional validity mask (B, L) (1 = real, 0 = padding).
+    pub fn condition(&self, latents: &Tensor, oppo: &Tensor, ctrl: Option<&Tensor>, valid: Option<&Tensor>, train: bool) -> Tensor {
+        let l = latents.size()[1];
+        let mut tok = self.embed_latent.forward(latents) + self.embed_oppo.forward(oppo);
+        if let (Some(e), Some(c)) = (&self.embed_ctrl, ctrl) {
+            tok += e.forward(c);
+        }
+        let tok = (tok + self.pe.narrow(0, 0, l).unsqueeze(0)).dropout(self.dropout, train);
+        let mask = match valid {
+            Some(v) => causal_padding_mask(v),
+            None => causal_mask(l, latents.device()),
+        };
+        self.encoder.forward(&tok, Some(&mask), train)
+    }
+
+    /// temb(t) for integer timesteps `t` (B,) → (B, d).
+    pub fn time_embedding(&self, t: &Tensor) -> Tensor {
+        let e = self.pe.index_select(0, t);
+        self.time_embed_2.forward(&self.time_embed_0.forward(&e).silu())
+    }
+
+    /// x̂0 (B, L, code) from x_t (B, L, code), per-sequence t (B,) and the condition P (B, L, d).
+    pub fn head(&self, x_t: &Tensor, t: &Tensor, cond: &Tensor) -> Tensor {
+        let temb = self.time_embedding(t).unsqueeze(1);
+        self.head_with_temb(x_t, &(cond + temb))
+    }
+
+    /// The head given `cond_t = P + temb(t)` already summed.
+    pub fn head_with_temb(&self, x_t: &Tensor, cond_t: &Tensor) -> Tensor {
+        let h = self.mlp.forward(&Tensor::cat(&[x_t, cond_t], -1));
+        self.pose_final.forward(&h)
+    }
+
+    /// The head folded into one affine map, exact in real arithmetic because it has no activation:
+    /// x̂0 = x_t·Aᵀ + (P + temb)·Bᵀ + c with A = W2·W1x, B = W2·W1c, c = W2·b1 + b2.
+    pub fn fused_head(&self) -> FusedHead {
+        tch::no_grad(|| {
+            let w1 = &self.mlp.ws; // (d, code + d)
+            let b1 = self.mlp.bs.as_ref().expect("bias");
+            let w2 = &self.pose_final.ws; // (code, d)
+            let b2 = self.pose_final.bs.as_ref().expect("bias");
+            let code = self.code_dim as i64;
+            let w1x = w1.narrow(1, 0, code);
+            let w1c = w1.narrow(1, code, w1.size()[1] - code);
+            FusedHead {
+                a_t: w2.matmul(&w1x).tr().contiguous(),
+                b_t: w2.matmul(&w1c).tr().contiguous(),
+                c: w2.matmul(&b1.unsqueeze(1)).squeeze_dim(1) + b2,
+            }
+        })
+    }
+}
+
+/// The affine head: x̂0 = x_t·a_t + cond_t·b_t + c.
+#[derive(Debug)]
+pub struct FusedHead {
+    pub a_t: Tensor,
+    pub b_t: Tensor,
+    pub c: Tensor,
+}
+
+impl FusedHead {
+    /// The x_t-independent part for a given `cond_t` (…, d) → (…, code).
+    pub fn offset(&self, cond_t: &Tensor) -> Tensor {
+        cond_t.matmul(&self.b_t) + &self.c
+    }
+
+    pub fn apply(&self, x_t: &Tensor, offset: &Tensor) -> Tensor {
+        x_t.matmul(&self.a_t) + offset
+    }
+}
+
+/// Sums along the last axis with float accumulation (a tiny helper for losses).
+pub fn channel_mean_sq(a: &Tensor, b: &Tensor) -> Tensor {
+    (a - b).pow_tensor_scalar(2).mean_dim(-1, false, Kind::Float)
+}

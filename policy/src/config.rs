@@ -1,0 +1,264 @@
+//! Network and training configuration: the `paper` preset (exact sizes of spec §3) and a CPU-trainable
+//! `small` preset, built by the same code. Serialised as `config.json` beside the checkpoints.
+
+use serde::{Deserialize, Serialize};
+
+use ringside_motion::features::{AGENT_DIM, OPPONENT_DIM, ROOT_INFO_DIM, SPARSE_DIM};
+
+use crate::error::{PolicyError, Result};
+
+/// Stage 1: the T2M-GPT-style VQ-VAE with the EMA/reset quantiser (spec §3.1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VqConfig {
+    /// Agent feature length (256).
+    pub input_dim: usize,
+    /// Conv width inside encoder and decoder.
+    pub width: usize,
+    /// Code (latent) dimension.
+    pub code_dim: usize,
+    /// Number of codebook entries.
+    pub codebook_size: usize,
+    /// Number of stride-2 downsamplings; frames per latent = 2^down_t (must be 4, the policy's d).
+    pub down_t: usize,
+    /// ResConv blocks per Resnet1D.
+    pub depth: usize,
+    pub dilation_growth: usize,
+    /// Dilations applied largest first (the reference default).
+    pub reverse_dilation: bool,
+    /// EMA decay of the codebook statistics.
+    pub ema_decay: f64,
+    /// Commitment weight.
+    pub commit_weight: f64,
+    /// Training window in frames.
+    pub window: usize,
+}
+
+/// Stage 2 transformer settings shared by the condition transformer and the online decoder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TransformerConfig {
+    pub d_model: usize,
+    pub ff: usize,
+    pub layers: usize,
+    pub heads: usize,
+    pub dropout: f64,
+}
+
+/// Stage 2: history encoder, condition transformer, diffusion head and online decoder (spec §3.2–3.6).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Stage2Config {
+    pub condition: TransformerConfig,
+    pub decoder: TransformerConfig,
+    /// Opponent feature length (252).
+    pub opponent_dim: usize,
+    /// Root info length (5).
+    pub root_dim: usize,
+    /// Sparse control length (27) for the sparse-control variant, or `None` for the reactive model.
+    pub ctrl_dim: Option<usize>,
+    /// Latents in the condition window (15 = W 60 frames).
+    pub block_size: usize,
+    /// Build the reference's unused `InputProcess` Linear so parameter counts and checkpoints match it.
+    pub unused_input_process: bool,
+    /// Diffusion steps T of the training schedule.
+    pub diffusion_steps: usize,
+    /// DDIM steps at sampling.
+    pub sample_steps: usize,
+    /// `true`: the head is a deterministic regression head (the baseline): x_t is zero and t is 0.
+    #[serde(default)]
+    pub regression_head: bool,
+}
+
+/// Optimiser and batch settings of both stages (spec §4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    pub vq_batch: usize,
+    pub policy_batch: usize,
+    pub lr: f64,
+    pub weight_decay: f64,
+    /// Gradient-norm clip of stage 2 (stage 1 has none).
+    pub policy_clip: f64,
+    /// Steps between held-out evaluations and checkpoints.
+    pub eval_every: usize,
+    /// Model frame rate.
+    pub fps: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PolicyConfig {
+    /// `paper`, `small` or a custom name.
+    pub preset: String,
+    pub vq: VqConfig,
+    pub stage2: Stage2Config,
+    pub train: TrainConfig,
+}
+
+impl PolicyConfig {
+    /// The exact sizes of spec §3 (19.42 M VQ-VAE parameters, 36.14 M stage 2).
+    pub fn paper() -> Self {
+        let t = TransformerConfig { d_model: 512, ff: 1024, layers: 8, heads: 4, dropout: 0.1 };
+        PolicyConfig {
+            preset: "paper".into(),
+            vq: VqConfig {
+                input_dim: AGENT_DIM,
+                width: 512,
+                code_dim: 512,
+                codebook_size: 512,
+                down_t: 2,
+                depth: 3,
+                dilation_growth: 3,
+                reverse_dilation: true,
+                ema_decay: 0.99,
+                commit_weight: 0.1,
+                window: 64,
+            },
+            stage2: Stage2Config {
+                condition: t.clone(),
+                decoder: t,
+                opponent_dim: OPPONENT_DIM,
+                root_dim: ROOT_INFO_DIM,
+                ctrl_dim: None,
+                block_size: 15,
+                unused_input_process: true,
+                diffusion_steps: 1000,
+                sample_steps: 50,
+                regression_head: false,
+            },
+            train: TrainConfig {
+                vq_batch: 128,
+                policy_batch: 32,
+                lr: 1e-4,
+                weight_decay: 0.01,
+                policy_clip: 0.5,
+                eval_every: 1000,
+                fps: 30.0,
+            },
+        }
+    }
+
+    /// A CPU-trainable preset of a few million parameters, same code and data layout.
+    pub fn small() -> Self {
+        let mut c = Self::paper();
+        c.preset = "small".into();
+        c.vq.width = 128;
+        c.vq.code_dim = 128;
+        c.vq.codebook_size = 256;
+        let t = TransformerConfig { d_model: 256, ff: 512, layers: 3, heads: 4, dropout: 0.1 };
+        c.stage2.condition = t.clone();
+        c.stage2.decoder = t;
+        c.stage2.unused_input_process = false;
+        c.train.vq_batch = 32;
+        c.train.policy_batch = 16;
+        c.train.lr = 3e-4;
+        c.train.eval_every = 200;
+        c
+    }
+
+    /// A very small config for tests (builds and trains in seconds).
+    pub fn tiny() -> Self {
+        let mut c = Self::small();
+        c.preset = "tiny".into();
+        c.vq.width = 32;
+        c.vq.code_dim = 32;
+        c.vq.codebook_size = 64;
+        c.vq.depth = 2;
+        c.vq.window = 32;
+        let t = TransformerConfig { d_model: 64, ff: 128, layers: 2, heads: 2, dropout: 0.1 };
+        c.stage2.condition = t.clone();
+        c.stage2.decoder = t;
+        c.stage2.block_size = 8;
+        c.train.vq_batch = 16;
+        c.train.policy_batch = 8;
+        c.train.lr = 1e-3;
+        c.train.eval_every = 50;
+        c
+    }
+
+    pub fn preset(name: &str) -> Result<Self> {
+        match name {
+            "paper" => Ok(Self::paper()),
+            "small" => Ok(Self::small()),
+            "tiny" => Ok(Self::tiny()),
+            other => Err(PolicyError::Config(format!("unknown preset `{other}` (expected paper, small or tiny)"))),
+        }
+    }
+
+    /// The sparse-control variant of this config (head and hands signals, spec §3.6).
+    pub fn with_sparse(mut self) -> Self {
+        self.stage2.ctrl_dim = Some(SPARSE_DIM);
+        self
+    }
+
+    /// Frames per latent (2^down_t).
+    pub fn frames_per_latent(&self) -> usize {
+        1 << self.vq.down_t
+    }
+
+    /// Checks the invariants the code relies on.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(PolicyError::Config(m));
+        if self.vq.input_dim != AGENT_DIM {
+            return bad(format!("vq.input_dim is {}, the agent feature has {AGENT_DIM}", self.vq.input_dim));
+        }
+        if self.frames_per_latent() != 4 {
+            return bad(format!("vq.down_t {} gives {} frames per latent; the policy needs 4", self.vq.down_t, self.frames_per_latent()));
+        }
+        if self.stage2.opponent_dim != OPPONENT_DIM || self.stage2.root_dim != ROOT_INFO_DIM {
+            return bad(format!(
+                "stage2 opponent/root dims {}/{} differ from the features' {OPPONENT_DIM}/{ROOT_INFO_DIM}",
+                self.stage2.opponent_dim, self.stage2.root_dim
+            ));
+        }
+        if let Some(c) = self.stage2.ctrl_dim {
+            if c != SPARSE_DIM {
+                return bad(format!("stage2.ctrl_dim {c} differs from the sparse feature's {SPARSE_DIM}"));
+            }
+        }
+        for (name, t) in [("condition", &self.stage2.condition), ("decoder", &self.stage2.decoder)] {
+            if t.heads == 0 || t.d_model % t.heads != 0 {
+                return bad(format!("stage2.{name}: d_model {} is not a multiple of heads {}", t.d_model, t.heads));
+            }
+            if t.d_model % 2 != 0 {
+                return bad(format!("stage2.{name}: d_model {} must be even (sinusoidal encoding)", t.d_model));
+            }
+        }
+        if self.stage2.block_size < 2 {
+            return bad("stage2.block_size must be at least 2".into());
+        }
+        if self.stage2.sample_steps == 0 || self.stage2.sample_steps > self.stage2.diffusion_steps {
+            return bad(format!(
+                "stage2.sample_steps {} must be in 1..={}",
+                self.stage2.sample_steps, self.stage2.diffusion_steps
+            ));
+        }
+        if !self.vq.window.is_multiple_of(self.frames_per_latent()) {
+            return bad(format!("vq.window {} is not a multiple of 4", self.vq.window));
+        }
+        Ok(())
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("config serialises")
+    }
+
+    pub fn from_json(text: &str) -> Result<Self> {
+        let c: PolicyConfig = serde_json::from_str(text).map_err(|e| PolicyError::Config(format!("config.json: {e}")))?;
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate_and_round_trip() {
+        for c in [PolicyConfig::paper(), PolicyConfig::small(), PolicyConfig::tiny(), PolicyConfig::paper().with_sparse()] {
+            c.validate().unwrap();
+            assert_eq!(PolicyConfig::from_json(&c.to_json()).unwrap(), c);
+        }
+        assert!(PolicyConfig::preset("huge").is_err());
+        let mut c = PolicyConfig::small();
+        c.vq.down_t = 3;
+        assert!(c.validate().unwrap_err().to_string().contains("frames per latent"));
+    }
+}

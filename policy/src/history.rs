@@ -1,0 +1,142 @@
+//! The per-fighter history buffer (spec §5): the last W = 60 frames (plus a small margin) of global poses,
+//! integrated roots, velocities and agent features, and the latents (capped at the block size, 15).
+//! Buffers are ring buffers allocated once; a full record of the poses is kept only when asked for.
+
+use std::collections::VecDeque;
+
+use glam::DVec3;
+use ringside_motion::features::{agent_feature, opponent_feature, root_info, velocities, AgentFeature, OpponentFeature, RootInfo, ROOT_CTRL_OFFSET};
+use ringside_motion::reconstruct::{reconstruct_frame, AgentState, ReconstructOptions};
+use ringside_motion::root::{across_vector, RootFrame};
+use ringside_motion::skeleton::{Skeleton, J};
+use ringside_motion::Pose;
+
+/// One stored frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Frame {
+    pub pose: Pose,
+    pub root: RootFrame,
+    pub vel: [DVec3; J],
+    /// The agent feature of this frame (raw, not normalised): `ctrl_series` of the reference.
+    pub agent: AgentFeature,
+}
+
+#[derive(Clone, Debug)]
+pub struct History {
+    frames: VecDeque<Frame>,
+    /// Absolute index of `frames[0]`.
+    first: usize,
+    cap: usize,
+    pub latents: VecDeque<Vec<f32>>,
+    pub block: usize,
+    pub skeleton: Skeleton,
+    /// r_dis centre: midpoint of both roots at the first frame.
+    pub centre: DVec3,
+    pub fps: f64,
+    pub options: ReconstructOptions,
+    /// Every pose since the start, when recording.
+    pub record: Option<Vec<Pose>>,
+    last_across: DVec3,
+}
+
+impl History {
+    /// An empty history for `block` latents (W = 4·block frames kept, plus 8).
+    pub fn new(block: usize, skeleton: Skeleton, centre: DVec3, fps: f64) -> Self {
+        let cap = 4 * block + 8;
+        History {
+            frames: VecDeque::with_capacity(cap),
+            first: 0,
+            cap,
+            latents: VecDeque::with_capacity(block + 1),
+            block,
+            skeleton,
+            centre,
+            fps,
+            options: ReconstructOptions::default(),
+            record: None,
+            last_across: DVec3::X,
+        }
+    }
+
+    /// Frames seen so far (absolute count).
+    pub fn len(&self) -> usize {
+        self.first + self.frames.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Frame `f` (absolute), clamped to the oldest one kept.
+    pub fn frame(&self, f: usize) -> &Frame {
+        let i = f.saturating_sub(self.first).min(self.frames.len() - 1);
+        &self.frames[i]
+    }
+
+    pub fn last(&self) -> &Frame {
+        self.frames.back().expect("history has frames")
+    }
+
+    fn push(&mut self, fr: Frame) {
+        if self.frames.len() == self.cap {
+            self.frames.pop_front();
+            self.first += 1;
+        }
+        if let Some(r) = &mut self.record {
+            r.push(fr.pose);
+        }
+        self.frames.push_back(fr);
+    }
+
+    /// Appends an observed (recorded, corrected or replayed) pose: root, velocity and feature computed from it.
+    pub fn push_observed(&mut self, pose: Pose) {
+        let a = across_vector(&pose);
+        if a.x * a.x + a.z * a.z >= 1e-4 {
+            self.last_across = a;
+        }
+        let root = RootFrame::from_across(pose.positions[0], self.last_across);
+        let (prev_pose, prev_root) = match self.frames.back() {
+            Some(p) => (p.pose, p.root),
+            None => (pose, root),
+        };
+        let vel = velocities(&prev_pose, &pose, self.fps);
+        let agent = agent_feature(&prev_root, &root, &pose, &vel);
+        self.push(Frame { pose, root, vel, agent });
+    }
+
+    /// Appends a predicted frame (de-normalised agent feature): §2.8 reconstruction, then the stored feature
+    /// is recomputed from the reconstructed pose, keeping the predicted velocities and root motion.
+    pub fn push_predicted(&mut self, feature: &AgentFeature) -> Pose {
+        let prev = *self.last();
+        let (state, vel) = reconstruct_frame(
+            self.options,
+            &self.skeleton,
+            self.fps,
+            &AgentState { root: prev.root, pose: prev.pose },
+            feature,
+        );
+        let mut agent = agent_feature(&prev.root, &state.root, &state.pose, &vel);
+        agent[ROOT_CTRL_OFFSET..ROOT_CTRL_OFFSET + 4].copy_from_slice(&feature[ROOT_CTRL_OFFSET..ROOT_CTRL_OFFSET + 4]);
+        self.last_across = state.root.rotation.x_axis;
+        self.push(Frame { pose: state.pose, root: state.root, vel, agent });
+        state.pose
+    }
+
+    pub fn push_latent(&mut self, z: Vec<f32>) {
+        if self.latents.len() == self.block {
+            self.latents.pop_front();
+        }
+        self.latents.push_back(z);
+    }
+
+    /// Opponent feature at frame `f`: the opponent's pose at f in this fighter's root frame at f.
+    pub fn opponent_at(&self, opp: &History, f: usize) -> OpponentFeature {
+        let o = opp.frame(f);
+        opponent_feature(&self.frame(f).root, &o.pose, &o.vel)
+    }
+
+    /// Root info at frame `f`: this fighter's root at f against the opponent's root at f − 1.
+    pub fn root_info_at(&self, opp: &History, f: usize) -> RootInfo {
+        root_info(&self.frame(f).root, &opp.frame(f.saturating_sub(1)).root, self.centre)
+    }
+}

@@ -1,0 +1,172 @@
+//! The two trainable models and their variable stores: stage 1 (`VqModel`) and stage 2 (`Stage2Model`:
+//! `network.*` = condition transformer + diffusion head, `decoder.*` = online decoder).
+
+use tch::nn::VarStore;
+use tch::{Device, Kind, Tensor};
+
+use crate::condition::{channel_mean_sq, ConditionNet};
+use crate::config::PolicyConfig;
+use crate::decoder::OnlineDecoder;
+use crate::diffusion::Schedule;
+use crate::vqvae::VqVae;
+
+/// Trainable parameter count of a var store (non-trainable buffers such as the codebook excluded).
+pub fn trainable_params(vs: &VarStore) -> usize {
+    vs.trainable_variables().iter().map(|t| t.numel()).sum()
+}
+
+/// Parameters whose name starts with `prefix`.
+pub fn params_with_prefix(vs: &VarStore, prefix: &str) -> usize {
+    let trainable: Vec<Tensor> = vs.trainable_variables();
+    vs.variables()
+        .iter()
+        .filter(|(n, t)| n.starts_with(prefix) && trainable.iter().any(|x| x.data_ptr() == t.data_ptr()))
+        .map(|(_, t)| t.numel())
+        .sum()
+}
+
+pub struct VqModel {
+    pub vs: VarStore,
+    pub net: VqVae,
+}
+
+impl VqModel {
+    pub fn new(cfg: &PolicyConfig, device: Device) -> Self {
+        let vs = VarStore::new(device);
+        let net = VqVae::new(vs.root(), &cfg.vq);
+        VqModel { vs, net }
+    }
+}
+
+pub struct Stage2Model {
+    pub vs: VarStore,
+    pub network: ConditionNet,
+    pub decoder: OnlineDecoder,
+    pub schedule: Schedule,
+    pub regression_head: bool,
+}
+
+/// A stage-2 training batch, normalised (spec §4.2): latents (B, Lw, code) GT codebook vectors, pose
+/// (B, 4·Lw, 256), oppo (B, 4·Lw, 252), root (B, 4·Lw, 5), ctrl (B, 4·Lw, 27) for the sparse variant,
+/// mask (B, Lw) and pose_mask (B, 4·Lw) with 1 for real entries.
+pub struct Stage2Batch {
+    pub latents: Tensor,
+    pub pose: Tensor,
+    pub oppo: Tensor,
+    pub root: Tensor,
+    pub ctrl: Option<Tensor>,
+    pub mask: Tensor,
+    pub pose_mask: Tensor,
+}
+
+/// The three stage-2 losses and their sum.
+pub struct Stage2Losses {
+    pub total: Tensor,
+    pub diff: Tensor,
+    pub pose: Tensor,
+    pub root: Tensor,
+}
+
+impl Stage2Model {
+    pub fn new(cfg: &PolicyConfig, device: Device) -> Self {
+        let vs = VarStore::new(device);
+        let root = vs.root();
+        let network = ConditionNet::new(&root / "network", &cfg.stage2, cfg.vq.code_dim);
+        let decoder = OnlineDecoder::new(&root / "decoder", &cfg.stage2, cfg.vq.input_dim, cfg.vq.code_dim);
+        Stage2Model {
+            vs,
+            network,
+            decoder,
+            schedule: Schedule::cosine(cfg.stage2.diffusion_steps),
+            regression_head: cfg.stage2.regression_head,
+        }
+    }
+
+    /// The losses of spec §4.3 on one batch. With `t` given (B,) and `noise` given, the pass is
+    /// deterministic apart from dropout (used by the parity tests).
+    pub fn losses(&self, b: &Stage2Batch, t: Option<&Tensor>, noise: Option<&Tensor>, train: bool) -> Stage2Losses {
+        let (bs, lw, _) = b.latents.size3().expect("latents (B, Lw, code)");
+        let l = lw - 1; // condition positions 0..Lw−2
+        let dev = b.latents.device();
+        let cond_lat = b.latents.narrow(1, 0, l);
+        let oppo4 = b.oppo.slice(1, 0, 4 * l, 4);
+        let ctrl4 = b.ctrl.as_ref().map(|c| c.slice(1, 0, 4 * l, 4));
+        let cond_valid = b.mask.narrow(1, 0, l);
+        let p = self.network.condition(&cond_lat, &oppo4, ctrl4.as_ref(), Some(&cond_valid), train);
+        let target = b.latents.narrow(1, 1, l);
+        let (x_t, t) = if self.regression_head {
+            (target.zeros_like(), Tensor::zeros([bs], (Kind::Int64, dev)))
+        } else {
+            let t = t.map(|t| t.shallow_clone()).unwrap_or_else(|| self.schedule.sample_t(bs, dev));
+            let eps = noise.map(|n| n.shallow_clone()).unwrap_or_else(|| target.randn_like());
+            (self.schedule.q_sample(&target, &t, &eps), t)
+        };
+        let x0 = self.network.head(&x_t, &t, &p);
+        let tmask = b.mask.narrow(1, 1, l);
+        let diff = (channel_mean_sq(&x0, &target) * &tmask).mean(Kind::Float);
+
+        // Decoder samples k = 0..l−1: past frames 4k..4k+3, Z_k, Ẑ_{k+1} → frames 4k+4..4k+7.
+        let code = b.latents.size()[2];
+        let n = bs * l;
+        let frames = |x: &Tensor, start: i64| -> Tensor {
+            let c = x.size()[2];
+            x.narrow(1, start, 4 * l).reshape([n, 4, c])
+        };
+        let (pose_in, root_in) = (frames(&b.pose, 0), frames(&b.root, 0));
+        let ctrl_in = b.ctrl.as_ref().map(|c| frames(c, 0));
+        let z_prev = cond_lat.reshape([n, code]);
+        let z_new = x0.reshape([n, code]);
+        let (pose_out, root_out) = self.decoder.forward(&pose_in, &root_in, ctrl_in.as_ref(), &z_prev, &z_new, train);
+        let pmask = b.pose_mask.narrow(1, 4, 4 * l);
+        let pose_t = frames(&b.pose, 4);
+        let root_t = frames(&b.root, 4);
+        let lp = channel_mean_sq(&pose_out, &pose_t).reshape([bs, 4 * l]) * &pmask;
+        let lr = channel_mean_sq(&root_out, &root_t).reshape([bs, 4 * l]) * &pmask;
+        let pose = lp.mean(Kind::Float);
+        let root = lr.mean(Kind::Float);
+        Stage2Losses { total: &diff + &pose + &root, diff, pose, root }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_parameter_counts_match_spec_3_7() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        let cfg = PolicyConfig::paper();
+        let vq = VqModel::new(&cfg, Device::Cpu);
+        assert_eq!(params_with_prefix(&vq.vs, "encoder."), 9_576_448);
+        assert_eq!(params_with_prefix(&vq.vs, "decoder."), 9_838_848);
+        let total = trainable_params(&vq.vs);
+        assert_eq!(total, 9_576_448 + 9_838_848);
+        assert_eq!((total as f64 / 1e4).round() / 100.0, 19.42);
+        assert_eq!(vq.net.quantizer.codebook.size(), vec![512, 512]);
+
+        let s2 = Stage2Model::new(&cfg, Device::Cpu);
+        let layer: usize = s2.network.encoder.layers.len();
+        assert_eq!(layer, 8);
+        assert_eq!(params_with_prefix(&s2.vs, "network.seqTransEncoder.layers.0."), 2_102_784);
+        let net = params_with_prefix(&s2.vs, "network.");
+        let dec = params_with_prefix(&s2.vs, "decoder.");
+        assert_eq!(net, 18_789_888);
+        assert_eq!(dec, 17_353_477);
+        let total = trainable_params(&s2.vs);
+        assert_eq!(total, net + dec);
+        assert_eq!((total as f64 / 1e4).round() / 100.0, 36.14);
+
+        let sparse = Stage2Model::new(&cfg.clone().with_sparse(), Device::Cpu);
+        assert_eq!(trainable_params(&sparse.vs), total + 2 * 14_336);
+    }
+
+    #[test]
+    fn small_preset_is_a_few_million_parameters() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        let cfg = PolicyConfig::small();
+        let vq = trainable_params(&VqModel::new(&cfg, Device::Cpu).vs);
+        let s2 = trainable_params(&Stage2Model::new(&cfg, Device::Cpu).vs);
+        assert!((500_000..5_000_000).contains(&vq), "{vq}");
+        assert!((1_000_000..8_000_000).contains(&s2), "{s2}");
+    }
+}

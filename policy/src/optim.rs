@@ -1,0 +1,123 @@
+//! AdamW with PyTorch's update rule (decoupled weight decay, bias correction, eps outside the sqrt), written
+//! out so its state (step, first and second moments) saves to safetensors and training resumes exactly.
+
+use std::path::Path;
+
+use tch::nn::VarStore;
+use tch::{Kind, Tensor};
+
+use crate::error::{PolicyError, Result};
+
+pub struct AdamW {
+    names: Vec<String>,
+    params: Vec<Tensor>,
+    m: Vec<Tensor>,
+    v: Vec<Tensor>,
+    pub step: i64,
+    pub lr: f64,
+    pub weight_decay: f64,
+    pub betas: (f64, f64),
+    pub eps: f64,
+}
+
+impl AdamW {
+    /// Over the trainable variables of `vs`, in name order.
+    pub fn new(vs: &VarStore, lr: f64, weight_decay: f64) -> Self {
+        let trainable = vs.trainable_variables();
+        let mut named: Vec<(String, Tensor)> = vs
+            .variables()
+            .into_iter()
+            .filter(|(_, t)| trainable.iter().any(|x| x.data_ptr() == t.data_ptr()))
+            .collect();
+        named.sort_by(|a, b| a.0.cmp(&b.0));
+        let (names, params): (Vec<String>, Vec<Tensor>) = named.into_iter().unzip();
+        let m = params.iter().map(|p| p.zeros_like().set_requires_grad(false)).collect();
+        let v = params.iter().map(|p| p.zeros_like().set_requires_grad(false)).collect();
+        AdamW { names, params, m, v, step: 0, lr, weight_decay, betas: (0.9, 0.999), eps: 1e-8 }
+    }
+
+    pub fn zero_grad(&mut self) {
+        for p in &mut self.params {
+            p.zero_grad();
+        }
+    }
+
+    /// Scales gradients so their global L2 norm is at most `max` (PyTorch `clip_grad_norm_`); returns the norm.
+    pub fn clip_grad_norm(&mut self, max: f64) -> f64 {
+        tch::no_grad(|| {
+            let grads: Vec<Tensor> = self.params.iter().map(|p| p.grad()).filter(|g| g.defined()).collect();
+            if grads.is_empty() {
+                return 0.0;
+            }
+            let sq: Vec<Tensor> = grads.iter().map(|g| g.pow_tensor_scalar(2).sum(Kind::Float)).collect();
+            let total = f64::try_from(Tensor::stack(&sq, 0).sum(Kind::Float).sqrt()).unwrap_or(f64::NAN);
+            let coef = max / (total + 1e-6);
+            if coef < 1.0 {
+                for mut g in grads {
+                    g *= coef;
+                }
+            }
+            total
+        })
+    }
+
+    pub fn step(&mut self) {
+        self.step += 1;
+        let (b1, b2) = self.betas;
+        let bc1 = 1.0 - b1.powi(self.step as i32);
+        let bc2 = 1.0 - b2.powi(self.step as i32);
+        let step_size = self.lr / bc1;
+        tch::no_grad(|| {
+            for i in 0..self.params.len() {
+                let g = self.params[i].grad();
+                if !g.defined() {
+                    continue;
+                }
+                let p = &mut self.params[i];
+                *p *= 1.0 - self.lr * self.weight_decay;
+                let m = &mut self.m[i];
+                *m *= b1;
+                *m += &g * (1.0 - b1);
+                let v = &mut self.v[i];
+                *v *= b2;
+                *v += (&g * &g) * (1.0 - b2);
+                let denom = v.sqrt() / bc2.sqrt() + self.eps;
+                let upd = &*m / denom * step_size;
+                *p -= upd;
+            }
+        });
+    }
+
+    /// Saves step and moments as safetensors (`m.<name>`, `v.<name>`, `step`).
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let mut named: Vec<(String, Tensor)> = Vec::new();
+        for (i, n) in self.names.iter().enumerate() {
+            named.push((format!("m.{n}"), self.m[i].to_device(tch::Device::Cpu)));
+            named.push((format!("v.{n}"), self.v[i].to_device(tch::Device::Cpu)));
+        }
+        named.push(("step".into(), Tensor::from_slice(&[self.step as f64])));
+        let refs: Vec<(&str, &Tensor)> = named.iter().map(|(n, t)| (n.as_str(), t)).collect();
+        Tensor::write_safetensors(&refs, path).map_err(|e| PolicyError::checkpoint(path, e.to_string()))
+    }
+
+    pub fn load(&mut self, path: &Path) -> Result<()> {
+        let named = Tensor::read_safetensors(path).map_err(|e| PolicyError::checkpoint(path, format!("unreadable optimiser state: {e}")))?;
+        let map: std::collections::HashMap<String, Tensor> = named.into_iter().collect();
+        tch::no_grad(|| -> Result<()> {
+            for (i, n) in self.names.iter().enumerate() {
+                for (pre, dst) in [("m", &mut self.m[i]), ("v", &mut self.v[i])] {
+                    let key = format!("{pre}.{n}");
+                    let src = map.get(&key).ok_or_else(|| PolicyError::checkpoint(path, format!("optimiser state lacks `{key}`")))?;
+                    if src.size() != dst.size() {
+                        return Err(PolicyError::checkpoint(path, format!("`{key}` has shape {:?}, expected {:?}", src.size(), dst.size())));
+                    }
+                    dst.copy_(src);
+                }
+            }
+            Ok(())
+        })?;
+        let step = map.get("step").ok_or_else(|| PolicyError::checkpoint(path, "optimiser state lacks `step`"))?;
+        self.step = f64::try_from(step).unwrap_or(0.0) as i64;
+        Ok(())
+    }
+}

@@ -1,0 +1,487 @@
+//! Inference (spec §5): a loaded model, `act(own, opponent) -> next 4 frames`, batched prediction, and the
+//! reactive, two-agent and long-term generation loops.
+
+use std::path::Path;
+
+use ringside_motion::features::{sparse_control, AgentFeature, AGENT_DIM, OPPONENT_DIM, ROOT_INFO_DIM, SPARSE_DIM};
+use ringside_motion::normalize::Normalizer;
+use ringside_motion::root::root_frame;
+use ringside_motion::skeleton::Skeleton;
+use ringside_motion::Pose;
+use tch::{Device, Kind, Tensor};
+
+use crate::checkpoint::{load_config, load_vars, POLICY_FILE, VQ_FILE};
+use crate::condition::FusedHead;
+use crate::config::PolicyConfig;
+use crate::data::{Norms, CTRL_LEAD};
+use crate::diffusion::Sampler;
+use crate::error::{PolicyError, Result};
+use crate::history::History;
+use crate::model::{Stage2Model, VqModel};
+
+/// The result of one policy step for one fighter.
+#[derive(Clone, Debug)]
+pub struct Prediction {
+    /// De-normalised agent features of the next 4 frames.
+    pub features: [AgentFeature; 4],
+    /// The new latent Z̃_f (appended to the history on commit).
+    pub latent: Vec<f32>,
+}
+
+pub struct Policy {
+    pub cfg: PolicyConfig,
+    pub vq: VqModel,
+    pub stage2: Stage2Model,
+    pub norms: Norms,
+    pub device: Device,
+    pub sampler: Sampler,
+    /// Use the head folded into one affine map at inference (exact up to rounding).
+    pub fused: bool,
+    /// Fold the whole η = 0 DDIM chain into z = ε·M + P·BN + k (exact in real arithmetic, because the head is
+    /// affine in x_t and every DDIM step is affine in x_t and x̂0). `false` runs the steps one by one.
+    pub collapsed: bool,
+    collapsed_maps: Option<(Tensor, Tensor, Tensor)>,
+    fused_head: FusedHead,
+    /// temb(t) for the sampler's timesteps, in order.
+    temb: Vec<(usize, Tensor)>,
+    /// Normalisation statistics as tensors (mean, std) for pose, oppo, root.
+    stats: [(Tensor, Tensor); 3],
+}
+
+fn stat_tensors(n: &Normalizer, dev: Device) -> (Tensor, Tensor) {
+    (Tensor::from_slice(&n.mean).to_device(dev), Tensor::from_slice(&n.std).to_device(dev))
+}
+
+impl Policy {
+    /// Loads a model directory written by training (config.json, vqvae/policy safetensors, norms).
+    pub fn load(dir: &Path, device: Device) -> Result<Policy> {
+        if !dir.is_dir() {
+            return Err(PolicyError::checkpoint(dir, "no such model directory"));
+        }
+        let cfg = load_config(dir)?;
+        let mut vq = VqModel::new(&cfg, device);
+        load_vars(&mut vq.vs, &dir.join(VQ_FILE))?;
+        let mut stage2 = Stage2Model::new(&cfg, device);
+        load_vars(&mut stage2.vs, &dir.join(POLICY_FILE))?;
+        let norms = Norms::load(dir)?;
+        Ok(Self::from_parts(cfg, vq, stage2, norms, device))
+    }
+
+    /// A policy from in-memory models (random weights for benchmarks and tests).
+    pub fn from_parts(cfg: PolicyConfig, vq: VqModel, stage2: Stage2Model, norms: Norms, device: Device) -> Policy {
+        let fused_head = stage2.network.fused_head();
+        let stats = [stat_tensors(&norms.pose, device), stat_tensors(&norms.oppo, device), stat_tensors(&norms.root, device)];
+        let sampler = Sampler::Reference { steps: cfg.stage2.sample_steps };
+        let mut p = Policy {
+            cfg,
+            vq,
+            stage2,
+            norms,
+            device,
+            sampler,
+            fused: true,
+            collapsed: true,
+            collapsed_maps: None,
+            fused_head,
+            temb: Vec::new(),
+            stats,
+        };
+        p.set_sampler(sampler);
+        p
+    }
+
+    /// A policy with random weights and identity normalisation (benchmarks).
+    pub fn random(cfg: PolicyConfig, device: Device) -> Policy {
+        let vq = VqModel::new(&cfg, device);
+        tch::no_grad(|| {
+            let k = cfg.vq.codebook_size as i64;
+            let c = cfg.vq.code_dim as i64;
+            let mut cb = vq.net.quantizer.codebook.shallow_clone();
+            cb.copy_(&Tensor::randn([k, c], (Kind::Float, device)));
+        });
+        let stage2 = Stage2Model::new(&cfg, device);
+        let id = |d: usize| Normalizer::from_raw(vec![0.0; d], vec![1.0; d]);
+        let norms = Norms { pose: id(AGENT_DIM), oppo: id(OPPONENT_DIM), root: id(ROOT_INFO_DIM), ctrl: id(27) };
+        Self::from_parts(cfg, vq, stage2, norms, device)
+    }
+
+    pub fn set_sampler(&mut self, s: Sampler) {
+        self.sampler = s;
+        let ts = s.timesteps(self.stage2.schedule.steps);
+        self.temb = tch::no_grad(|| {
+            ts.iter()
+                .map(|&t| (t, self.stage2.network.time_embedding(&Tensor::from_slice(&[t as i64]).to_device(self.device))))
+                .collect()
+        });
+        self.collapsed_maps = Some(self.collapse());
+    }
+
+    /// (t, t_prev) pairs of the sampler.
+    fn steps(&self) -> Vec<(usize, Option<usize>)> {
+        let n = self.temb.len();
+        self.temb
+            .iter()
+            .enumerate()
+            .map(|(i, (t, _))| {
+                let prev = match self.sampler {
+                    Sampler::Reference { .. } => t.checked_sub(1),
+                    Sampler::Strided { .. } => (i + 1 < n).then(|| self.temb[i + 1].0),
+                };
+                (*t, prev)
+            })
+            .collect()
+    }
+
+    /// The DDIM chain as one affine map, in f64: x = ε·M + q·N + k with q = P·B; returns (M, B·N, k).
+    fn collapse(&self) -> (Tensor, Tensor, Tensor) {
+        tch::no_grad(|| {
+            let f = |t: &Tensor| t.to_device(Device::Cpu).to_kind(Kind::Double);
+            let (a, b, c) = (f(&self.fused_head.a_t), f(&self.fused_head.b_t), f(&self.fused_head.c));
+            let code = a.size()[0];
+            let eye = Tensor::eye(code, (Kind::Double, Device::Cpu));
+            let sch = &self.stage2.schedule;
+            let s = (1.0 - sch.alpha_bar(self.temb[0].0)).sqrt();
+            let mut m = &eye * s;
+            let mut n = Tensor::zeros([code, code], (Kind::Double, Device::Cpu));
+            let mut k = Tensor::zeros([1, code], (Kind::Double, Device::Cpu));
+            for (i, (t, prev)) in self.steps().into_iter().enumerate() {
+                let ab = sch.alpha_bar(t);
+                let abp = prev.map_or(1.0, |p| sch.alpha_bar(p));
+                let r = (1.0 / ab - 1.0).sqrt();
+                let u = abp.sqrt() - (1.0 - abp).sqrt() / r;
+                let v = (1.0 - abp).sqrt() / (ab.sqrt() * r);
+                let g = &a * u + &eye * v;
+                let d_t = f(&self.temb[i].1).matmul(&b) + &c;
+                m = m.matmul(&g);
+                n = n.matmul(&g) + &eye * u;
+                k = k.matmul(&g) + d_t * u;
+            }
+            let bn = b.matmul(&n);
+            let to = |t: Tensor| t.to_kind(Kind::Float).to_device(self.device);
+            (to(m), to(bn), to(k))
+        })
+    }
+
+    /// Two histories from seed poses of both fighters (at least 4 frames each, same length): the bone
+    /// offsets come from the last seed frame, the r_dis centre from the first, the first latent is the VQ
+    /// code of the last 4 seed frames (spec §5.1).
+    pub fn start(&self, seed_a: &[Pose], seed_b: &[Pose]) -> Result<(History, History)> {
+        if seed_a.len() < 4 || seed_b.len() != seed_a.len() {
+            return Err(PolicyError::Input(format!(
+                "seeds need at least 4 frames each and equal lengths, got {} and {}",
+                seed_a.len(),
+                seed_b.len()
+            )));
+        }
+        for (k, s) in [seed_a, seed_b].iter().enumerate() {
+            for (t, p) in s.iter().enumerate() {
+                p.check_finite(&format!("seed of fighter {k}, frame {t}"))?;
+            }
+        }
+        let centre = (root_frame(&seed_a[0]).position + root_frame(&seed_b[0]).position) * 0.5;
+        let mut hs = Vec::new();
+        for s in [seed_a, seed_b] {
+            let mut h = History::new(self.cfg.stage2.block_size, Skeleton::measure(s.last().unwrap()), centre, self.cfg.train.fps);
+            for p in s {
+                h.push_observed(*p);
+            }
+            let z = self.encode_latent(&h);
+            h.push_latent(z);
+            hs.push(h);
+        }
+        let b = hs.pop().unwrap();
+        let a = hs.pop().unwrap();
+        Ok((a, b))
+    }
+
+    fn norm_into(n: &Normalizer, x: &[f32], out: &mut Vec<f32>) {
+        for (i, v) in x.iter().enumerate() {
+            out.push((v - n.mean[i]) / n.std[i]);
+        }
+    }
+
+    /// VQ code vector of the last 4 frames of `h`.
+    fn encode_latent(&self, h: &History) -> Vec<f32> {
+        let n = h.len();
+        let mut buf = Vec::with_capacity(4 * AGENT_DIM);
+        for f in n - 4..n {
+            Self::norm_into(&self.norms.pose, &h.frame(f).agent, &mut buf);
+        }
+        tch::no_grad(|| {
+            let x = Tensor::from_slice(&buf).view([1, 4, AGENT_DIM as i64]).to_device(self.device);
+            let z = self.vq.net.quantizer.dequantize(&self.vq.net.encode(&x)).flatten(0, -1).to_device(Device::Cpu);
+            Vec::<f32>::try_from(z).expect("latent")
+        })
+    }
+
+    /// One policy step for each (own, opponent) pair, batched (spec §5.2). Pairs with different numbers of
+    /// latents are run in separate batches.
+    pub fn predict_batch(&self, pairs: &[(&History, &History)]) -> Result<Vec<Prediction>> {
+        self.predict_batch_ctrl(pairs, None)
+    }
+
+    /// The sparse-control variant (spec §5.6): `targets[i]` is the GT motion (absolute frames) whose head and
+    /// hands, one latent ahead, steer fighter i; expressed in the generated fighter's root frames.
+    pub fn predict_batch_ctrl(&self, pairs: &[(&History, &History)], targets: Option<&[&[Pose]]>) -> Result<Vec<Prediction>> {
+        match (self.cfg.stage2.ctrl_dim.is_some(), targets.is_some()) {
+            (true, false) => return Err(PolicyError::Input("the sparse-control model needs control signals (predict_batch_ctrl with targets)".into())),
+            (false, true) => return Err(PolicyError::Input("control signals given to a model without sparse control".into())),
+            _ => {}
+        }
+        if let Some(t) = targets {
+            if t.len() != pairs.len() {
+                return Err(PolicyError::Input(format!("{} control targets for {} fighters", t.len(), pairs.len())));
+            }
+        }
+        let mut out: Vec<Option<Prediction>> = vec![None; pairs.len()];
+        let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
+        for (i, (own, _)) in pairs.iter().enumerate() {
+            if own.latents.is_empty() || own.len() < 4 {
+                return Err(PolicyError::Input("history not started (use Policy::start)".into()));
+            }
+            let l = own.latents.len();
+            match groups.iter_mut().find(|g| g.0 == l) {
+                Some(g) => g.1.push(i),
+                None => groups.push((l, vec![i])),
+            }
+        }
+        for (l, idx) in groups {
+            let preds = self.predict_group(pairs, targets, &idx, l)?;
+            for (i, p) in idx.into_iter().zip(preds) {
+                out[i] = Some(p);
+            }
+        }
+        Ok(out.into_iter().map(|p| p.unwrap()).collect())
+    }
+
+    fn predict_group(&self, pairs: &[(&History, &History)], targets: Option<&[&[Pose]]>, idx: &[usize], l: usize) -> Result<Vec<Prediction>> {
+        let b = idx.len();
+        let code = self.cfg.vq.code_dim;
+        let mut lat = Vec::with_capacity(b * l * code);
+        let mut opp = Vec::with_capacity(b * l * OPPONENT_DIM);
+        let mut pose = Vec::with_capacity(b * 4 * AGENT_DIM);
+        let mut root = Vec::with_capacity(b * 4 * ROOT_INFO_DIM);
+        let mut ctrl_c = Vec::new();
+        let mut ctrl_d = Vec::new();
+        for &i in idx {
+            let (own, other) = pairs[i];
+            let ts = own.len();
+            if let Some(t) = targets {
+                let gt = t[i];
+                if gt.is_empty() {
+                    return Err(PolicyError::Input(format!("control target {i} has no frames")));
+                }
+                let sig = |f: usize| sparse_control(&own.frame(f).root, &gt[(f + CTRL_LEAD).min(gt.len() - 1)]);
+                for k in 0..l {
+                    Self::norm_into(&self.norms.ctrl, &sig((ts + 4 * k).saturating_sub(4 * l)), &mut ctrl_c);
+                }
+                for f in ts - 4..ts {
+                    Self::norm_into(&self.norms.ctrl, &sig(f), &mut ctrl_d);
+                }
+            }
+            for z in own.latents.iter() {
+                lat.extend_from_slice(z);
+            }
+            for k in 0..l {
+                let f = (ts + 4 * k).saturating_sub(4 * l);
+                Self::norm_into(&self.norms.oppo, &own.opponent_at(other, f), &mut opp);
+            }
+            for f in ts - 4..ts {
+                Self::norm_into(&self.norms.pose, &own.frame(f).agent, &mut pose);
+                Self::norm_into(&self.norms.root, &own.root_info_at(other, f), &mut root);
+            }
+        }
+        let ctrl = targets.map(|_| (ctrl_c.as_slice(), ctrl_d.as_slice()));
+        self.predict_raw_ctrl(b, l, &lat, &opp, &pose, &root, ctrl)
+    }
+
+    /// The network part of one step on normalised inputs: `latents` (B·L·code), `oppo` (B·L·252),
+    /// `pose` (B·4·256) and `root` (B·4·5), flattened. Checks every size.
+    pub fn predict_raw(&self, b: usize, l: usize, latents: &[f32], oppo: &[f32], pose: &[f32], root: &[f32]) -> Result<Vec<Prediction>> {
+        self.predict_raw_ctrl(b, l, latents, oppo, pose, root, None)
+    }
+
+    /// [`Policy::predict_raw`] with the sparse-control inputs (B·L·27 for the condition, B·4·27 for the decoder).
+    #[allow(clippy::too_many_arguments)]
+    pub fn predict_raw_ctrl(
+        &self,
+        b: usize,
+        l: usize,
+        latents: &[f32],
+        oppo: &[f32],
+        pose: &[f32],
+        root: &[f32],
+        ctrl: Option<(&[f32], &[f32])>,
+    ) -> Result<Vec<Prediction>> {
+        let code = self.cfg.vq.code_dim;
+        let check = |what: &str, got: usize, per: usize, rows: usize| -> Result<()> {
+            if got != per * rows {
+                return Err(PolicyError::FeatureSize { what: what.into(), expected: per, got: if rows > 0 { got / rows.max(1) } else { got } });
+            }
+            Ok(())
+        };
+        check("latents", latents.len(), code, b * l)?;
+        check("opponent features", oppo.len(), OPPONENT_DIM, b * l)?;
+        check("agent features", pose.len(), AGENT_DIM, b * 4)?;
+        check("root info", root.len(), ROOT_INFO_DIM, b * 4)?;
+        if let Some((c, d)) = ctrl {
+            check("control signals (condition)", c.len(), SPARSE_DIM, b * l)?;
+            check("control signals (decoder)", d.len(), SPARSE_DIM, b * 4)?;
+        }
+        if ctrl.is_some() != self.cfg.stage2.ctrl_dim.is_some() {
+            return Err(PolicyError::Input("control signals must be given exactly for the sparse-control model".into()));
+        }
+        if l == 0 || l > self.cfg.stage2.block_size {
+            return Err(PolicyError::Input(format!("{l} latents; expected 1..={}", self.cfg.stage2.block_size)));
+        }
+        let dev = self.device;
+        let (bi, li, ci) = (b as i64, l as i64, code as i64);
+        let outs = tch::no_grad(|| {
+            let lat = Tensor::from_slice(latents).view([bi, li, ci]).to_device(dev);
+            let opp = Tensor::from_slice(oppo).view([bi, li, OPPONENT_DIM as i64]).to_device(dev);
+            let cc = ctrl.map(|(c, _)| Tensor::from_slice(c).view([bi, li, SPARSE_DIM as i64]).to_device(dev));
+            let cd = ctrl.map(|(_, d)| Tensor::from_slice(d).view([bi, 4, SPARSE_DIM as i64]).to_device(dev));
+            let p = self.stage2.network.condition(&lat, &opp, cc.as_ref(), None, false);
+            let p_last = p.narrow(1, li - 1, 1); // (B,1,d)
+            let z_new = self.sample_latent(&p_last, bi, ci).squeeze_dim(1); // (B, code)
+            let pose_t = Tensor::from_slice(pose).view([bi, 4, AGENT_DIM as i64]).to_device(dev);
+            let root_t = Tensor::from_slice(root).view([bi, 4, ROOT_INFO_DIM as i64]).to_device(dev);
+            let z_prev = lat.narrow(1, li - 1, 1).squeeze_dim(1);
+            let (po, _ro) = self.stage2.decoder.forward(&pose_t, &root_t, cd.as_ref(), &z_prev, &z_new, false);
+            let po = po * &self.stats[0].1 + &self.stats[0].0;
+            (po.to_device(Device::Cpu).contiguous(), z_new.to_device(Device::Cpu).contiguous())
+        });
+        let po: Vec<f32> = Vec::try_from(outs.0.flatten(0, -1)).map_err(PolicyError::Torch)?;
+        let zs: Vec<f32> = Vec::try_from(outs.1.flatten(0, -1)).map_err(PolicyError::Torch)?;
+        let mut res = Vec::with_capacity(b);
+        for i in 0..b {
+            let mut features = [[0f32; AGENT_DIM]; 4];
+            for (k, f) in features.iter_mut().enumerate() {
+                let o = (i * 4 + k) * AGENT_DIM;
+                f.copy_from_slice(&po[o..o + AGENT_DIM]);
+            }
+            if features.iter().flatten().any(|v| !v.is_finite()) {
+                return Err(PolicyError::Input("the network produced NaN or infinite features".into()));
+            }
+            res.push(Prediction { features, latent: zs[i * code..(i + 1) * code].to_vec() });
+        }
+        Ok(res)
+    }
+
+    /// DDIM on the last position only (the head has no attention, so the other positions do not matter).
+    fn sample_latent(&self, p_last: &Tensor, b: i64, code: i64) -> Tensor {
+        let sch = &self.stage2.schedule;
+        let noise = Tensor::randn([b, 1, code], (Kind::Float, self.device));
+        if self.stage2.regression_head {
+            let t0 = Tensor::zeros([b], (Kind::Int64, self.device));
+            return self.stage2.network.head(&noise.zeros_like(), &t0, p_last);
+        }
+        if self.collapsed {
+            if let Some((m, bn, k)) = &self.collapsed_maps {
+                return noise.matmul(m) + p_last.matmul(bn) + k;
+            }
+        }
+        let mut x = &noise * (1.0 - sch.alpha_bar(self.temb[0].0)).sqrt();
+        for ((t, prev), (_, temb)) in self.steps().into_iter().zip(&self.temb) {
+            let cond_t = p_last + temb.unsqueeze(0);
+            let x0 = if self.fused {
+                self.fused_head.apply(&x, &self.fused_head.offset(&cond_t))
+            } else {
+                self.stage2.network.head_with_temb(&x, &cond_t)
+            };
+            x = sch.ddim_step(&x, &x0, t, prev);
+        }
+        x
+    }
+
+    /// Appends a prediction's 4 frames and latent to `own`; returns the reconstructed poses.
+    pub fn commit(own: &mut History, pred: &Prediction) -> [Pose; 4] {
+        let poses = std::array::from_fn(|k| own.push_predicted(&pred.features[k]));
+        own.push_latent(pred.latent.clone());
+        poses
+    }
+
+    /// `act(own, opponent) -> next 4 frames`: predicts and commits one step for `own`.
+    pub fn act(&self, own: &mut History, opponent: &History) -> Result<[Pose; 4]> {
+        let pred = self.predict_batch(&[(own, opponent)])?.pop().unwrap();
+        Ok(Self::commit(own, &pred))
+    }
+
+    /// Reactive mode (spec §5.3): the opponent replays `gt_opp`; generates `gt_agent.len() − 4` frames
+    /// after the 4 seed frames. Returns all agent poses (seed included). With the sparse-control model the
+    /// GT agent's head and hands steer the generated agent (spec §5.6).
+    pub fn reactive(&self, gt_agent: &[Pose], gt_opp: &[Pose]) -> Result<Vec<Pose>> {
+        let n = gt_agent.len().min(gt_opp.len());
+        let (mut a, mut o) = self.start(&gt_agent[..4], &gt_opp[..4])?;
+        a.record = Some(gt_agent[..4].to_vec());
+        let mut ts = 4;
+        let sparse = self.cfg.stage2.ctrl_dim.is_some();
+        let target: [&[Pose]; 1] = [gt_agent];
+        while ts + 4 <= n {
+            let pred = self.predict_batch_ctrl(&[(&a, &o)], sparse.then_some(&target[..]))?.pop().unwrap();
+            for (k, f) in pred.features.iter().enumerate() {
+                a.push_predicted(f);
+                o.push_observed(gt_opp[ts + k]);
+            }
+            a.push_latent(pred.latent);
+            ts += 4;
+        }
+        Ok(a.record.take().unwrap())
+    }
+
+    /// Two-agent mode (spec §5.4, Algorithm 1): both fighters predicted from the same state with shared
+    /// weights, then updated frame by frame. Generates `new_frames` (rounded up to a multiple of 4) after
+    /// the 4 seed frames; long-term mode is `new_frames = 1800`.
+    pub fn two_agent(&self, seed_a: &[Pose], seed_b: &[Pose], new_frames: usize) -> Result<(Vec<Pose>, Vec<Pose>)> {
+        let (mut a, mut b) = self.start(&seed_a[seed_a.len() - 4..], &seed_b[seed_b.len() - 4..])?;
+        a.record = Some(seed_a[seed_a.len() - 4..].to_vec());
+        b.record = Some(seed_b[seed_b.len() - 4..].to_vec());
+        let mut done = 0;
+        while done < new_frames {
+            let preds = self.predict_batch(&[(&a, &b), (&b, &a)])?;
+            for k in 0..4 {
+                a.push_predicted(&preds[0].features[k]);
+                b.push_predicted(&preds[1].features[k]);
+            }
+            a.push_latent(preds[0].latent.clone());
+            b.push_latent(preds[1].latent.clone());
+            done += 4;
+        }
+        Ok((a.record.take().unwrap(), b.record.take().unwrap()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The collapsed DDIM chain, the fused head and the plain step-by-step head give the same latents.
+    #[test]
+    fn collapsed_fused_and_stepwise_sampling_agree() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        tch::manual_seed(3);
+        let mut p = Policy::random(PolicyConfig::small(), Device::Cpu);
+        let (b, l, code) = (3usize, 6usize, p.cfg.vq.code_dim);
+        let lat: Vec<f32> = (0..b * l * code).map(|i| ((i * 37 % 101) as f32 / 50.0) - 1.0).collect();
+        let opp: Vec<f32> = (0..b * l * 252).map(|i| ((i * 13 % 97) as f32 / 48.0) - 1.0).collect();
+        let pose = vec![0.2f32; b * 4 * 256];
+        let root = vec![0.1f32; b * 4 * 5];
+        for sampler in [Sampler::Reference { steps: 50 }, Sampler::Strided { steps: 20 }] {
+            p.set_sampler(sampler);
+            let mut outs = Vec::new();
+            for (fused, collapsed) in [(false, false), (true, false), (true, true)] {
+                p.fused = fused;
+                p.collapsed = collapsed;
+                tch::manual_seed(11);
+                outs.push(p.predict_raw(b, l, &lat, &opp, &pose, &root).unwrap());
+            }
+            for o in &outs[1..] {
+                for (x, y) in o.iter().zip(&outs[0]) {
+                    let e = x.latent.iter().zip(&y.latent).map(|(a, b)| (a - b).abs()).fold(0f32, f32::max);
+                    let s = y.latent.iter().map(|a| a.abs()).fold(1f32, f32::max);
+                    assert!(e <= 1e-4 * s, "{sampler:?}: latent differs by {e} (scale {s})");
+                }
+            }
+        }
+    }
+}

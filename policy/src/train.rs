@@ -1,0 +1,433 @@
+//! Training of both stages (spec §4): stage 1 SmoothL1 + 0.1·commitment, AdamW (lr, wd 0.01), no clipping;
+//! stage 2 L_diff + L_pose + L_root, AdamW, gradient-norm clip 0.5, diffusion t drawn per sequence.
+//! Seeded per step (data RNG and `tch::manual_seed`), so a resumed run continues exactly as an
+//! uninterrupted one. Periodic held-out loss on the temporal 20 % test parts; checkpoints at each
+//! evaluation and at the end.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use tch::{Device, Reduction, Tensor};
+
+use crate::checkpoint::{load_config, load_vars, save_config, save_vars, TrainState, POLICY_FILE, VQ_FILE};
+use crate::config::PolicyConfig;
+use crate::data::{self, Dataset, NormSequence, Norms};
+use crate::error::{PolicyError, Result};
+use crate::model::{trainable_params, Stage2Model, VqModel};
+use crate::optim::AdamW;
+
+#[derive(Clone, Debug)]
+pub struct TrainOptions {
+    pub steps: usize,
+    pub seed: u64,
+    pub out: PathBuf,
+    pub resume: bool,
+    pub device: Device,
+    /// Show an indicatif progress bar (stderr).
+    pub progress: bool,
+    /// Override of the config's evaluation/checkpoint interval.
+    pub eval_every: Option<usize>,
+    /// Override of the config's batch size.
+    pub batch: Option<usize>,
+    /// Stage 2: directory of the trained VQ-VAE (default: `out`).
+    pub vq_dir: Option<PathBuf>,
+    /// Print one line per evaluation even without a progress bar.
+    pub verbose: bool,
+}
+
+impl TrainOptions {
+    pub fn new(out: impl Into<PathBuf>, steps: usize) -> Self {
+        TrainOptions {
+            steps,
+            seed: 0,
+            out: out.into(),
+            resume: false,
+            device: Device::cuda_if_available(),
+            progress: false,
+            eval_every: None,
+            batch: None,
+            vq_dir: None,
+            verbose: false,
+        }
+    }
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct TrainSummary {
+    pub state: TrainState,
+    pub params: usize,
+    /// Mean training loss of the first 3 and of the last min(20, steps/5) steps of this run.
+    pub first_loss: f64,
+    pub last_loss: f64,
+}
+
+fn step_rng(seed: u64, step: usize) -> Pcg64 {
+    Pcg64::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (step as u64).wrapping_add(1))
+}
+
+fn progress(opts: &TrainOptions, start: usize, what: &str) -> ProgressBar {
+    let pb = ProgressBar::with_draw_target(
+        Some(opts.steps as u64),
+        if opts.progress { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() },
+    );
+    pb.set_style(
+        ProgressStyle::with_template("{prefix} {bar:30} {pos}/{len} {msg} [{elapsed_precise}<{eta_precise}]")
+            .unwrap(),
+    );
+    pb.set_prefix(what.to_string());
+    pb.set_position(start as u64);
+    pb
+}
+
+fn note(pb: &ProgressBar, opts: &TrainOptions, line: String) {
+    if opts.progress {
+        pb.println(line);
+    } else if opts.verbose {
+        eprintln!("{line}");
+    }
+}
+
+fn window_means(losses: &[f64]) -> (f64, f64) {
+    if losses.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let k = (losses.len() / 5).clamp(1, 20);
+    let k0 = k.min(3);
+    let mean = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
+    (mean(&losses[..k0]), mean(&losses[losses.len() - k..]))
+}
+
+fn scalar(t: &Tensor) -> f64 {
+    f64::try_from(t.to_device(Device::Cpu)).unwrap_or(f64::NAN)
+}
+
+/// Stage 1 on `data`; writes config, norms, `vqvae.safetensors` (+ optimiser and train state) to `opts.out`.
+pub fn train_vqvae(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> Result<TrainSummary> {
+    let out = &opts.out;
+    std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
+    let (cfg, norms, mut state) = if opts.resume {
+        (load_config(out)?, Norms::load(out)?, TrainState::load(out, "vqvae")?)
+    } else {
+        cfg.validate()?;
+        let norms = Norms::fit(&data.train)?;
+        save_config(out, cfg)?;
+        norms.save(out)?;
+        (cfg.clone(), norms, TrainState { stage: "vqvae".into(), seed: opts.seed, ..Default::default() })
+    };
+    let train = data::normalise(&data.train, &norms);
+    let test = data::normalise(&data.test, &norms);
+    let dev = opts.device;
+    let mut model = VqModel::new(&cfg, dev);
+    let mut opt = AdamW::new(&model.vs, cfg.train.lr, cfg.train.weight_decay);
+    if opts.resume {
+        load_vars(&mut model.vs, &out.join(VQ_FILE))?;
+        opt.load(&out.join("vqvae.optim.safetensors"))?;
+    }
+    let batch = opts.batch.unwrap_or(cfg.train.vq_batch);
+    let window = cfg.vq.window;
+    let eval_every = opts.eval_every.unwrap_or(cfg.train.eval_every).max(1);
+    let eval_x = data::vq_eval_windows(&test, window, 256, dev);
+    let start = state.step;
+    let pb = progress(opts, start, "vqvae");
+    let t0 = Instant::now();
+    let wall0 = state.wall_s;
+    let mut losses = Vec::new();
+    let mut running = f64::NAN;
+    let evaluate = |model: &mut VqModel| -> Option<(f64, f64, f64)> {
+        let x = eval_x.as_ref()?;
+        tch::no_grad(|| {
+            let o = model.net.forward(x, false);
+            let rec = scalar(&o.recon.smooth_l1_loss(x, Reduction::Mean, 1.0));
+            let com = scalar(&o.commit);
+            Some((rec + cfg.vq.commit_weight * com, rec, com))
+        })
+    };
+    for step in start..opts.steps {
+        let mut rng = step_rng(opts.seed, step);
+        tch::manual_seed((opts.seed as i64).wrapping_add(step as i64));
+        let x = data::vq_batch(&train, batch, window, &mut rng, dev)?;
+        let o = model.net.forward(&x, true);
+        let loss = o.recon.smooth_l1_loss(&x, Reduction::Mean, 1.0) + &o.commit * cfg.vq.commit_weight;
+        opt.zero_grad();
+        loss.backward();
+        opt.step();
+        let l = scalar(&loss);
+        if !l.is_finite() {
+            return Err(PolicyError::Data(format!("vqvae: training loss became {l} at step {step}")));
+        }
+        losses.push(l);
+        running = if running.is_nan() { l } else { 0.95 * running + 0.05 * l };
+        pb.set_message(format!("loss {running:.4} ppl {:.0}", o.perplexity));
+        pb.inc(1);
+        let done = step + 1;
+        if done % 10 == 0 || done == opts.steps {
+            state.train_loss.push((done, running));
+        }
+        if done % eval_every == 0 || done == opts.steps {
+            if let Some((h, rec, com)) = evaluate(&mut model) {
+                state.held_out.push((done, h));
+                state.last_components = vec![("smooth_l1".into(), rec), ("commit".into(), com)];
+                note(&pb, opts, format!("vqvae step {done}: train {running:.4}  held-out {h:.4} (smooth-L1 {rec:.4}, commit {com:.4})"));
+            }
+            state.step = done;
+            state.wall_s = wall0 + t0.elapsed().as_secs_f64();
+            save_vars(&model.vs, &out.join(VQ_FILE))?;
+            opt.save(&out.join("vqvae.optim.safetensors"))?;
+            state.save(out)?;
+        }
+    }
+    pb.finish_and_clear();
+    let (first_loss, last_loss) = window_means(&losses);
+    Ok(TrainSummary { state, params: trainable_params(&model.vs), first_loss, last_loss })
+}
+
+/// Loads a trained VQ-VAE (config, weights) from a model directory.
+pub fn load_vq(dir: &Path, device: Device) -> Result<(PolicyConfig, VqModel)> {
+    let cfg = load_config(dir)?;
+    let mut vq = VqModel::new(&cfg, device);
+    load_vars(&mut vq.vs, &dir.join(VQ_FILE))?;
+    if !vq.net.quantizer.is_initialised() {
+        return Err(PolicyError::checkpoint(dir.join(VQ_FILE), "the codebook was never initialised (untrained VQ-VAE?)"));
+    }
+    Ok((cfg, vq))
+}
+
+fn stage2_eval(model: &Stage2Model, test: &[NormSequence], cfg: &PolicyConfig, dev: Device) -> Option<(f64, f64, f64, f64)> {
+    let sparse = cfg.stage2.ctrl_dim.is_some();
+    let b = data::stage2_eval_batch(test, 64, cfg.stage2.block_size, cfg.vq.code_dim, sparse, dev)?;
+    tch::no_grad(|| {
+        tch::manual_seed(12345);
+        let l = model.losses(&b, None, None, false);
+        Some((scalar(&l.total), scalar(&l.diff), scalar(&l.pose), scalar(&l.root)))
+    })
+}
+
+/// Stage 2 on `data` with the frozen VQ-VAE of `opts.vq_dir` (default `opts.out`); writes
+/// `policy.safetensors` (+ optimiser and train state), the merged config and the norms to `opts.out`.
+pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> Result<TrainSummary> {
+    let out = &opts.out;
+    std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
+    let dev = opts.device;
+    let vq_dir = opts.vq_dir.clone().unwrap_or_else(|| out.clone());
+    let (vq_cfg, vq) = load_vq(&vq_dir, dev)?;
+    let (cfg, norms, mut state) = if opts.resume {
+        (load_config(out)?, Norms::load(out)?, TrainState::load(out, "policy")?)
+    } else {
+        let mut c = cfg.clone();
+        c.vq = vq_cfg.vq.clone();
+        c.validate()?;
+        let mut norms = Norms::fit(&data.train)?;
+        // Xnorm is the VQ-VAE's (shared by both stages, spec §2.6).
+        norms.pose = Norms::load(&vq_dir)?.pose;
+        if vq_dir != *out {
+            std::fs::copy(vq_dir.join(VQ_FILE), out.join(VQ_FILE)).map_err(|e| PolicyError::io(out.join(VQ_FILE), e))?;
+        }
+        save_config(out, &c)?;
+        norms.save(out)?;
+        (c, norms, TrainState { stage: "policy".into(), seed: opts.seed, ..Default::default() })
+    };
+    let mut train = data::normalise(&data.train, &norms);
+    let mut test = data::normalise(&data.test, &norms);
+    data::attach_latents(&mut train, &vq.net, dev);
+    data::attach_latents(&mut test, &vq.net, dev);
+    let mut model = Stage2Model::new(&cfg, dev);
+    let mut opt = AdamW::new(&model.vs, cfg.train.lr, cfg.train.weight_decay);
+    if opts.resume {
+        load_vars(&mut model.vs, &out.join(POLICY_FILE))?;
+        opt.load(&out.join("policy.optim.safetensors"))?;
+    }
+    let batch = opts.batch.unwrap_or(cfg.train.policy_batch);
+    let eval_every = opts.eval_every.unwrap_or(cfg.train.eval_every).max(1);
+    let sparse = cfg.stage2.ctrl_dim.is_some();
+    let start = state.step;
+    let pb = progress(opts, start, "policy");
+    let t0 = Instant::now();
+    let wall0 = state.wall_s;
+    let mut losses = Vec::new();
+    let mut running = f64::NAN;
+    for step in start..opts.steps {
+        let mut rng = step_rng(opts.seed ^ 0x5157, step);
+        tch::manual_seed((opts.seed as i64).wrapping_add(step as i64));
+        let b = data::stage2_batch(&train, batch, cfg.stage2.block_size, cfg.vq.code_dim, sparse, &mut rng, dev)?;
+        let l = model.losses(&b, None, None, true);
+        opt.zero_grad();
+        l.total.backward();
+        opt.clip_grad_norm(cfg.train.policy_clip);
+        opt.step();
+        let v = scalar(&l.total);
+        if !v.is_finite() {
+            return Err(PolicyError::Data(format!("policy: training loss became {v} at step {step}")));
+        }
+        losses.push(v);
+        running = if running.is_nan() { v } else { 0.95 * running + 0.05 * v };
+        pb.set_message(format!("loss {running:.4} (diff {:.4} pose {:.4} root {:.4})", scalar(&l.diff), scalar(&l.pose), scalar(&l.root)));
+        pb.inc(1);
+        let done = step + 1;
+        if done % 10 == 0 || done == opts.steps {
+            state.train_loss.push((done, running));
+        }
+        if done % eval_every == 0 || done == opts.steps {
+            if let Some((h, d, p, r)) = stage2_eval(&model, &test, &cfg, dev) {
+                state.held_out.push((done, h));
+                state.last_components = vec![("diff".into(), d), ("pose".into(), p), ("root".into(), r)];
+                note(&pb, opts, format!("policy step {done}: train {running:.4}  held-out {h:.4} (diff {d:.4}, pose {p:.4}, root {r:.4})"));
+            }
+            state.step = done;
+            state.wall_s = wall0 + t0.elapsed().as_secs_f64();
+            save_vars(&model.vs, &out.join(POLICY_FILE))?;
+            opt.save(&out.join("policy.optim.safetensors"))?;
+            state.save(out)?;
+        }
+    }
+    pb.finish_and_clear();
+    let (first_loss, last_loss) = window_means(&losses);
+    Ok(TrainSummary { state, params: trainable_params(&model.vs), first_loss, last_loss })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::synthetic_bout;
+
+    fn one_bout() -> Dataset {
+        let mut ds = Dataset::default();
+        ds.add_bout("synthetic", &synthetic_bout(120, 30.0), 30.0).unwrap();
+        ds
+    }
+
+    #[test]
+    fn tiny_preset_overfits_one_bout_and_resumes() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        crate::set_threads(2);
+        let ds = one_bout();
+        let dir = tempfile::tempdir().unwrap();
+        let mut cfg = PolicyConfig::tiny();
+        cfg.train.lr = 3e-3;
+        let mut o = TrainOptions::new(dir.path(), 400);
+        o.device = Device::Cpu;
+        o.eval_every = Some(200);
+        let s1 = train_vqvae(&cfg, &ds, &o).unwrap();
+        eprintln!("vq: first {:.4} last {:.4} held {:?}", s1.first_loss, s1.last_loss, s1.state.held_out);
+        assert!(s1.last_loss * 10.0 < s1.first_loss, "VQ loss {} → {}", s1.first_loss, s1.last_loss);
+
+        let mut o2 = TrainOptions::new(dir.path(), 400);
+        o2.device = Device::Cpu;
+        o2.eval_every = Some(200);
+        let s2 = train_policy(&cfg, &ds, &o2).unwrap();
+        eprintln!("policy: first {:.4} last {:.4} held {:?}", s2.first_loss, s2.last_loss, s2.state.held_out);
+        assert!(s2.last_loss * 10.0 < s2.first_loss, "policy loss {} → {}", s2.first_loss, s2.last_loss);
+
+        // Resume: 10 more steps from the checkpoint continue the same run.
+        let mut o3 = o2.clone();
+        o3.steps = 410;
+        o3.resume = true;
+        let s3 = train_policy(&cfg, &ds, &o3).unwrap();
+        assert_eq!(s3.state.step, 410);
+        assert!(s3.state.held_out.len() > s2.state.held_out.len());
+    }
+}
+
+#[cfg(test)]
+mod policy_tests {
+    use super::*;
+    use crate::checkpoint::CONFIG_FILE;
+    use crate::policy::Policy;
+    use crate::testutil::synthetic_bout;
+
+    #[test]
+    fn trained_checkpoint_generates_and_bad_checkpoints_fail_clearly() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        crate::set_threads(2);
+        let mut ds = Dataset::default();
+        let bout = synthetic_bout(300, 30.0);
+        ds.add_bout("synthetic", &bout, 30.0).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = PolicyConfig::tiny();
+        let mut o = TrainOptions::new(dir.path(), 30);
+        o.device = Device::Cpu;
+        train_vqvae(&cfg, &ds, &o).unwrap();
+        train_policy(&cfg, &ds, &o).unwrap();
+
+        let p = Policy::load(dir.path(), Device::Cpu).unwrap();
+        let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
+        let (ga, gb) = p.two_agent(&a[..4], &b[..4], 120).unwrap();
+        assert_eq!((ga.len(), gb.len()), (124, 124));
+        assert!(ga.iter().chain(&gb).all(|q| q.check_finite("gen").is_ok()));
+        let r = p.reactive(&a[..60], &b[..60]).unwrap();
+        assert_eq!(r.len(), 60);
+        // act() appends 4 frames and one latent, the latent list stays capped.
+        let (mut ha, hb) = p.start(&a[..4], &b[..4]).unwrap();
+        for _ in 0..(cfg.stage2.block_size + 3) {
+            p.act(&mut ha, &hb).unwrap();
+        }
+        assert_eq!(ha.len(), 4 + 4 * (cfg.stage2.block_size + 3));
+        assert_eq!(ha.latents.len(), cfg.stage2.block_size);
+
+        // Wrong feature sizes.
+        let e = p.predict_raw(1, 2, &[0.0; 10], &[], &[], &[]).unwrap_err().to_string();
+        assert!(e.contains("latents"), "{e}");
+
+        // Missing checkpoint file.
+        let bad = tempfile::tempdir().unwrap();
+        let e = Policy::load(&bad.path().join("nope"), Device::Cpu).err().unwrap().to_string();
+        assert!(e.contains("nope"), "{e}");
+        for f in [CONFIG_FILE, VQ_FILE, POLICY_FILE, "pose_series.npy", "oppo_pose.npy", "root_info.npy", "ctrl_info.npy"] {
+            std::fs::copy(dir.path().join(f), bad.path().join(f)).unwrap();
+        }
+        Policy::load(bad.path(), Device::Cpu).unwrap();
+        std::fs::remove_file(bad.path().join(POLICY_FILE)).unwrap();
+        let e = Policy::load(bad.path(), Device::Cpu).err().unwrap().to_string();
+        assert!(e.contains("policy.safetensors") && e.contains("no such"), "{e}");
+        // Corrupt checkpoint.
+        std::fs::write(bad.path().join(POLICY_FILE), b"garbage, not safetensors").unwrap();
+        let e = Policy::load(bad.path(), Device::Cpu).err().unwrap().to_string();
+        assert!(e.contains("policy.safetensors") && e.contains("corrupt"), "{e}");
+        // Config that does not match the weights.
+        std::fs::copy(dir.path().join(POLICY_FILE), bad.path().join(POLICY_FILE)).unwrap();
+        let mut c2 = cfg.clone();
+        c2.stage2.decoder.ff *= 2;
+        std::fs::write(bad.path().join(CONFIG_FILE), c2.to_json()).unwrap();
+        let e = Policy::load(bad.path(), Device::Cpu).err().unwrap().to_string();
+        assert!(e.contains("does not match config.json") && e.contains("linear1"), "{e}");
+        // Wrong feature size in the normalisation statistics.
+        std::fs::write(bad.path().join(CONFIG_FILE), cfg.to_json()).unwrap();
+        std::fs::copy(dir.path().join("root_info.npy"), bad.path().join("oppo_pose.npy")).unwrap();
+        let e = Policy::load(bad.path(), Device::Cpu).err().unwrap().to_string();
+        assert!(e.contains("oppo_pose.npy") && e.contains("252"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod sparse_tests {
+    use super::*;
+    use crate::policy::Policy;
+    use crate::testutil::synthetic_bout;
+
+    #[test]
+    fn sparse_control_variant_trains_and_follows_signals_in_reactive_mode() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        crate::set_threads(2);
+        let mut ds = Dataset::default();
+        let bout = synthetic_bout(240, 30.0);
+        ds.add_bout("synthetic", &bout, 30.0).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = PolicyConfig::tiny().with_sparse();
+        let mut o = TrainOptions::new(dir.path(), 20);
+        o.device = Device::Cpu;
+        train_vqvae(&cfg, &ds, &o).unwrap();
+        let s = train_policy(&cfg, &ds, &o).unwrap();
+        assert!(s.last_loss.is_finite());
+        let p = Policy::load(dir.path(), Device::Cpu).unwrap();
+        let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
+        let r = p.reactive(&a[..40], &b[..40]).unwrap();
+        assert_eq!(r.len(), 40);
+        // Without signals the sparse model refuses clearly.
+        let (ha, hb) = p.start(&a[..4], &b[..4]).unwrap();
+        let e = p.predict_batch(&[(&ha, &hb)]).unwrap_err().to_string();
+        assert!(e.contains("control signals"), "{e}");
+    }
+}
