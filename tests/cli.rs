@@ -164,9 +164,14 @@ fn bout_with_resolve_penetrates_less_than_with_physics_off() {
 }
 
 #[test]
-fn bout_defaults_to_two_scripted_boxers_and_replay_stays_selectable() {
+fn bout_defaults_to_the_policy_on_both_fighters_and_other_controllers_stay_selectable() {
     let dir = tempfile::tempdir().unwrap();
-    for (args, expect) in [(vec![], ["scripted", "scripted"]), (vec!["--red", "replay", "--blue", "replay"], ["replay", "replay"]), (vec!["--blue", "replay"], ["scripted", "replay"])] {
+    for (args, expect) in [
+        (vec![], ["policy", "policy"]),
+        (vec!["--red", "scripted", "--blue", "scripted"], ["scripted", "scripted"]),
+        (vec!["--red", "replay", "--blue", "replay"], ["replay", "replay"]),
+        (vec!["--red", "scripted", "--blue", "replay"], ["scripted", "replay"]),
+    ] {
         let out = dir.path().join("bout.npz");
         let mut a = vec!["bout", "--frames", "60", "--seed", "3", "--out", out.to_str().unwrap(), "--json"];
         a.extend(args.iter().copied());
@@ -175,7 +180,7 @@ fn bout_defaults_to_two_scripted_boxers_and_replay_stays_selectable() {
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         assert_eq!(v["controllers"], serde_json::json!(expect), "{args:?}");
         assert_eq!(v["frames"], 61);
-        if expect[0] == expect[1] {
+        if expect[0] == expect[1] && expect[0] != "policy" {
             assert!(v["root_orient"].as_f64().unwrap() <= 0.3, "{args:?}: {v}");
         }
     }

@@ -14,6 +14,8 @@ pub enum ControllerKind {
     /// The scripted boxer of [`crate::sparring`] (a seeded style; it reacts to the opponent's corrected
     /// pose, whatever drives the opponent).
     Scripted,
+    /// The reaction policy (the bundled default model), reacting to the corrected state of both fighters.
+    Policy,
 }
 
 impl ControllerKind {
@@ -22,8 +24,8 @@ impl ControllerKind {
             "external" => Ok(ControllerKind::External),
             "replay" => Ok(ControllerKind::Replay),
             "scripted" => Ok(ControllerKind::Scripted),
-            "policy" => Err(format!("controller `{s}` is not available yet (see the README)")),
-            _ => Err(format!("unknown controller `{s}` (external, replay, scripted)")),
+            "policy" => Ok(ControllerKind::Policy),
+            _ => Err(format!("unknown controller `{s}` (external, replay, scripted, policy)")),
         }
     }
     pub fn name(self) -> &'static str {
@@ -31,6 +33,7 @@ impl ControllerKind {
             ControllerKind::External => "external",
             ControllerKind::Replay => "replay",
             ControllerKind::Scripted => "scripted",
+            ControllerKind::Policy => "policy",
         }
     }
 }
@@ -47,7 +50,7 @@ impl ActionMode {
     pub fn parse(s: &str) -> Result<ActionMode, String> {
         match s {
             "pose" => Ok(ActionMode::Pose),
-            "latent" | "residual" | "sparse" => Err(format!("action mode `{s}` needs the reaction policy, which is not available yet")),
+            "latent" | "residual" | "sparse" => Err(format!("action mode `{s}` is not implemented yet (only `pose`)")),
             _ => Err(format!("unknown action mode `{s}` (pose)")),
         }
     }

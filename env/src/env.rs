@@ -20,8 +20,9 @@ use ringside_physics::annotations::Annotations;
 use ringside_physics::{BodyModel, Physics};
 use serde::Serialize;
 
+use crate::brain::{default_policy, Brain, SharedPolicy};
 use crate::config::{ControllerKind, EnvConfig};
-use crate::fighter::{starting_fighter, Fighter, Opponent};
+use crate::fighter::{seed_frames, starting_fighter, Fighter, Opponent};
 use crate::sparring::scripted::bundled_library;
 use crate::sparring::{Library, ScriptedFighter, Style};
 use crate::observation::{write_observation, StepContact, OBS_DIM};
@@ -98,6 +99,9 @@ pub struct Env {
     assets: Arc<Assets>,
     /// The sparring library (loaded once per process), when a fighter is scripted.
     library: Option<Arc<Library>>,
+    /// The reaction policy, when a fighter is policy-driven, and its per-bout state.
+    policy: Option<SharedPolicy>,
+    brain: Option<Brain>,
     rng: Pcg64Mcg,
     fighters: Option<[Fighter; 2]>,
     physics: Option<Physics>,
@@ -122,10 +126,17 @@ impl Env {
         } else {
             None
         };
+        let policy = if config.controllers.contains(&ControllerKind::Policy) {
+            Some(default_policy().map_err(EnvError::Assets)?)
+        } else {
+            None
+        };
         Ok(Env {
             config,
             assets,
             library,
+            policy,
+            brain: None,
             rng: Pcg64Mcg::seed_from_u64(0),
             fighters: None,
             physics: None,
@@ -191,6 +202,8 @@ impl Env {
             }
         }
         let [s0, s1] = scripted;
+        // A policy fighter starts from 4 frames of the capture (its history's seed): k ≥ 3.
+        let k = [0, 1].map(|i| if kinds[i] == ControllerKind::Policy { k[i].max(3) } else { k[i] });
         let red = match s0 {
             Some(s) => Fighter::scripted(s),
             None => starting_fighter(kinds[0], &self.assets, false, k[0], at[0], 0.0),
@@ -198,6 +211,20 @@ impl Env {
         let blue = match s1 {
             Some(s) => Fighter::scripted(s),
             None => starting_fighter(kinds[1], &self.assets, true, k[1], at[1], std::f64::consts::PI),
+        };
+        self.brain = match &self.policy {
+            Some(policy) => {
+                let seeds = [0, 1].map(|i| {
+                    let f = if i == 0 { &red } else { &blue };
+                    match kinds[i] {
+                        ControllerKind::Scripted => vec![*f.pose(); 4],
+                        _ => seed_frames(&self.assets, i == 1, k[i], at[i], if i == 0 { 0.0 } else { std::f64::consts::PI }),
+                    }
+                });
+                let drives = kinds.map(|c| c == ControllerKind::Policy);
+                Some(Brain::start(policy.clone(), drives, [&seeds[0], &seeds[1]]).map_err(EnvError::Assets)?)
+            }
+            None => None,
         };
         let models = [Arc::new(BodyModel::from_pose(red.pose())), Arc::new(BodyModel::from_pose(blue.pose()))];
         self.physics = Some(Physics::new(models[0].clone(), models[1].clone(), self.config.physics)?);
@@ -262,7 +289,10 @@ impl Env {
         let w = self.config.rewards;
         let mut terminated = false;
         for k in 0..self.config.frames_per_step {
-            let mut features: [Option<AgentFeature>; 2] = [None, None];
+            let mut features: [Option<AgentFeature>; 2] = match &mut self.brain {
+                Some(b) => b.features(&mut self.rng).map_err(EnvError::Assets)?,
+                None => [None, None],
+            };
             for (i, f) in features.iter_mut().enumerate() {
                 if self.config.controllers[i] == ControllerKind::External {
                     *f = Some(self.action_feature(i, actions[i].expect("checked above"), k)?);
@@ -318,6 +348,9 @@ impl Env {
             fighters[1].commit(&p1, r1, poses[1]);
             fighters[0].contacts(&poses[1], &report.hits, &report.blocks);
             fighters[1].contacts(&poses[0], &report.hits, &report.blocks);
+            if let Some(b) = &mut self.brain {
+                b.observe([fighters[0].pose(), fighters[1].pose()]);
+            }
             let facing = metrics::root_orient(&[*fighters[0].pose()], &[*fighters[1].pose()]).unwrap_or(0.0) > 0.5;
             for i in 0..2 {
                 if facing {
@@ -368,6 +401,11 @@ impl Env {
             "annotations_first_frame": 1,
         });
         bout
+    }
+
+    /// The policy histories (fed with the corrected poses), when a fighter is policy-driven.
+    pub fn brain(&self) -> Option<&Brain> {
+        self.brain.as_ref()
     }
 
     /// The two fighters' body models (after a reset).

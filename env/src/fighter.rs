@@ -167,3 +167,12 @@ pub fn starting_fighter(kind: ControllerKind, assets: &Assets, mirror: bool, k: 
     let replay = (kind == ControllerKind::Replay).then(|| (Arc::clone(clip), k + 1, placement));
     Fighter::new(kind, pose, replay)
 }
+
+/// The 4 frames k − 3 ..= k of the capture (red) or its mirror (blue), placed as [`starting_fighter`] places
+/// frame k: a policy history's seed.
+pub fn seed_frames(assets: &Assets, mirror: bool, k: usize, at: DVec3, yaw: f64) -> Vec<Pose> {
+    let clip = if mirror { &assets.mirror } else { &assets.capture };
+    let k = k.max(3);
+    let placement = Placement::putting(&clip.poses[k], at, yaw);
+    clip.poses[k - 3..=k].iter().map(|p| placement.apply(p)).collect()
+}

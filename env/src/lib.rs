@@ -2,6 +2,7 @@
 //! `step`), its observations and rewards, a batched [`VecEnv`], and the scripted boxer and synthetic
 //! sparring generator ([`sparring`]).
 
+pub mod brain;
 pub mod config;
 pub mod env;
 pub mod fighter;

@@ -281,3 +281,29 @@ fn a_scripted_boxer_defends_against_punches_it_only_sees_in_the_pose() {
     assert!(defences >= 5, "{defences} defences");
     assert!(attacks >= 2, "{attacks} attacks");
 }
+
+#[test]
+fn the_policy_reacts_to_the_corrected_state_and_is_seeded() {
+    let run = |seed: u64| {
+        let mut env = Env::new(config([ControllerKind::Policy, ControllerKind::Scripted], Mode::Resolve, 0.9)).unwrap();
+        env.reset(seed).unwrap();
+        let mut obs = Vec::new();
+        for _ in 0..40 {
+            let s = env.step([None, None]).unwrap();
+            // Both policy histories end with the corrected frame of both fighters.
+            let f = env.fighters().unwrap();
+            let brain = env.brain().expect("a policy fighter has a brain");
+            for i in 0..2 {
+                assert_eq!(brain.history(i).last().pose, *f[i].pose(), "fighter {i}");
+            }
+            obs.extend(s.obs[0].iter().map(|v| v.to_bits()));
+            if s.terminated || s.truncated {
+                break;
+            }
+        }
+        obs
+    };
+    let a = run(4);
+    assert_eq!(a, run(4), "same seed, same bout");
+    assert_ne!(a, run(5), "different seeds differ");
+}

@@ -223,6 +223,21 @@ impl Policy {
     /// The sparse-control variant (spec §5.6): `targets[i]` is the GT motion (absolute frames) whose head and
     /// hands, one latent ahead, steer fighter i; expressed in the generated fighter's root frames.
     pub fn predict_batch_ctrl(&self, pairs: &[(&History, &History)], targets: Option<&[&[Pose]]>) -> Result<Vec<Prediction>> {
+        self.predict_batch_inner(pairs, targets, None)
+    }
+
+    /// [`Policy::predict_batch`] with the DDIM start noise given: `noise` holds one standard-normal vector
+    /// of the latent size per pair, in pair order. A caller with its own seeded generator (an environment)
+    /// gets results that depend only on its own seed, not on libtorch's global generator or on threads.
+    pub fn predict_batch_with_noise(&self, pairs: &[(&History, &History)], noise: &[f32]) -> Result<Vec<Prediction>> {
+        let code = self.cfg.vq.code_dim;
+        if noise.len() != pairs.len() * code {
+            return Err(PolicyError::FeatureSize { what: "DDIM noise".into(), expected: pairs.len() * code, got: noise.len() });
+        }
+        self.predict_batch_inner(pairs, None, Some(noise))
+    }
+
+    fn predict_batch_inner(&self, pairs: &[(&History, &History)], targets: Option<&[&[Pose]]>, noise: Option<&[f32]>) -> Result<Vec<Prediction>> {
         match (self.cfg.stage2.ctrl_dim.is_some(), targets.is_some()) {
             (true, false) => return Err(PolicyError::Input("the sparse-control model needs control signals (predict_batch_ctrl with targets)".into())),
             (false, true) => return Err(PolicyError::Input("control signals given to a model without sparse control".into())),
@@ -246,7 +261,9 @@ impl Policy {
             }
         }
         for (l, idx) in groups {
-            let preds = self.predict_group(pairs, targets, &idx, l)?;
+            let code = self.cfg.vq.code_dim;
+            let group_noise: Option<Vec<f32>> = noise.map(|n| idx.iter().flat_map(|&i| n[i * code..(i + 1) * code].iter().copied()).collect());
+            let preds = self.predict_group(pairs, targets, &idx, l, group_noise.as_deref())?;
             for (i, p) in idx.into_iter().zip(preds) {
                 out[i] = Some(p);
             }
@@ -254,7 +271,14 @@ impl Policy {
         Ok(out.into_iter().map(|p| p.unwrap()).collect())
     }
 
-    fn predict_group(&self, pairs: &[(&History, &History)], targets: Option<&[&[Pose]]>, idx: &[usize], l: usize) -> Result<Vec<Prediction>> {
+    fn predict_group(
+        &self,
+        pairs: &[(&History, &History)],
+        targets: Option<&[&[Pose]]>,
+        idx: &[usize],
+        l: usize,
+        noise: Option<&[f32]>,
+    ) -> Result<Vec<Prediction>> {
         let b = idx.len();
         let code = self.cfg.vq.code_dim;
         let mut lat = Vec::with_capacity(b * l * code);
@@ -292,7 +316,7 @@ impl Policy {
             }
         }
         let ctrl = targets.map(|_| (ctrl_c.as_slice(), ctrl_d.as_slice()));
-        self.predict_raw_ctrl(b, l, &lat, &opp, &pose, &root, ctrl)
+        self.predict_raw_inner(b, l, &lat, &opp, &pose, &root, ctrl, noise)
     }
 
     /// The network part of one step on normalised inputs: `latents` (B·L·code), `oppo` (B·L·252),
@@ -312,6 +336,21 @@ impl Policy {
         pose: &[f32],
         root: &[f32],
         ctrl: Option<(&[f32], &[f32])>,
+    ) -> Result<Vec<Prediction>> {
+        self.predict_raw_inner(b, l, latents, oppo, pose, root, ctrl, None)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn predict_raw_inner(
+        &self,
+        b: usize,
+        l: usize,
+        latents: &[f32],
+        oppo: &[f32],
+        pose: &[f32],
+        root: &[f32],
+        ctrl: Option<(&[f32], &[f32])>,
+        noise: Option<&[f32]>,
     ) -> Result<Vec<Prediction>> {
         let code = self.cfg.vq.code_dim;
         let check = |what: &str, got: usize, per: usize, rows: usize| -> Result<()> {
@@ -343,7 +382,8 @@ impl Policy {
             let cd = ctrl.map(|(_, d)| Tensor::from_slice(d).view([bi, 4, SPARSE_DIM as i64]).to_device(dev));
             let p = self.stage2.network.condition(&lat, &opp, cc.as_ref(), None, false);
             let p_last = p.narrow(1, li - 1, 1); // (B,1,d)
-            let z_new = self.sample_latent(&p_last, bi, ci).squeeze_dim(1); // (B, code)
+            let noise = noise.map(|n| Tensor::from_slice(n).view([bi, 1, ci]).to_device(dev));
+            let z_new = self.sample_latent(&p_last, bi, ci, noise).squeeze_dim(1); // (B, code)
             let pose_t = Tensor::from_slice(pose).view([bi, 4, AGENT_DIM as i64]).to_device(dev);
             let root_t = Tensor::from_slice(root).view([bi, 4, ROOT_INFO_DIM as i64]).to_device(dev);
             let z_prev = lat.narrow(1, li - 1, 1).squeeze_dim(1);
@@ -369,9 +409,9 @@ impl Policy {
     }
 
     /// DDIM on the last position only (the head has no attention, so the other positions do not matter).
-    fn sample_latent(&self, p_last: &Tensor, b: i64, code: i64) -> Tensor {
+    fn sample_latent(&self, p_last: &Tensor, b: i64, code: i64, noise: Option<Tensor>) -> Tensor {
         let sch = &self.stage2.schedule;
-        let noise = Tensor::randn([b, 1, code], (Kind::Float, self.device));
+        let noise = noise.unwrap_or_else(|| Tensor::randn([b, 1, code], (Kind::Float, self.device)));
         if self.stage2.regression_head {
             let t0 = Tensor::zeros([b], (Kind::Int64, self.device));
             return self.stage2.network.head(&noise.zeros_like(), &t0, p_last);

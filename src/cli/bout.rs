@@ -17,11 +17,12 @@ use crate::progress::bar;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Red's controller: scripted (the scripted boxer, a seeded style) or replay (the bundled capture).
-    #[arg(long, default_value = "scripted", value_parser = ControllerKind::parse)]
+    /// Red's controller: policy (the bundled default reaction policy), scripted (the scripted boxer, a
+    /// seeded style) or replay (the bundled capture).
+    #[arg(long, default_value = "policy", value_parser = ControllerKind::parse)]
     pub red: ControllerKind,
-    /// Blue's controller: scripted or replay (the bundled capture, mirrored).
-    #[arg(long, default_value = "scripted", value_parser = ControllerKind::parse)]
+    /// Blue's controller: policy, scripted or replay (the bundled capture, mirrored).
+    #[arg(long, default_value = "policy", value_parser = ControllerKind::parse)]
     pub blue: ControllerKind,
     /// Physics mode: resolve (default), detect or off.
     #[arg(long, default_value = "resolve", value_parser = parse_mode)]

@@ -56,15 +56,19 @@ def test_the_scripted_opponent_is_seeded_moves_and_works_in_the_vector_env(tmp_p
     envs.close()
 
 
+def test_gymnasium_check_env_against_the_policy():
+    env = gym.make("ringside/Boxing-v0", opponent="policy", max_frames=60)
+    check_env(env.unwrapped, skip_render_check=True)
+
+
 def test_unavailable_action_modes_and_controllers_are_clear_errors():
     for mode in ["latent", "residual", "sparse"]:
-        with pytest.raises(ValueError, match="needs the reaction policy"):
+        with pytest.raises(ValueError, match="not implemented yet"):
             BoxingEnv(action_mode=mode)
-    with pytest.raises(ValueError, match="not available yet"):
-        BoxingEnv(opponent="policy")
     with pytest.raises(ValueError, match="unknown controller"):
         BoxingEnv(opponent="robot")
     BoxingEnv(opponent="scripted")  # available
+    BoxingEnv(opponent="policy")
     with pytest.raises(ValueError, match="frames_per_step"):
         BoxingEnv(frames_per_step=2)
     with pytest.raises(ValueError, match="rewards: unknown term"):

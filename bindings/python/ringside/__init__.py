@@ -9,6 +9,7 @@
 """
 
 import gymnasium
+import torch  # noqa: F401  (loads libtorch, which the native module links for the reaction policy)
 
 from ringside._ringside import OBS_DIM, Env, VecEnv, __version__
 
