@@ -23,7 +23,7 @@ pub enum Which {
     Env(EnvArgs),
 }
 
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone, Copy)]
 pub struct EnvArgs {
     /// Bouts stepped together.
     #[arg(long, default_value_t = 64)]
@@ -144,7 +144,11 @@ fn env(args: EnvArgs) -> Result<()> {
     let replay = env_fps([ControllerKind::Replay, ControllerKind::Replay], &args)?;
     let external = env_fps([ControllerKind::External, ControllerKind::Replay], &args)?;
     let external_scripted = env_fps([ControllerKind::External, ControllerKind::Scripted], &args)?;
-    let report = json!({"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "physics": "resolve",
+    // The policy is slower by orders of magnitude: a tenth of the steps (at least one policy round).
+    let policy_args = EnvArgs { steps: (args.steps / 10).max(4), ..args };
+    let policy = env_fps([ControllerKind::Policy, ControllerKind::Policy], &policy_args)?;
+    let report = json!({
+        "policy_vs_policy_fps": policy, "policy_target_fps": 2_000,"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "physics": "resolve",
         "scripted_vs_scripted_fps": scripted, "scripted_target_fps_on_2_cores": 100_000,
         "replay_vs_replay_fps": replay, "external_pose_vs_replay_fps": external,
         "external_pose_vs_scripted_fps": external_scripted});
@@ -157,5 +161,6 @@ fn env(args: EnvArgs) -> Result<()> {
     println!("  replay vs replay                  {:>10.0} frames/s", replay);
     println!("  external (pose actions) vs replay {:>10.0} frames/s", external);
     println!("  external (pose actions) vs scripted {:>8.0} frames/s", external_scripted);
+    println!("  policy vs policy (default model)  {:>10.0} frames/s (target 2000; inference not yet batched across bouts)", policy);
     Ok(())
 }
