@@ -457,15 +457,7 @@ impl Boxer {
             Action::StepBack
         };
         if kind == Action::StepBack {
-            let clip = self.best_step(lib, (self.body.root - opp.root).normalize_or_zero(), rng);
-            let action = lib.clips[clip].action;
-            let entry = lib.best_frame(
-                clip,
-                &self.body.key(),
-                (lib.clips[clip].len() / 4)
-                    .min(lib.clips[clip].len().saturating_sub(BLEND_FRAMES + 8)),
-            );
-            self.start(lib, action, clip, entry, Mode::Step);
+            self.start_step(lib, (self.body.root - opp.root).normalize_or_zero(), rng);
             return;
         }
         let duration = rng.random_range(15..19usize);
@@ -475,6 +467,16 @@ impl Boxer {
         // Slip away from the punching hand: a hand on the boxer's left (+) means leaning right (+1).
         let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
         self.body.overlay = Some(Overlay::new(kind, side, duration));
+    }
+
+    /// Starts the step clip best matching `dir`, entered at the frame closest to the current pose within
+    /// its first quarter.
+    fn start_step(&mut self, lib: &Library, dir: DVec3, rng: &mut Pcg64Mcg) {
+        let clip = self.best_step(lib, dir, rng);
+        let action = lib.clips[clip].action;
+        let len = lib.clips[clip].len();
+        let entry = lib.best_frame(clip, &self.body.key(), (len / 4).min(len.saturating_sub(BLEND_FRAMES + 8)));
+        self.start(lib, action, clip, entry, Mode::Step);
     }
 
     /// Step clip whose travel, turned into the world, best follows `dir` (random among near ties).
@@ -666,15 +668,7 @@ impl Boxer {
             dir += DVec3::Y.cross(u) * side;
         }
         if dir.length() > 0.6 {
-            let clip = self.best_step(lib, dir.normalize(), rng);
-            let action = lib.clips[clip].action;
-            let entry = lib.best_frame(
-                clip,
-                &self.body.key(),
-                (lib.clips[clip].len() / 4)
-                    .min(lib.clips[clip].len().saturating_sub(BLEND_FRAMES + 8)),
-            );
-            self.start(lib, action, clip, entry, Mode::Step);
+            self.start_step(lib, dir.normalize(), rng);
         } else {
             let hold = rng.random_range(18..45usize);
             if self.mode != Mode::Idle || self.body.remaining(lib) <= BLEND_FRAMES {
