@@ -37,6 +37,11 @@ pub struct LongTerm {
     pub data_root_speed: f64,
     /// Largest horizontal distance of either root from the initial midpoint (m).
     pub max_dist_from_centre: f64,
+    /// Frames with both roots inside the ring of the data (the sparring ring: a square of half side
+    /// [`RING_HALF_SIDE_M`] centred on the world origin), % of frames.
+    pub inside_ring_pct: f64,
+    /// Largest |x| or |z| of either root (m): inside the ring while at most [`RING_HALF_SIDE_M`].
+    pub max_root_coord: f64,
     pub mean_fighter_distance: f64,
 }
 
@@ -46,6 +51,9 @@ pub struct EvalReport {
     pub two_agent: ModeMetrics,
     pub long_term: LongTerm,
 }
+
+/// Half the side of the sparring set's ring (m), centred on the world origin: the physics crate's default.
+pub const RING_HALF_SIDE_M: f64 = 2.45;
 
 fn root_speed(p: &[Pose], fps: f64) -> Vec<f64> {
     let r = root_frames(p);
@@ -145,6 +153,8 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
             dsp.extend(root_speed(a, fps));
             dsp.extend(root_speed(o, fps));
         }
+        let coord = |p: glam::DVec3| p.x.abs().max(p.z.abs());
+        let inside: Vec<f64> = ra.iter().zip(&rb).map(|(x, y)| f64::from(coord(x.position).max(coord(y.position)) <= RING_HALF_SIDE_M)).collect();
         rep.long_term = LongTerm {
             frames: pa.len(),
             finite,
@@ -152,8 +162,85 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
             mean_root_speed: mean(&sp),
             data_root_speed: mean(&dsp),
             max_dist_from_centre: ra.iter().chain(&rb).map(|r| dist(r.position)).fold(0.0, f64::max),
+            inside_ring_pct: 100.0 * mean(&inside),
+            max_root_coord: ra.iter().chain(&rb).map(|r| coord(r.position)).fold(0.0, f64::max),
             mean_fighter_distance: mean(&ra.iter().zip(&rb).map(|(x, y)| (x.position - y.position).length()).collect::<Vec<_>>()),
         };
     }
     Ok(rep)
+}
+
+/// Head and hands errors of spec §6.6 and motion quality of one setting of the sparse-control model.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SparseMetrics {
+    /// Mean over frames (from frame 4) and the 3 joints of the position error, cm.
+    pub position_error_cm: f64,
+    /// Mean geodesic angle between GT and generated head and hands orientations, degrees.
+    pub rotation_error_deg: f64,
+    pub jitter: f64,
+    pub foot_slide_cm: f64,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SparseReport {
+    /// The sparse-control model, reactive setting (the opponent replays the GT).
+    pub reactive: SparseMetrics,
+    /// Two-agent setting of §5.6: the opponent runs the reactive model.
+    pub two_agent: SparseMetrics,
+    /// The reactive model (no control input) in the reactive setting, scored against the same head and hands:
+    /// what the signals add.
+    pub uncontrolled: SparseMetrics,
+}
+
+fn sparse_errors(gt: &[Pose], pd: &[Pose], fps: f64) -> SparseMetrics {
+    use ringside_motion::skeleton::VR3;
+    let n = gt.len().min(pd.len());
+    let (mut pe, mut re) = (Vec::new(), Vec::new());
+    for f in 4..n {
+        let mut e = 0.0;
+        for &j in VR3.iter() {
+            e += (gt[f].positions[j] - pd[f].positions[j]).length() * 100.0;
+            let r = gt[f].rotations[j].transpose() * pd[f].rotations[j];
+            let c = ((r.x_axis.x + r.y_axis.y + r.z_axis.z - 1.0) / 2.0).clamp(-1.0, 1.0);
+            re.push(c.acos().to_degrees());
+        }
+        pe.push(e / VR3.len() as f64);
+    }
+    let pos = |p: &[Pose]| p.iter().map(|q| q.positions).collect::<Vec<_>>();
+    SparseMetrics {
+        position_error_cm: mean(&pe),
+        rotation_error_deg: mean(&re),
+        jitter: mean(&jitter(&pos(&pd[..n]), fps)),
+        foot_slide_cm: mean(&foot_slide(&pos(&pd[..n]))),
+    }
+}
+
+/// The sparse-control model `sparse` on held-out (name, agent, opponent) sequences: the generated agent is
+/// steered by the GT agent's head and hands; `reactive` is the opponent's model in the two-agent setting and
+/// the uncontrolled comparison. (The geodesic angle is clamped to [−1, 1] before acos, unlike the reference.)
+pub fn evaluate_sparse(sparse: &Policy, reactive: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)]) -> Result<SparseReport> {
+    let fps = sparse.cfg.train.fps;
+    let mut parts: [Vec<(SparseMetrics, usize)>; 3] = Default::default();
+    for (_, a, o) in test.iter().filter(|(_, a, _)| a.len() >= 40) {
+        let n = a.len().min(o.len()) / 4 * 4;
+        let (a, o) = (&a[..n], &o[..n]);
+        tch::manual_seed(66);
+        parts[0].push((sparse_errors(a, &sparse.reactive(a, o)?, fps), n));
+        tch::manual_seed(66);
+        parts[1].push((sparse_errors(a, &sparse.two_agent_sparse(reactive, a, o)?.0, fps), n));
+        tch::manual_seed(66);
+        parts[2].push((sparse_errors(a, &reactive.reactive(a, o)?, fps), n));
+    }
+    // Frame-weighted means over sequences.
+    let avg = |v: &[(SparseMetrics, usize)]| {
+        let w: f64 = v.iter().map(|(_, n)| *n as f64).sum::<f64>().max(1.0);
+        let f = |g: &dyn Fn(&SparseMetrics) -> f64| v.iter().map(|(m, n)| g(m) * *n as f64).sum::<f64>() / w;
+        SparseMetrics {
+            position_error_cm: f(&|m| m.position_error_cm),
+            rotation_error_deg: f(&|m| m.rotation_error_deg),
+            jitter: f(&|m| m.jitter),
+            foot_slide_cm: f(&|m| m.foot_slide_cm),
+        }
+    };
+    Ok(SparseReport { reactive: avg(&parts[0]), two_agent: avg(&parts[1]), uncontrolled: avg(&parts[2]) })
 }

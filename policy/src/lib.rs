@@ -18,6 +18,7 @@ pub mod history;
 pub mod model;
 pub mod optim;
 pub mod policy;
+pub mod query;
 pub mod testutil;
 pub mod train;
 pub mod transformer;
@@ -27,6 +28,7 @@ pub use config::PolicyConfig;
 pub use error::{PolicyError, Result};
 pub use history::History;
 pub use policy::{Policy, Prediction};
+pub use query::{Control, LatentChoice, Query};
 
 /// Sets libtorch's intra-op threads to `n` and inter-op threads to 1 (the recipe: libtorch's OpenMP
 /// otherwise competes with the physics loop for the cores).

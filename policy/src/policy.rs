@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use ringside_motion::features::{sparse_control, AgentFeature, AGENT_DIM, OPPONENT_DIM, ROOT_INFO_DIM, SPARSE_DIM};
+use ringside_motion::features::{AgentFeature, AGENT_DIM, OPPONENT_DIM, ROOT_INFO_DIM, SPARSE_DIM};
 use ringside_motion::normalize::Normalizer;
 use ringside_motion::root::root_frame;
 use ringside_motion::skeleton::Skeleton;
@@ -13,7 +13,8 @@ use tch::{Device, Kind, Tensor};
 use crate::checkpoint::{load_config, load_vars, POLICY_FILE, VQ_FILE};
 use crate::condition::FusedHead;
 use crate::config::PolicyConfig;
-use crate::data::{Norms, CTRL_LEAD};
+use crate::data::Norms;
+use crate::query::{Control, LatentChoice, Query};
 use crate::diffusion::Sampler;
 use crate::error::{PolicyError, Result};
 use crate::history::History;
@@ -46,6 +47,9 @@ pub struct Policy {
     temb: Vec<(usize, Tensor)>,
     /// Normalisation statistics as tensors (mean, std) for pose, oppo, root.
     stats: [(Tensor, Tensor); 3],
+    /// Per-dimension mean and spread of the VQ codebook: the unit of a latent action (a latent of an
+    /// environment's action is `mean + a·std`, a residual `a·std`).
+    pub latent_norm: Normalizer,
 }
 
 fn stat_tensors(n: &Normalizer, dev: Device) -> (Tensor, Tensor) {
@@ -85,7 +89,9 @@ impl Policy {
             fused_head,
             temb: Vec::new(),
             stats,
+            latent_norm: Normalizer::from_raw(Vec::new(), Vec::new()),
         };
+        p.latent_norm = p.codebook_stats();
         p.set_sampler(sampler);
         p
     }
@@ -103,6 +109,15 @@ impl Policy {
         let id = |d: usize| Normalizer::from_raw(vec![0.0; d], vec![1.0; d]);
         let norms = Norms { pose: id(AGENT_DIM), oppo: id(OPPONENT_DIM), root: id(ROOT_INFO_DIM), ctrl: id(27) };
         Self::from_parts(cfg, vq, stage2, norms, device)
+    }
+
+    fn codebook_stats(&self) -> Normalizer {
+        let cb = self.vq.net.quantizer.codebook.to_device(Device::Cpu).to_kind(Kind::Float);
+        let rows: Vec<Vec<f32>> = (0..cb.size()[0]).map(|i| Vec::<f32>::try_from(cb.get(i)).expect("codebook row")).collect();
+        Normalizer::fit(&rows).unwrap_or_else(|_| {
+            let d = self.cfg.vq.code_dim;
+            Normalizer::from_raw(vec![0.0; d], vec![1.0; d])
+        })
     }
 
     pub fn set_sampler(&mut self, s: Sampler) {
@@ -217,13 +232,24 @@ impl Policy {
     /// One policy step for each (own, opponent) pair, batched (spec §5.2). Pairs with different numbers of
     /// latents are run in separate batches.
     pub fn predict_batch(&self, pairs: &[(&History, &History)]) -> Result<Vec<Prediction>> {
-        self.predict_batch_ctrl(pairs, None)
+        let qs: Vec<Query> = pairs.iter().map(|(a, b)| Query::new(a, b)).collect();
+        self.predict(&qs)
     }
 
     /// The sparse-control variant (spec §5.6): `targets[i]` is the GT motion (absolute frames) whose head and
     /// hands, one latent ahead, steer fighter i; expressed in the generated fighter's root frames.
     pub fn predict_batch_ctrl(&self, pairs: &[(&History, &History)], targets: Option<&[&[Pose]]>) -> Result<Vec<Prediction>> {
-        self.predict_batch_inner(pairs, targets, None)
+        if let Some(t) = targets {
+            if t.len() != pairs.len() {
+                return Err(PolicyError::Input(format!("{} control targets for {} fighters", t.len(), pairs.len())));
+            }
+        }
+        let qs: Vec<Query> = pairs
+            .iter()
+            .enumerate()
+            .map(|(i, (a, b))| Query { control: targets.map(|t| Control::Targets(t[i])), ..Query::new(a, b) })
+            .collect();
+        self.predict(&qs)
     }
 
     /// [`Policy::predict_batch`] with the DDIM start noise given: `noise` holds one standard-normal vector
@@ -234,51 +260,56 @@ impl Policy {
         if noise.len() != pairs.len() * code {
             return Err(PolicyError::FeatureSize { what: "DDIM noise".into(), expected: pairs.len() * code, got: noise.len() });
         }
-        self.predict_batch_inner(pairs, None, Some(noise))
+        let qs: Vec<Query> = pairs
+            .iter()
+            .enumerate()
+            .map(|(i, (a, b))| Query { noise: Some(&noise[i * code..(i + 1) * code]), ..Query::new(a, b) })
+            .collect();
+        self.predict(&qs)
     }
 
-    fn predict_batch_inner(&self, pairs: &[(&History, &History)], targets: Option<&[&[Pose]]>, noise: Option<&[f32]>) -> Result<Vec<Prediction>> {
-        match (self.cfg.stage2.ctrl_dim.is_some(), targets.is_some()) {
-            (true, false) => return Err(PolicyError::Input("the sparse-control model needs control signals (predict_batch_ctrl with targets)".into())),
-            (false, true) => return Err(PolicyError::Input("control signals given to a model without sparse control".into())),
-            _ => {}
-        }
-        if let Some(t) = targets {
-            if t.len() != pairs.len() {
-                return Err(PolicyError::Input(format!("{} control targets for {} fighters", t.len(), pairs.len())));
-            }
-        }
-        let mut out: Vec<Option<Prediction>> = vec![None; pairs.len()];
+    /// One step for each query, batched; queries whose histories hold different numbers of latents run in
+    /// separate batches. Every size is checked, and the error names the query.
+    pub fn predict(&self, queries: &[Query]) -> Result<Vec<Prediction>> {
+        let sparse = self.cfg.stage2.ctrl_dim.is_some();
+        let code = self.cfg.vq.code_dim;
         let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
-        for (i, (own, _)) in pairs.iter().enumerate() {
-            if own.latents.is_empty() || own.len() < 4 {
+        for (i, q) in queries.iter().enumerate() {
+            match (sparse, &q.control) {
+                (true, None) => return Err(PolicyError::Input("the sparse-control model needs control signals (predict_batch_ctrl with targets)".into())),
+                (false, Some(_)) => return Err(PolicyError::Input("control signals given to a model without sparse control".into())),
+                (true, Some(c)) if c.is_empty() => return Err(PolicyError::Input(format!("control target {i} has no frames"))),
+                _ => {}
+            }
+            if q.own.latents.is_empty() || q.own.len() < 4 {
                 return Err(PolicyError::Input("history not started (use Policy::start)".into()));
             }
-            let l = own.latents.len();
+            let sizes = [("DDIM noise", q.noise.map(<[f32]>::len)), ("latent action", match q.latent {
+                LatentChoice::Sampled => None,
+                LatentChoice::Given(z) | LatentChoice::Offset(z) => Some(z.len()),
+            })];
+            for (what, n) in sizes {
+                if let Some(n) = n.filter(|&n| n != code) {
+                    return Err(PolicyError::FeatureSize { what: format!("{what} of query {i}"), expected: code, got: n });
+                }
+            }
+            let l = q.own.latents.len();
             match groups.iter_mut().find(|g| g.0 == l) {
                 Some(g) => g.1.push(i),
                 None => groups.push((l, vec![i])),
             }
         }
+        let mut out: Vec<Option<Prediction>> = vec![None; queries.len()];
         for (l, idx) in groups {
-            let code = self.cfg.vq.code_dim;
-            let group_noise: Option<Vec<f32>> = noise.map(|n| idx.iter().flat_map(|&i| n[i * code..(i + 1) * code].iter().copied()).collect());
-            let preds = self.predict_group(pairs, targets, &idx, l, group_noise.as_deref())?;
+            let preds = self.predict_group(queries, &idx, l)?;
             for (i, p) in idx.into_iter().zip(preds) {
                 out[i] = Some(p);
             }
         }
-        Ok(out.into_iter().map(|p| p.unwrap()).collect())
+        Ok(out.into_iter().map(|p| p.expect("every query is in a group")).collect())
     }
 
-    fn predict_group(
-        &self,
-        pairs: &[(&History, &History)],
-        targets: Option<&[&[Pose]]>,
-        idx: &[usize],
-        l: usize,
-        noise: Option<&[f32]>,
-    ) -> Result<Vec<Prediction>> {
+    fn predict_group(&self, queries: &[Query], idx: &[usize], l: usize) -> Result<Vec<Prediction>> {
         let b = idx.len();
         let code = self.cfg.vq.code_dim;
         let mut lat = Vec::with_capacity(b * l * code);
@@ -287,20 +318,26 @@ impl Policy {
         let mut root = Vec::with_capacity(b * 4 * ROOT_INFO_DIM);
         let mut ctrl_c = Vec::new();
         let mut ctrl_d = Vec::new();
+        let any_noise = idx.iter().any(|&i| queries[i].noise.is_some());
+        let all_noise = idx.iter().all(|&i| queries[i].noise.is_some());
+        if any_noise && !all_noise {
+            return Err(PolicyError::Input("give DDIM noise for every query of a batch or for none".into()));
+        }
+        let mut noise = Vec::with_capacity(if all_noise { b * code } else { 0 });
+        // z_new = z_sampled · keep + add (keep 1, add 0 for a sampled latent).
+        let adjusted = idx.iter().any(|&i| !matches!(queries[i].latent, LatentChoice::Sampled));
+        let mut keep = Vec::with_capacity(b);
+        let mut add = Vec::with_capacity(b * code);
         for &i in idx {
-            let (own, other) = pairs[i];
+            let q = &queries[i];
+            let (own, other) = (q.own, q.opponent);
             let ts = own.len();
-            if let Some(t) = targets {
-                let gt = t[i];
-                if gt.is_empty() {
-                    return Err(PolicyError::Input(format!("control target {i} has no frames")));
-                }
-                let sig = |f: usize| sparse_control(&own.frame(f).root, &gt[(f + CTRL_LEAD).min(gt.len() - 1)]);
+            if let Some(c) = &q.control {
                 for k in 0..l {
-                    Self::norm_into(&self.norms.ctrl, &sig((ts + 4 * k).saturating_sub(4 * l)), &mut ctrl_c);
+                    Self::norm_into(&self.norms.ctrl, &c.signal(own, (ts + 4 * k).saturating_sub(4 * l)), &mut ctrl_c);
                 }
                 for f in ts - 4..ts {
-                    Self::norm_into(&self.norms.ctrl, &sig(f), &mut ctrl_d);
+                    Self::norm_into(&self.norms.ctrl, &c.signal(own, f), &mut ctrl_d);
                 }
             }
             for z in own.latents.iter() {
@@ -314,9 +351,27 @@ impl Policy {
                 Self::norm_into(&self.norms.pose, &own.frame(f).agent, &mut pose);
                 Self::norm_into(&self.norms.root, &own.root_info_at(other, f), &mut root);
             }
+            if let Some(n) = q.noise {
+                noise.extend_from_slice(n);
+            }
+            match q.latent {
+                LatentChoice::Sampled => {
+                    keep.push(1f32);
+                    add.extend(std::iter::repeat_n(0f32, code));
+                }
+                LatentChoice::Given(z) => {
+                    keep.push(0f32);
+                    add.extend_from_slice(z);
+                }
+                LatentChoice::Offset(z) => {
+                    keep.push(1f32);
+                    add.extend_from_slice(z);
+                }
+            }
         }
-        let ctrl = targets.map(|_| (ctrl_c.as_slice(), ctrl_d.as_slice()));
-        self.predict_raw_inner(b, l, &lat, &opp, &pose, &root, ctrl, noise)
+        let ctrl = (self.cfg.stage2.ctrl_dim.is_some()).then_some((ctrl_c.as_slice(), ctrl_d.as_slice()));
+        let adjust = adjusted.then_some((keep.as_slice(), add.as_slice()));
+        self.predict_raw_inner(b, l, &lat, &opp, &pose, &root, ctrl, all_noise.then_some(noise.as_slice()), adjust)
     }
 
     /// The network part of one step on normalised inputs: `latents` (B·L·code), `oppo` (B·L·252),
@@ -337,7 +392,7 @@ impl Policy {
         root: &[f32],
         ctrl: Option<(&[f32], &[f32])>,
     ) -> Result<Vec<Prediction>> {
-        self.predict_raw_inner(b, l, latents, oppo, pose, root, ctrl, None)
+        self.predict_raw_inner(b, l, latents, oppo, pose, root, ctrl, None, None)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -351,6 +406,7 @@ impl Policy {
         root: &[f32],
         ctrl: Option<(&[f32], &[f32])>,
         noise: Option<&[f32]>,
+        adjust: Option<(&[f32], &[f32])>,
     ) -> Result<Vec<Prediction>> {
         let code = self.cfg.vq.code_dim;
         let check = |what: &str, got: usize, per: usize, rows: usize| -> Result<()> {
@@ -383,7 +439,12 @@ impl Policy {
             let p = self.stage2.network.condition(&lat, &opp, cc.as_ref(), None, false);
             let p_last = p.narrow(1, li - 1, 1); // (B,1,d)
             let noise = noise.map(|n| Tensor::from_slice(n).view([bi, 1, ci]).to_device(dev));
-            let z_new = self.sample_latent(&p_last, bi, ci, noise).squeeze_dim(1); // (B, code)
+            let mut z_new = self.sample_latent(&p_last, bi, ci, noise).squeeze_dim(1); // (B, code)
+            if let Some((keep, add)) = adjust {
+                let keep = Tensor::from_slice(keep).view([bi, 1]).to_device(dev);
+                let add = Tensor::from_slice(add).view([bi, ci]).to_device(dev);
+                z_new = z_new * keep + add;
+            }
             let pose_t = Tensor::from_slice(pose).view([bi, 4, AGENT_DIM as i64]).to_device(dev);
             let root_t = Tensor::from_slice(root).view([bi, 4, ROOT_INFO_DIM as i64]).to_device(dev);
             let z_prev = lat.narrow(1, li - 1, 1).squeeze_dim(1);
@@ -486,6 +547,42 @@ impl Policy {
             a.push_latent(preds[0].latent.clone());
             b.push_latent(preds[1].latent.clone());
             done += 4;
+        }
+        Ok((a.record.take().unwrap(), b.record.take().unwrap()))
+    }
+
+    /// Two-agent mode of the sparse-control model (spec §5.6): fighter a runs this (sparse-control) model,
+    /// steered by the head and hands of `gt_a` one latent ahead; fighter b runs `reactive`, a model without
+    /// sparse control, seeded with the first 4 frames of `seed_b`. Both are predicted from the same state and
+    /// then updated frame by frame, as [`Policy::two_agent`]. The GT length is required: generates
+    /// `gt_a.len() − 4` frames (rounded down to a multiple of 4) after the 4 seed frames.
+    pub fn two_agent_sparse(&self, reactive: &Policy, gt_a: &[Pose], seed_b: &[Pose]) -> Result<(Vec<Pose>, Vec<Pose>)> {
+        if self.cfg.stage2.ctrl_dim.is_none() {
+            return Err(PolicyError::Input("two_agent_sparse runs on the sparse-control model (this one has no control input)".into()));
+        }
+        if reactive.cfg.stage2.ctrl_dim.is_some() {
+            return Err(PolicyError::Input("the opponent of two_agent_sparse runs a reactive model, not a sparse-control one".into()));
+        }
+        if gt_a.len() < 8 || seed_b.len() < 4 {
+            return Err(PolicyError::Input(format!("two_agent_sparse needs at least 8 GT frames and 4 opponent seed frames, got {} and {}", gt_a.len(), seed_b.len())));
+        }
+        // Each history's latents come from the VQ-VAE of the model that reads them.
+        let (mut a, _) = self.start(&gt_a[..4], &seed_b[..4])?;
+        let (_, mut b) = reactive.start(&gt_a[..4], &seed_b[..4])?;
+        a.record = Some(gt_a[..4].to_vec());
+        b.record = Some(seed_b[..4].to_vec());
+        let mut ts = 4;
+        while ts + 4 <= gt_a.len() {
+            let qa = Query { control: Some(Control::Targets(gt_a)), ..Query::new(&a, &b) };
+            let pa = self.predict(&[qa])?.pop().unwrap();
+            let pb = reactive.predict(&[Query::new(&b, &a)])?.pop().unwrap();
+            for k in 0..4 {
+                a.push_predicted(&pa.features[k]);
+                b.push_predicted(&pb.features[k]);
+            }
+            a.push_latent(pa.latent);
+            b.push_latent(pb.latent);
+            ts += 4;
         }
         Ok((a.record.take().unwrap(), b.record.take().unwrap()))
     }
