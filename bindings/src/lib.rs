@@ -27,7 +27,7 @@ fn make_config(
     blue: &str,
     physics: &str,
     action_mode: &str,
-    frames_per_step: usize,
+    frames_per_step: Option<usize>,
     max_frames: usize,
     start_distance: f64,
     tolerance: f64,
@@ -39,7 +39,9 @@ fn make_config(
     c.action_mode = ActionMode::parse(action_mode).map_err(PyValueError::new_err)?;
     c.physics.mode = mode(physics)?;
     c.physics.tolerance_m = tolerance;
-    c.frames_per_step = frames_per_step;
+    // A latent action covers one policy round: 4 frames unless asked otherwise.
+    let round = matches!(c.action_mode, ActionMode::Latent | ActionMode::Residual);
+    c.frames_per_step = frames_per_step.unwrap_or(if round { 4 } else { 1 });
     c.max_frames = max_frames;
     c.start_distance_m = start_distance;
     if let Some(d) = rewards {
@@ -103,14 +105,14 @@ struct PyEnv {
 #[pymethods]
 impl PyEnv {
     #[new]
-    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="pose", frames_per_step=1, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false))]
+    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="pose", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         red: &str,
         blue: &str,
         physics: &str,
         action_mode: &str,
-        frames_per_step: usize,
+        frames_per_step: Option<usize>,
         max_frames: usize,
         start_distance: f64,
         tolerance: f64,
@@ -189,7 +191,7 @@ struct PyVecEnv {
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="pose", frames_per_step=1, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0))]
+    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="pose", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: usize,
@@ -197,7 +199,7 @@ impl PyVecEnv {
         blue: &str,
         physics: &str,
         action_mode: &str,
-        frames_per_step: usize,
+        frames_per_step: Option<usize>,
         max_frames: usize,
         start_distance: f64,
         tolerance: f64,

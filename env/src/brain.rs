@@ -1,46 +1,65 @@
-//! The reaction policy driving one or both fighters: the two fighters' policy histories (fed with the
-//! **corrected** pose of every frame, whoever controls the fighter), the current round's predictions, and
-//! the bundled default model.
+//! The reaction policy driving fighters: the two fighters' policy histories (fed with the **corrected** pose
+//! of every frame, whoever controls the fighter), what each predicted fighter's next round is built from
+//! (DDIM noise, a latent or residual action, sparse-control signals), the round's predictions, and the
+//! bundled models.
 //!
-//! One policy round is 4 frames (spec §5.2): at its first frame every policy fighter predicts its next 4
-//! agent features from the histories (batched when both are policy-driven); each frame one feature is
-//! reconstructed from the fighter's corrected last state (§2.8), corrected by the physics, and appended to
-//! both histories; after the 4th frame the round's latent joins the fighter's latents. The DDIM start noise
-//! comes from the env's seeded generator, so a bout depends on its seed only.
+//! One policy round is 4 frames (spec §5.2): at its first frame every predicted fighter predicts its next 4
+//! agent features from the histories; each frame one feature is reconstructed from the fighter's corrected
+//! last state (§2.8), corrected by the physics, and appended to both histories; after the 4th frame the
+//! round's latent joins the fighter's latents. The DDIM start noise comes from the env's seeded generator,
+//! so a bout depends on its seed only.
+//!
+//! A round's predictions are made in two halves so a vector env can batch them across bouts: the env draws
+//! the round's inputs ([`Brain::begin_round`]), anyone runs the [`Brain::queries`] (one batch per model) and
+//! hands the results back ([`Brain::set_prediction`]); [`Brain::predict`] does all of it for one bout.
 
+use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
 
 use rand::Rng;
 use rand_pcg::Pcg64Mcg;
-use ringside_motion::features::AgentFeature;
+use ringside_motion::features::{sparse_control, AgentFeature, SparseFeature, SPARSE_DIM};
 use ringside_motion::Pose;
-use ringside_policy::{History, Policy, Prediction};
+use ringside_policy::{Control, History, LatentChoice, Policy, Prediction, Query};
 
-/// The bundled default model, relative to the repository root.
+/// The bundled default model (the reactive policy), relative to the repository root.
 pub const DEFAULT_MODEL: &str = "assets/models/default";
+/// The bundled sparse-control model (head and hands signals), relative to the repository root.
+pub const SPARSE_MODEL: &str = "assets/models/sparse";
 
-fn model_dir() -> PathBuf {
-    let here = PathBuf::from(DEFAULT_MODEL);
+fn model_dir(rel: &str) -> PathBuf {
+    let here = PathBuf::from(rel);
     if here.exists() {
         here
     } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(DEFAULT_MODEL)
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel)
     }
 }
 
 /// A loaded policy shared by every env of a process. libtorch tensors are not `Sync`, so calls take turns.
 pub type SharedPolicy = Arc<Mutex<Policy>>;
 
-/// The default model, loaded once per process (on the CPU, one libtorch thread: the envs' own threads share
-/// the cores).
-pub fn default_policy() -> Result<SharedPolicy, String> {
-    static CELL: OnceLock<Result<SharedPolicy, String>> = OnceLock::new();
-    CELL.get_or_init(|| {
+fn load_once(cell: &'static OnceLock<Result<SharedPolicy, String>>, rel: &str) -> Result<SharedPolicy, String> {
+    cell.get_or_init(|| {
+        // One libtorch thread: the envs' own threads share the cores.
         ringside_policy::set_threads(1);
-        Policy::load(&model_dir(), tch::Device::Cpu).map(|p| Arc::new(Mutex::new(p))).map_err(|e| format!("{}: {e}", model_dir().display()))
+        let dir = model_dir(rel);
+        Policy::load(&dir, tch::Device::Cpu).map(|p| Arc::new(Mutex::new(p))).map_err(|e| format!("{}: {e}", dir.display()))
     })
     .clone()
+}
+
+/// The default model, loaded once per process (on the CPU).
+pub fn default_policy() -> Result<SharedPolicy, String> {
+    static CELL: OnceLock<Result<SharedPolicy, String>> = OnceLock::new();
+    load_once(&CELL, DEFAULT_MODEL)
+}
+
+/// The sparse-control model, loaded once per process (on the CPU).
+pub fn sparse_policy() -> Result<SharedPolicy, String> {
+    static CELL: OnceLock<Result<SharedPolicy, String>> = OnceLock::new();
+    load_once(&CELL, SPARSE_MODEL)
 }
 
 /// Standard normal sample (Box–Muller) from the env's generator.
@@ -50,43 +69,234 @@ fn gaussian(rng: &mut Pcg64Mcg) -> f32 {
     ((-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()) as f32
 }
 
+/// How a fighter's next round is predicted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// Not predicted (external pose actions, a replay, the scripted boxer): its history only feeds the
+    /// opponent's policy.
+    None,
+    /// The reactive policy as trained.
+    Policy,
+    /// The caller's latent replaces the diffusion sample.
+    Latent,
+    /// The caller's offset is added to the diffusion sample.
+    Residual,
+    /// The sparse-control model, steered by the caller's head and hands signals.
+    Sparse,
+}
+
+/// The sparse-control signal of every recent history frame (raw): frame f holds the head and hands target
+/// of frame f + 4 in the root frame of frame f (spec §2.5).
+#[derive(Clone, Debug)]
+struct SignalLog {
+    signals: VecDeque<SparseFeature>,
+    /// Absolute frame of `signals[0]`.
+    first: usize,
+    cap: usize,
+}
+
+impl SignalLog {
+    fn get(&self, f: usize) -> SparseFeature {
+        let i = f.saturating_sub(self.first).min(self.signals.len() - 1);
+        self.signals[i]
+    }
+
+    fn push(&mut self, s: SparseFeature) {
+        if self.signals.len() == self.cap {
+            self.signals.pop_front();
+            self.first += 1;
+        }
+        self.signals.push_back(s);
+    }
+}
+
 pub struct Brain {
-    policy: SharedPolicy,
-    /// Which fighters the policy drives.
-    drives: [bool; 2],
+    /// The model predicting each fighter (None: not predicted).
+    models: [Option<SharedPolicy>; 2],
+    roles: [Role; 2],
     histories: [History; 2],
+    signals: [Option<SignalLog>; 2],
+    /// This round's DDIM noise and latent action (raw code space) of each predicted fighter.
+    noise: [Vec<f32>; 2],
+    latent_action: [Vec<f32>; 2],
     pending: [Option<Prediction>; 2],
     /// Frame within the current round, 0..4.
     k: usize,
 }
 
 impl Brain {
-    /// Starts both histories from each fighter's last 4 frames (at least 4, same length).
-    pub fn start(policy: SharedPolicy, drives: [bool; 2], seeds: [&[Pose]; 2]) -> Result<Brain, String> {
-        let (a, b) = policy.lock().expect("policy lock").start(seeds[0], seeds[1]).map_err(|e| e.to_string())?;
-        Ok(Brain { policy, drives, histories: [a, b], pending: [None, None], k: 0 })
+    /// Starts both histories from each fighter's last 4 frames (at least 4, same length). `models[i]` predicts
+    /// fighter i in `roles[i]` (both `None` or both set). Each history's latents come from the VQ-VAE of the
+    /// model that predicts it (the default model's for a fighter nobody predicts).
+    pub fn start(models: [Option<SharedPolicy>; 2], roles: [Role; 2], seeds: [&[Pose]; 2]) -> Result<Brain, String> {
+        let any = models.iter().flatten().next().cloned().ok_or("a brain needs a predicted fighter")?;
+        let mut hs: Vec<History> = Vec::with_capacity(2);
+        for i in 0..2 {
+            let m = models[i].clone().unwrap_or_else(|| any.clone());
+            let pair = m.lock().expect("policy lock").start(seeds[0], seeds[1]).map_err(|e| e.to_string())?;
+            hs.push(if i == 0 { pair.0 } else { pair.1 });
+        }
+        let b = hs.pop().expect("two histories");
+        let a = hs.pop().expect("two histories");
+        let histories = [a, b];
+        let signals = [0, 1].map(|i| {
+            (roles[i] == Role::Sparse).then(|| {
+                let h = &histories[i];
+                let cap = 4 * h.block + 8;
+                // Seed frames hold still: the target of each is its own head and hands.
+                let signals = (0..h.len()).map(|f| sparse_control(&h.frame(f).root, &h.frame(f).pose)).collect();
+                SignalLog { signals, first: 0, cap }
+            })
+        });
+        Ok(Brain {
+            models,
+            roles,
+            histories,
+            signals,
+            noise: [Vec::new(), Vec::new()],
+            latent_action: [Vec::new(), Vec::new()],
+            pending: [None, None],
+            k: 0,
+        })
     }
 
-    /// This frame's agent feature for each policy fighter (predicting a new round when one begins).
-    pub fn features(&mut self, rng: &mut Pcg64Mcg) -> Result<[Option<AgentFeature>; 2], String> {
-        if self.k == 0 {
-            let idx: Vec<usize> = (0..2).filter(|&i| self.drives[i]).collect();
-            let policy = self.policy.lock().expect("policy lock");
-            let code = policy.cfg.vq.code_dim;
-            let noise: Vec<f32> = (0..idx.len() * code).map(|_| gaussian(rng)).collect();
-            let pairs: Vec<(&History, &History)> = idx.iter().map(|&i| (&self.histories[i], &self.histories[1 - i])).collect();
-            let preds = policy.predict_batch_with_noise(&pairs, &noise).map_err(|e| e.to_string())?;
-            for (i, p) in idx.into_iter().zip(preds) {
-                self.pending[i] = Some(p);
+    pub fn roles(&self) -> [Role; 2] {
+        self.roles
+    }
+
+    /// The model of fighter `i`, when it is predicted.
+    pub fn model(&self, i: usize) -> Option<&SharedPolicy> {
+        self.models[i].as_ref()
+    }
+
+    /// Whether the next frame starts a round (and so needs predictions).
+    pub fn at_round_start(&self) -> bool {
+        self.k == 0
+    }
+
+    /// Draws this round's DDIM noise for every predicted fighter, in fighter order, from the env's generator.
+    pub fn begin_round(&mut self, rng: &mut Pcg64Mcg) {
+        for i in 0..2 {
+            if let Some(m) = &self.models[i] {
+                let code = m.lock().expect("policy lock").cfg.vq.code_dim;
+                self.noise[i] = (0..code).map(|_| gaussian(rng)).collect();
             }
         }
-        Ok([0, 1].map(|i| self.pending[i].as_ref().map(|p| p.features[self.k])))
     }
 
-    /// Appends both fighters' corrected frame to both histories; ends the round after its 4th frame.
+    /// Sets fighter i's latent (Latent role) or residual (Residual role) of this round from its normalised
+    /// action `a`: a latent is `mean + a·std` of the codebook, a residual `a·std`.
+    pub fn set_latent_action(&mut self, i: usize, a: &[f32]) -> Result<(), String> {
+        let m = self.models[i].as_ref().ok_or("this fighter is not predicted")?;
+        let n = &m.lock().expect("policy lock").latent_norm;
+        if a.len() != n.dim() {
+            return Err(format!("expected {} latent numbers, got {}", n.dim(), a.len()));
+        }
+        self.latent_action[i] = match self.roles[i] {
+            Role::Latent => a.iter().zip(&n.mean).zip(&n.std).map(|((x, m), s)| m + x * s).collect(),
+            Role::Residual => a.iter().zip(&n.std).map(|(x, s)| x * s).collect(),
+            r => return Err(format!("a latent action for a fighter in role {r:?}")),
+        };
+        Ok(())
+    }
+
+    /// Appends fighter i's sparse-control signal for the frame about to be generated (27 numbers, normalised
+    /// with the sparse model's control statistics).
+    pub fn push_signal(&mut self, i: usize, a: &[f32]) -> Result<(), String> {
+        let m = self.models[i].as_ref().ok_or("this fighter is not predicted")?;
+        if a.len() != SPARSE_DIM {
+            return Err(format!("expected {SPARSE_DIM} control numbers, got {}", a.len()));
+        }
+        let mut s = [0f32; SPARSE_DIM];
+        s.copy_from_slice(a);
+        m.lock().expect("policy lock").norms.ctrl.denormalize(&mut s);
+        let log = self.signals[i].as_mut().ok_or("this fighter is not sparse-controlled")?;
+        log.push(s);
+        Ok(())
+    }
+
+    /// This round's queries, `(fighter, model, query)`, one per predicted fighter (after
+    /// [`Brain::begin_round`] and the actions of the round).
+    pub fn queries<'a>(&'a self, signal_fns: &'a [Box<dyn Fn(usize) -> SparseFeature + 'a>; 2]) -> Vec<(usize, &'a SharedPolicy, Query<'a>)> {
+        let mut out = Vec::new();
+        for i in 0..2 {
+            let Some(m) = &self.models[i] else { continue };
+            let latent = match self.roles[i] {
+                Role::Latent => LatentChoice::Given(&self.latent_action[i]),
+                Role::Residual => LatentChoice::Offset(&self.latent_action[i]),
+                _ => LatentChoice::Sampled,
+            };
+            let control = (self.roles[i] == Role::Sparse).then(|| Control::Signals(&*signal_fns[i]));
+            let q = Query { own: &self.histories[i], opponent: &self.histories[1 - i], noise: Some(&self.noise[i]), latent, control };
+            out.push((i, m, q));
+        }
+        out
+    }
+
+    /// The closures reading each fighter's signal log, for [`Brain::queries`].
+    pub fn signal_fns(&self) -> [Box<dyn Fn(usize) -> SparseFeature + '_>; 2] {
+        [0, 1].map(|i| -> Box<dyn Fn(usize) -> SparseFeature + '_> {
+            match &self.signals[i] {
+                Some(log) => Box::new(move |f| log.get(f)),
+                None => Box::new(|_| [0.0; SPARSE_DIM]),
+            }
+        })
+    }
+
+    pub fn set_prediction(&mut self, i: usize, p: Prediction) {
+        self.pending[i] = Some(p);
+    }
+
+    /// Runs this round's queries, one batch per model.
+    pub fn predict(&mut self) -> Result<(), String> {
+        let fns = self.signal_fns();
+        let qs = self.queries(&fns);
+        let mut results: Vec<(usize, Prediction)> = Vec::new();
+        let mut done = [false; 2];
+        for (n, (_, m, _)) in qs.iter().enumerate() {
+            if done[qs[n].0] {
+                continue;
+            }
+            let group: Vec<&(usize, &SharedPolicy, Query)> = qs.iter().filter(|(_, m2, _)| Arc::ptr_eq(m, m2)).collect();
+            let batch: Vec<Query> = group.iter().map(|(_, _, q)| *q).collect();
+            let preds = m.lock().expect("policy lock").predict(&batch).map_err(|e| e.to_string())?;
+            for ((i, _, _), p) in group.into_iter().zip(preds) {
+                done[*i] = true;
+                results.push((*i, p));
+            }
+        }
+        drop(qs);
+        drop(fns);
+        for (i, p) in results {
+            self.set_prediction(i, p);
+        }
+        Ok(())
+    }
+
+    /// This frame's agent feature for each predicted fighter (after the round's predictions).
+    pub fn features(&self) -> Result<[Option<AgentFeature>; 2], String> {
+        let mut out = [None, None];
+        for i in 0..2 {
+            if self.models[i].is_some() {
+                let p = self.pending[i].as_ref().ok_or("the round's prediction is missing")?;
+                out[i] = Some(p.features[self.k]);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Appends both fighters' corrected frame to both histories; ends the round after its 4th frame. A
+    /// sparse-controlled fighter without a new signal for the frame (none was pushed) holds still.
     pub fn observe(&mut self, corrected: [&Pose; 2]) {
-        for (h, p) in self.histories.iter_mut().zip(corrected) {
-            h.push_observed(*p);
+        for i in 0..2 {
+            self.histories[i].push_observed(*corrected[i]);
+            let h = &self.histories[i];
+            if let Some(log) = &mut self.signals[i] {
+                while log.first + log.signals.len() < h.len() {
+                    let f = h.len() - 1;
+                    log.push(sparse_control(&h.frame(f).root, &h.frame(f).pose));
+                }
+            }
         }
         self.k += 1;
         if self.k == 4 {

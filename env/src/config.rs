@@ -44,14 +44,31 @@ pub enum ActionMode {
     /// The next frames' agent features (Eq. 2, 256 numbers a frame), normalised with the action statistics,
     /// reconstructed into poses as spec §2.8.
     Pose,
+    /// One motion latent per policy round (the VQ code size; `frames_per_step` 4), in units of the
+    /// codebook's per-dimension mean and spread (`mean + a·std`): the default model's online decoder turns
+    /// it into the next 4 frames in place of the diffusion sample.
+    Latent,
+    /// One latent offset per round (`frames_per_step` 4), `a·std` added to the default policy's own sample.
+    Residual,
+    /// Head and hands targets for the sparse-control model (`assets/models/sparse`), 27 numbers a frame
+    /// (normalised with the model's `ctrl_info` statistics): the target of frame f + 4 in the fighter's root
+    /// frame at f (spec §2.5); a target steers the round after the one it is given in.
+    Sparse,
 }
 
 impl ActionMode {
+    pub const ALL: [ActionMode; 4] = [ActionMode::Pose, ActionMode::Latent, ActionMode::Residual, ActionMode::Sparse];
+
     pub fn parse(s: &str) -> Result<ActionMode, String> {
-        match s {
-            "pose" => Ok(ActionMode::Pose),
-            "latent" | "residual" | "sparse" => Err(format!("action mode `{s}` is not implemented yet (only `pose`)")),
-            _ => Err(format!("unknown action mode `{s}` (pose)")),
+        Self::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| format!("unknown action mode `{s}` (pose, latent, residual, sparse)"))
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ActionMode::Pose => "pose",
+            ActionMode::Latent => "latent",
+            ActionMode::Residual => "residual",
+            ActionMode::Sparse => "sparse",
         }
     }
 }
@@ -119,6 +136,13 @@ impl EnvConfig {
     pub fn validate(&self) -> Result<(), String> {
         if self.frames_per_step != 1 && self.frames_per_step != 4 {
             return Err(format!("frames_per_step = {}: must be 1 or 4", self.frames_per_step));
+        }
+        if matches!(self.action_mode, ActionMode::Latent | ActionMode::Residual) && self.frames_per_step != 4 {
+            return Err(format!(
+                "frames_per_step = {}: action mode `{}` takes one latent per policy round, so frames_per_step must be 4",
+                self.frames_per_step,
+                self.action_mode.name()
+            ));
         }
         if self.max_frames == 0 {
             return Err("max_frames = 0: must be at least 1".into());

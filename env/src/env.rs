@@ -11,7 +11,7 @@ use std::sync::Arc;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use ringside_motion::features::{AgentFeature, AGENT_DIM};
+use ringside_motion::features::{AgentFeature, AGENT_DIM, SPARSE_DIM};
 use ringside_motion::formats::bout::Bout;
 use ringside_motion::metrics;
 use ringside_motion::skeleton::HEAD;
@@ -20,8 +20,8 @@ use ringside_physics::annotations::Annotations;
 use ringside_physics::{BodyModel, Physics};
 use serde::Serialize;
 
-use crate::brain::{default_policy, Brain, SharedPolicy};
-use crate::config::{ControllerKind, EnvConfig};
+use crate::brain::{default_policy, sparse_policy, Brain, Role, SharedPolicy};
+use crate::config::{ActionMode, ControllerKind, EnvConfig};
 use crate::fighter::{seed_frames, starting_fighter, Fighter, Opponent};
 use crate::sparring::scripted::bundled_library;
 use crate::sparring::{Library, ScriptedFighter, Style};
@@ -94,14 +94,29 @@ pub enum EnvError {
 
 pub const FIGHTER_NAMES: [&str; 2] = ["red", "blue"];
 
+/// What a step gathers frame by frame.
+#[derive(Clone, Debug, Default)]
+struct StepAcc {
+    info: StepInfo,
+    contact: [StepContact; 2],
+    terms: [RewardTerms; 2],
+    terminated: bool,
+}
+
 pub struct Env {
     config: EnvConfig,
     assets: Arc<Assets>,
     /// The sparring library (loaded once per process), when a fighter is scripted.
     library: Option<Arc<Library>>,
-    /// The reaction policy, when a fighter is policy-driven, and its per-bout state.
-    policy: Option<SharedPolicy>,
+    /// The model predicting each fighter (the default policy, or the sparse-control model for sparse
+    /// actions) and each fighter's role; the per-bout policy state.
+    models: [Option<SharedPolicy>; 2],
+    roles: [Role; 2],
+    /// Numbers of an external fighter's action.
+    action_dim: usize,
     brain: Option<Brain>,
+    /// What the step in progress has gathered so far.
+    acc: StepAcc,
     rng: Pcg64Mcg,
     fighters: Option<[Fighter; 2]>,
     physics: Option<Physics>,
@@ -126,17 +141,39 @@ impl Env {
         } else {
             None
         };
-        let policy = if config.controllers.contains(&ControllerKind::Policy) {
-            Some(default_policy().map_err(EnvError::Assets)?)
-        } else {
-            None
+        let roles = config.controllers.map(|c| match (c, config.action_mode) {
+            (ControllerKind::Policy, _) => Role::Policy,
+            (ControllerKind::External, ActionMode::Latent) => Role::Latent,
+            (ControllerKind::External, ActionMode::Residual) => Role::Residual,
+            (ControllerKind::External, ActionMode::Sparse) => Role::Sparse,
+            _ => Role::None,
+        });
+        let mut models: [Option<SharedPolicy>; 2] = [None, None];
+        for i in 0..2 {
+            models[i] = match roles[i] {
+                Role::None => None,
+                Role::Sparse => Some(sparse_policy().map_err(EnvError::Assets)?),
+                _ => Some(default_policy().map_err(EnvError::Assets)?),
+            };
+        }
+        let code_dim = |m: &SharedPolicy| m.lock().expect("policy lock").cfg.vq.code_dim;
+        let action_dim = match config.action_mode {
+            ActionMode::Pose => config.frames_per_step * AGENT_DIM,
+            ActionMode::Sparse => config.frames_per_step * SPARSE_DIM,
+            ActionMode::Latent | ActionMode::Residual => match models.iter().flatten().next() {
+                Some(m) => code_dim(m),
+                None => default_policy().map(|m| code_dim(&m)).map_err(EnvError::Assets)?,
+            },
         };
         Ok(Env {
             config,
             assets,
             library,
-            policy,
+            models,
+            roles,
+            action_dim,
             brain: None,
+            acc: StepAcc::default(),
             rng: Pcg64Mcg::seed_from_u64(0),
             fighters: None,
             physics: None,
@@ -167,9 +204,10 @@ impl Env {
         self.fighters.as_ref()
     }
 
-    /// Length of an external fighter's action: `frames_per_step` agent features.
+    /// Length of an external fighter's action: `frames_per_step` agent features (pose), one latent of the
+    /// code size (latent, residual), or `frames_per_step` control signals of 27 numbers (sparse).
     pub fn action_dim(&self) -> usize {
-        self.config.frames_per_step * AGENT_DIM
+        self.action_dim
     }
 
     /// Starts a bout. The same seed gives the same bout, bit for bit: every random choice comes from one
@@ -202,8 +240,9 @@ impl Env {
             }
         }
         let [s0, s1] = scripted;
-        // A policy fighter starts from 4 frames of the capture (its history's seed): k ≥ 3.
-        let k = [0, 1].map(|i| if kinds[i] == ControllerKind::Policy { k[i].max(3) } else { k[i] });
+        // A predicted fighter starts from 4 frames of the capture (its history's seed): k ≥ 3.
+        let predicted = self.roles.map(|r| r != Role::None);
+        let k = [0, 1].map(|i| if predicted[i] { k[i].max(3) } else { k[i] });
         let red = match s0 {
             Some(s) => Fighter::scripted(s),
             None => starting_fighter(kinds[0], &self.assets, false, k[0], at[0], 0.0),
@@ -212,19 +251,17 @@ impl Env {
             Some(s) => Fighter::scripted(s),
             None => starting_fighter(kinds[1], &self.assets, true, k[1], at[1], std::f64::consts::PI),
         };
-        self.brain = match &self.policy {
-            Some(policy) => {
-                let seeds = [0, 1].map(|i| {
-                    let f = if i == 0 { &red } else { &blue };
-                    match kinds[i] {
-                        ControllerKind::Scripted => vec![*f.pose(); 4],
-                        _ => seed_frames(&self.assets, i == 1, k[i], at[i], if i == 0 { 0.0 } else { std::f64::consts::PI }),
-                    }
-                });
-                let drives = kinds.map(|c| c == ControllerKind::Policy);
-                Some(Brain::start(policy.clone(), drives, [&seeds[0], &seeds[1]]).map_err(EnvError::Assets)?)
-            }
-            None => None,
+        self.brain = if predicted.contains(&true) {
+            let seeds = [0, 1].map(|i| {
+                let f = if i == 0 { &red } else { &blue };
+                match kinds[i] {
+                    ControllerKind::Scripted => vec![*f.pose(); 4],
+                    _ => seed_frames(&self.assets, i == 1, k[i], at[i], if i == 0 { 0.0 } else { std::f64::consts::PI }),
+                }
+            });
+            Some(Brain::start(self.models.clone(), self.roles, [&seeds[0], &seeds[1]]).map_err(EnvError::Assets)?)
+        } else {
+            None
         };
         let models = [Arc::new(BodyModel::from_pose(red.pose())), Arc::new(BodyModel::from_pose(blue.pose()))];
         self.physics = Some(Physics::new(models[0].clone(), models[1].clone(), self.config.physics)?);
@@ -254,8 +291,8 @@ impl Env {
         })
     }
 
-    /// De-normalised agent feature of frame `k` of an action (checked for length and finiteness).
-    fn action_feature(&self, fighter: usize, action: &[f32], k: usize) -> Result<AgentFeature, EnvError> {
+    /// Checks an external fighter's action for length and finiteness.
+    fn check_action(&self, fighter: usize, action: &[f32]) -> Result<(), EnvError> {
         let name = FIGHTER_NAMES[fighter];
         if action.len() != self.action_dim() {
             return Err(EnvError::Action { fighter: name, reason: format!("expected {} numbers, got {}", self.action_dim(), action.len()) });
@@ -263,15 +300,34 @@ impl Env {
         if let Some(i) = action.iter().position(|x| !x.is_finite()) {
             return Err(EnvError::Action { fighter: name, reason: format!("element {i} is {}", action[i]) });
         }
+        Ok(())
+    }
+
+    /// De-normalised agent feature of frame `k` of a (checked) pose action.
+    fn action_feature(&self, action: &[f32], k: usize) -> AgentFeature {
         let mut f = [0f32; AGENT_DIM];
         f.copy_from_slice(&action[k * AGENT_DIM..(k + 1) * AGENT_DIM]);
         self.assets.action_stats.denormalize(&mut f);
-        Ok(f)
+        f
     }
 
     /// Advances `frames_per_step` frames. `actions[i]` is required for an external fighter and ignored
     /// otherwise.
     pub fn step(&mut self, actions: [Option<&[f32]>; 2]) -> Result<Step, EnvError> {
+        self.begin_step(actions)?;
+        for k in 0..self.config.frames_per_step {
+            if self.prepare_frame(actions, k)? {
+                self.brain.as_mut().expect("a round needs a brain").predict().map_err(EnvError::Assets)?;
+            }
+            if self.run_frame(actions, k)? {
+                break;
+            }
+        }
+        Ok(self.end_step())
+    }
+
+    /// Checks a step's actions and starts gathering its results.
+    pub(crate) fn begin_step(&mut self, actions: [Option<&[f32]>; 2]) -> Result<(), EnvError> {
         if self.fighters.is_none() {
             return Err(EnvError::NotReset);
         }
@@ -279,107 +335,138 @@ impl Env {
             return Err(EnvError::Ended);
         }
         for i in 0..2 {
-            if self.config.controllers[i] == ControllerKind::External && actions[i].is_none() {
-                return Err(EnvError::Action { fighter: FIGHTER_NAMES[i], reason: "an external fighter needs an action".into() });
+            if self.config.controllers[i] == ControllerKind::External {
+                let a = actions[i].ok_or_else(|| EnvError::Action { fighter: FIGHTER_NAMES[i], reason: "an external fighter needs an action".into() })?;
+                self.check_action(i, a)?;
             }
         }
-        let mut info = StepInfo::default();
-        let mut contact = [StepContact::default(); 2];
-        let mut terms = [RewardTerms::default(); 2];
+        self.acc = StepAcc::default();
+        Ok(())
+    }
+
+    /// Hands frame `k`'s actions to the policy state; true when a round starts and the predictions of
+    /// [`Env::brain_mut`]'s queries are needed before [`Env::run_frame`].
+    pub(crate) fn prepare_frame(&mut self, actions: [Option<&[f32]>; 2], k: usize) -> Result<bool, EnvError> {
+        let Some(b) = &mut self.brain else { return Ok(false) };
+        let round = b.at_round_start();
+        if round {
+            b.begin_round(&mut self.rng);
+        }
+        for i in 0..2 {
+            let Some(a) = actions[i].filter(|_| self.config.controllers[i] == ControllerKind::External) else { continue };
+            let err = |reason: String| EnvError::Action { fighter: FIGHTER_NAMES[i], reason };
+            match self.roles[i] {
+                Role::Latent | Role::Residual if round => b.set_latent_action(i, a).map_err(err)?,
+                Role::Sparse => b.push_signal(i, &a[k * SPARSE_DIM..(k + 1) * SPARSE_DIM]).map_err(err)?,
+                _ => {}
+            }
+        }
+        Ok(round)
+    }
+
+    /// Runs frame `k` of the step (its predictions made); true when the step ends here (termination or
+    /// truncation).
+    pub(crate) fn run_frame(&mut self, actions: [Option<&[f32]>; 2], k: usize) -> Result<bool, EnvError> {
+        let mut features: [Option<AgentFeature>; 2] = match &self.brain {
+            Some(b) => b.features().map_err(EnvError::Assets)?,
+            None => [None, None],
+        };
+        for (i, f) in features.iter_mut().enumerate() {
+            if self.config.controllers[i] == ControllerKind::External && self.roles[i] == Role::None {
+                *f = Some(self.action_feature(actions[i].expect("checked by begin_step"), k));
+            }
+        }
         let w = self.config.rewards;
-        let mut terminated = false;
-        for k in 0..self.config.frames_per_step {
-            let mut features: [Option<AgentFeature>; 2] = match &mut self.brain {
-                Some(b) => b.features(&mut self.rng).map_err(EnvError::Assets)?,
-                None => [None, None],
-            };
-            for (i, f) in features.iter_mut().enumerate() {
-                if self.config.controllers[i] == ControllerKind::External {
-                    *f = Some(self.action_feature(i, actions[i].expect("checked above"), k)?);
-                }
-            }
-            let fighters = self.fighters.as_mut().expect("checked above");
-            // Each proposes on the other's corrected state of the previous frame (and its cues, read before
-            // either proposes).
-            let [f0, f1] = &mut *fighters;
-            let cues = [f0.as_opponent().cues, f1.as_opponent().cues];
-            let (p0, r0) = f0.propose(features[0].as_ref(), Opponent { pose: f1.pose(), cues: cues[1] }, FPS);
-            let (p1, r1) = f1.propose(features[1].as_ref(), Opponent { pose: f0.pose(), cues: cues[0] }, FPS);
-            let mut poses = [p0, p1];
-            let physics = self.physics.as_mut().expect("set at reset");
-            let report = physics.step(&mut poses, 1.0 / FPS)?;
-            if self.record {
-                self.annotations.push(self.frame + 1, report);
-            }
-            info.penetrating_pairs_before += report.penetration_before.count;
-            info.penetrating_pairs_after += report.penetration_after.count;
-            info.max_depth_before_m = info.max_depth_before_m.max(report.penetration_before.max_depth_m);
-            info.max_depth_after_m = info.max_depth_after_m.max(report.penetration_after.max_depth_m);
-            let corrected = report.max_joint_displacement_m > 0.0;
-            for h in &report.hits {
-                let (a, d) = (h.attacker, 1 - h.attacker);
-                info.hits[a] += 1;
-                contact[a].hits_landed += 1.0;
-                contact[d].hits_received += 1.0;
-                contact[a].impulse_landed_ns += h.impulse_ns as f32;
-                contact[d].impulse_received_ns += h.impulse_ns as f32;
-                terms[a].hit_landed += w.hit_landed * h.impulse_ns;
-                terms[d].hit_received -= w.hit_received * h.impulse_ns;
-            }
-            for b in &report.blocks {
-                // The glove that met a guard was blocked: the guard's owner made the block.
-                let defender = 1 - b.attacker;
-                info.blocks[defender] += 1;
-                contact[defender].blocks += 1.0;
-            }
-            for (i, c) in contact.iter_mut().enumerate() {
-                c.penetrating_pairs = report.penetration_before.count as f32;
-                c.max_depth_m = c.max_depth_m.max(report.penetration_before.max_depth_m as f32);
-                c.corrected |= corrected;
-                terms[i].penetration -= w.penetration * report.penetration_before.max_depth_m;
-                if report.ring.violation[i] {
-                    terms[i].out_of_ring -= w.out_of_ring;
-                    self.out_frames[i] += 1;
-                } else {
-                    self.out_frames[i] = 0;
-                }
-            }
-            fighters[0].commit(&p0, r0, poses[0]);
-            fighters[1].commit(&p1, r1, poses[1]);
-            fighters[0].contacts(&poses[1], &report.hits, &report.blocks);
-            fighters[1].contacts(&poses[0], &report.hits, &report.blocks);
-            if let Some(b) = &mut self.brain {
-                b.observe([fighters[0].pose(), fighters[1].pose()]);
-            }
-            let facing = metrics::root_orient(&[*fighters[0].pose()], &[*fighters[1].pose()]).unwrap_or(0.0) > 0.5;
-            for i in 0..2 {
-                if facing {
-                    terms[i].facing_away -= w.facing_away;
-                }
-                let head_y = fighters[i].pose().positions[HEAD].y;
-                self.down_frames[i] = if head_y < self.config.knockdown_head_height_m { self.down_frames[i] + 1 } else { 0 };
-            }
-            self.frame += 1;
-            if self.record {
-                self.recorded.push([*fighters[0].pose(), *fighters[1].pose()]);
-            }
-            if self.down_frames.iter().any(|&d| d >= self.config.knockdown_frames) {
-                info.termination = "knockdown";
-                terminated = true;
-            } else if self.out_frames.iter().any(|&o| o >= self.config.out_of_ring_frames) {
-                info.termination = "out_of_ring";
-                terminated = true;
-            }
-            if terminated || self.frame >= self.config.max_frames {
-                break;
+        let StepAcc { info, contact, terms, terminated } = &mut self.acc;
+        let fighters = self.fighters.as_mut().expect("checked by begin_step");
+        // Each proposes on the other's corrected state of the previous frame (and its cues, read before
+        // either proposes).
+        let [f0, f1] = &mut *fighters;
+        let cues = [f0.as_opponent().cues, f1.as_opponent().cues];
+        let (p0, r0) = f0.propose(features[0].as_ref(), Opponent { pose: f1.pose(), cues: cues[1] }, FPS);
+        let (p1, r1) = f1.propose(features[1].as_ref(), Opponent { pose: f0.pose(), cues: cues[0] }, FPS);
+        let mut poses = [p0, p1];
+        let physics = self.physics.as_mut().expect("set at reset");
+        let report = physics.step(&mut poses, 1.0 / FPS)?;
+        if self.record {
+            self.annotations.push(self.frame + 1, report);
+        }
+        info.penetrating_pairs_before += report.penetration_before.count;
+        info.penetrating_pairs_after += report.penetration_after.count;
+        info.max_depth_before_m = info.max_depth_before_m.max(report.penetration_before.max_depth_m);
+        info.max_depth_after_m = info.max_depth_after_m.max(report.penetration_after.max_depth_m);
+        let corrected = report.max_joint_displacement_m > 0.0;
+        for h in &report.hits {
+            let (a, d) = (h.attacker, 1 - h.attacker);
+            info.hits[a] += 1;
+            contact[a].hits_landed += 1.0;
+            contact[d].hits_received += 1.0;
+            contact[a].impulse_landed_ns += h.impulse_ns as f32;
+            contact[d].impulse_received_ns += h.impulse_ns as f32;
+            terms[a].hit_landed += w.hit_landed * h.impulse_ns;
+            terms[d].hit_received -= w.hit_received * h.impulse_ns;
+        }
+        for b in &report.blocks {
+            // The glove that met a guard was blocked: the guard's owner made the block.
+            let defender = 1 - b.attacker;
+            info.blocks[defender] += 1;
+            contact[defender].blocks += 1.0;
+        }
+        for (i, c) in contact.iter_mut().enumerate() {
+            c.penetrating_pairs = report.penetration_before.count as f32;
+            c.max_depth_m = c.max_depth_m.max(report.penetration_before.max_depth_m as f32);
+            c.corrected |= corrected;
+            terms[i].penetration -= w.penetration * report.penetration_before.max_depth_m;
+            if report.ring.violation[i] {
+                terms[i].out_of_ring -= w.out_of_ring;
+                self.out_frames[i] += 1;
+            } else {
+                self.out_frames[i] = 0;
             }
         }
+        fighters[0].commit(&p0, r0, poses[0]);
+        fighters[1].commit(&p1, r1, poses[1]);
+        fighters[0].contacts(&poses[1], &report.hits, &report.blocks);
+        fighters[1].contacts(&poses[0], &report.hits, &report.blocks);
+        if let Some(b) = &mut self.brain {
+            b.observe([fighters[0].pose(), fighters[1].pose()]);
+        }
+        let facing = metrics::root_orient(&[*fighters[0].pose()], &[*fighters[1].pose()]).unwrap_or(0.0) > 0.5;
+        for i in 0..2 {
+            if facing {
+                terms[i].facing_away -= w.facing_away;
+            }
+            let head_y = fighters[i].pose().positions[HEAD].y;
+            self.down_frames[i] = if head_y < self.config.knockdown_head_height_m { self.down_frames[i] + 1 } else { 0 };
+        }
+        self.frame += 1;
+        if self.record {
+            self.recorded.push([*fighters[0].pose(), *fighters[1].pose()]);
+        }
+        if self.down_frames.iter().any(|&d| d >= self.config.knockdown_frames) {
+            info.termination = "knockdown";
+            *terminated = true;
+        } else if self.out_frames.iter().any(|&o| o >= self.config.out_of_ring_frames) {
+            info.termination = "out_of_ring";
+            *terminated = true;
+        }
+        Ok(*terminated || self.frame >= self.config.max_frames)
+    }
+
+    /// The step's observations, rewards and flags.
+    pub(crate) fn end_step(&mut self) -> Step {
+        let StepAcc { mut info, contact, terms, terminated } = std::mem::take(&mut self.acc);
         let truncated = !terminated && self.frame >= self.config.max_frames;
         self.ended = terminated || truncated;
         self.last_contact = contact;
         info.frame = self.frame;
         info.terms = terms;
-        Ok(Step { obs: self.observations(), reward: [terms[0].total(), terms[1].total()], terminated, truncated, info })
+        Step { obs: self.observations(), reward: [terms[0].total(), terms[1].total()], terminated, truncated, info }
+    }
+
+    /// The per-bout policy state (for a vector env that batches the predictions of many bouts).
+    pub(crate) fn brain_mut(&mut self) -> Option<&mut Brain> {
+        self.brain.as_mut()
     }
 
     /// The frames recorded since the last reset (with recording on), with their physics annotations.

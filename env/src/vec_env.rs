@@ -7,9 +7,13 @@
 //! reset with seed s is seeded s + i; its later episodes continue the sequence from its own generator, so a
 //! seeded run is bit-for-bit repeatable whatever the thread count.
 
+use std::sync::Arc;
+
 use rayon::prelude::*;
+use ringside_policy::{Prediction, Query};
 
 use crate::config::{ControllerKind, EnvConfig};
+use crate::brain::{Brain, SharedPolicy};
 use crate::env::{Env, EnvError, StepInfo};
 use crate::observation::OBS_DIM;
 
@@ -24,6 +28,7 @@ pub struct VecEnv {
     slots: Vec<Slot>,
     externals: Vec<usize>,
     action_dim: usize,
+    frames_per_step: usize,
     pool: rayon::ThreadPool,
     pub infos: Vec<StepInfo>,
 }
@@ -55,11 +60,12 @@ impl VecEnv {
             slots.push(Slot { env: Env::new(config.clone())?, needs_reset: true, next_seed: 0 });
         }
         let action_dim = slots[0].env.action_dim();
+        let frames_per_step = config.frames_per_step;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .map_err(|e| EnvError::Config(format!("threads = {threads}: {e}")))?;
-        Ok(VecEnv { slots, externals, action_dim, pool, infos: vec![StepInfo::default(); num_envs] })
+        Ok(VecEnv { slots, externals, action_dim, frames_per_step, pool, infos: vec![StepInfo::default(); num_envs] })
     }
 
     pub fn num_envs(&self) -> usize {
@@ -100,6 +106,8 @@ impl VecEnv {
     }
 
     /// Steps every bout with its slice of `actions`; bouts that ended on the previous step are reset instead.
+    /// Frame by frame: the bouts' policy predictions of a frame run as one batch per model (so 64 bouts with
+    /// two policy fighters make one batch of 128), then the bouts run the frame's physics across the threads.
     pub fn step(&mut self, actions: &[f32], out: &mut VecStep) -> Result<(), EnvError> {
         let n = self.slots.len();
         let per_env = self.externals.len() * self.action_dim;
@@ -112,9 +120,47 @@ impl VecEnv {
         if out.rewards.len() != 2 * n {
             *out = VecStep::sized(n);
         }
-        let externals = &self.externals;
-        let action_dim = self.action_dim;
+        let (externals, action_dim) = (&self.externals, self.action_dim);
+        let split = |i: usize| -> [Option<&[f32]>; 2] {
+            let a = &actions[i * per_env..(i + 1) * per_env];
+            let mut per_fighter: [Option<&[f32]>; 2] = [None, None];
+            for (k, &f) in externals.iter().enumerate() {
+                per_fighter[f] = Some(&a[k * action_dim..(k + 1) * action_dim]);
+            }
+            per_fighter
+        };
+        // Bouts that ended are reset (autoreset); the others begin their step.
+        let stepping: Vec<bool> = self.slots.iter().map(|s| !s.needs_reset).collect();
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            if stepping[i] {
+                slot.env.begin_step(split(i))?;
+            }
+        }
         let pool = &self.pool;
+        let mut running = stepping.clone();
+        for k in 0..self.frames_per_step {
+            let mut round = vec![false; n];
+            for (i, slot) in self.slots.iter_mut().enumerate() {
+                if running[i] {
+                    round[i] = slot.env.prepare_frame(split(i), k)?;
+                }
+            }
+            if round.contains(&true) {
+                predict_batched(&mut self.slots, &round)?;
+            }
+            let done: Vec<Result<bool, EnvError>> = pool.install(|| {
+                self.slots
+                    .par_iter_mut()
+                    .enumerate()
+                    .map(|(i, slot)| if running[i] { slot.env.run_frame(split(i), k) } else { Ok(false) })
+                    .collect()
+            });
+            for (i, d) in done.into_iter().enumerate() {
+                if d? {
+                    running[i] = false;
+                }
+            }
+        }
         let results: Vec<Result<(), EnvError>> = pool.install(|| {
             self.slots
                 .par_iter_mut()
@@ -124,7 +170,7 @@ impl VecEnv {
                 .zip(out.terminated.par_iter_mut().zip(out.truncated.par_iter_mut()))
                 .enumerate()
                 .map(|(i, ((((slot, info), obs), rew), (term, trunc)))| {
-                    if slot.needs_reset {
+                    if !stepping[i] {
                         let (o, inf) = slot.env.reset(slot.next_seed)?;
                         slot.next_seed = slot.next_seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
                         slot.needs_reset = false;
@@ -135,12 +181,7 @@ impl VecEnv {
                         *info = inf;
                         return Ok(());
                     }
-                    let a = &actions[i * per_env..(i + 1) * per_env];
-                    let mut per_fighter: [Option<&[f32]>; 2] = [None, None];
-                    for (k, &f) in externals.iter().enumerate() {
-                        per_fighter[f] = Some(&a[k * action_dim..(k + 1) * action_dim]);
-                    }
-                    let s = slot.env.step(per_fighter)?;
+                    let s = slot.env.end_step();
                     obs[..OBS_DIM].copy_from_slice(&s.obs[0]);
                     obs[OBS_DIM..].copy_from_slice(&s.obs[1]);
                     rew.copy_from_slice(&s.reward);
@@ -153,4 +194,39 @@ impl VecEnv {
         });
         results.into_iter().collect()
     }
+}
+
+/// The policy predictions of every bout starting a round (`round[i]`), one batch per model, handed back to
+/// each bout's brain. The batch order (bout, then fighter) does not depend on the thread count.
+fn predict_batched(slots: &mut [Slot], round: &[bool]) -> Result<(), EnvError> {
+    let mut results: Vec<(usize, usize, Prediction)> = Vec::new();
+    {
+        let brains: Vec<(usize, &Brain)> =
+            slots.iter().enumerate().filter(|(i, _)| round[*i]).filter_map(|(i, s)| s.env.brain().map(|b| (i, b))).collect();
+        let fns: Vec<_> = brains.iter().map(|(_, b)| b.signal_fns()).collect();
+        let mut queries: Vec<(usize, usize, &SharedPolicy, Query)> = Vec::new();
+        for ((slot, b), f) in brains.iter().zip(&fns) {
+            for (fighter, m, q) in b.queries(f) {
+                queries.push((*slot, fighter, m, q));
+            }
+        }
+        let mut models: Vec<&SharedPolicy> = Vec::new();
+        for (_, _, m, _) in &queries {
+            if !models.iter().any(|x| Arc::ptr_eq(x, m)) {
+                models.push(m);
+            }
+        }
+        for m in models {
+            let group: Vec<&(usize, usize, &SharedPolicy, Query)> = queries.iter().filter(|q| Arc::ptr_eq(q.2, m)).collect();
+            let batch: Vec<Query> = group.iter().map(|q| q.3).collect();
+            let preds = m.lock().expect("policy lock").predict(&batch).map_err(|e| EnvError::Assets(e.to_string()))?;
+            for (q, p) in group.into_iter().zip(preds) {
+                results.push((q.0, q.1, p));
+            }
+        }
+    }
+    for (slot, fighter, p) in results {
+        slots[slot].env.brain_mut().expect("a brain made the query").set_prediction(fighter, p);
+    }
+    Ok(())
 }

@@ -61,10 +61,36 @@ def test_gymnasium_check_env_against_the_policy():
     check_env(env.unwrapped, skip_render_check=True)
 
 
+@pytest.mark.parametrize("action_mode,frames_per_step", [
+    ("latent", None), ("residual", None), ("sparse", 1), ("sparse", 4)])
+def test_gymnasium_check_env_for_every_action_mode(action_mode, frames_per_step):
+    env = gym.make("ringside/Boxing-v0", action_mode=action_mode, frames_per_step=frames_per_step, max_frames=60)
+    check_env(env.unwrapped, skip_render_check=True)
+    e = env.unwrapped
+    assert e.action_space.shape == ({"latent": 128, "residual": 128}.get(action_mode) or 27 * frames_per_step,)
+    obs, _ = e.reset(seed=1)
+    obs2, *_ = e.step(e.action_space.sample())
+    assert np.isfinite(obs2).all()
+
+
+@pytest.mark.parametrize("action_mode", ["latent", "residual", "sparse"])
+def test_action_modes_in_the_vector_env_and_pettingzoo(action_mode):
+    envs = gym.make_vec("ringside/Boxing-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                        opponent="policy", action_mode=action_mode, max_frames=16)
+    envs.reset(seed=0)
+    for _ in range(20):
+        obs, rew, *_ = envs.step(envs.action_space.sample())
+        assert np.isfinite(obs).all() and np.isfinite(rew).all()
+    envs.close()
+    env = ringside.parallel_env(action_mode=action_mode, max_frames=40)
+    parallel_api_test(env, num_cycles=20)
+
+
 def test_unavailable_action_modes_and_controllers_are_clear_errors():
-    for mode in ["latent", "residual", "sparse"]:
-        with pytest.raises(ValueError, match="not implemented yet"):
-            BoxingEnv(action_mode=mode)
+    with pytest.raises(ValueError, match="unknown action mode"):
+        BoxingEnv(action_mode="joystick")
+    with pytest.raises(ValueError, match="frames_per_step = 1: action mode `latent`"):
+        BoxingEnv(action_mode="latent", frames_per_step=1)
     with pytest.raises(ValueError, match="unknown controller"):
         BoxingEnv(opponent="robot")
     BoxingEnv(opponent="scripted")  # available

@@ -11,9 +11,19 @@ class BoxingEnv(gymnasium.Env):
     """One bout of ringside: red (the agent) against ``opponent``.
 
     Keyword arguments: ``opponent`` ("replay": the bundled capture; "scripted": the scripted boxer, a seeded
-    style reacting to the agent's corrected pose; "external" is for the PettingZoo env), ``physics`` ("resolve", "detect",
-    "off"), ``action_mode`` ("pose": normalised agent features, Eq. 2, one per frame), ``frames_per_step``
-    (1 or 4), ``max_frames`` (truncation, default 1800 = 60 s at 30 fps), ``start_distance`` (m),
+    style reacting to the agent's corrected pose; "policy": the bundled reaction policy; "external" is for
+    the PettingZoo env), ``physics`` ("resolve", "detect", "off"), ``action_mode``:
+
+    - ``"pose"``: the next frames' normalised agent features (Eq. 2), 256 numbers a frame;
+    - ``"latent"``: one motion latent per policy round (128 numbers, in units of the codebook's mean and
+      spread), decoded into the next 4 frames by the default policy's online decoder;
+    - ``"residual"``: one latent offset per round (128 numbers, in codebook spreads) added to the default
+      policy's own sample: a zero action is the policy itself;
+    - ``"sparse"``: head and hands targets for the sparse-control model, 27 numbers a frame (normalised with
+      its ``ctrl_info`` statistics; the target of 4 frames ahead in the fighter's current root frame).
+
+    ``frames_per_step`` (1 or 4; default 4 for latent and residual, which need it, and 1 otherwise),
+    ``max_frames`` (truncation, default 1800 = 60 s at 30 fps), ``start_distance`` (m),
     ``tolerance`` (m), ``rewards`` (weights: hit_landed, hit_received, penetration, out_of_ring,
     facing_away), ``render_mode`` (None or "rgb_array"), ``record`` (keep frames for ``save_bout``).
     Each reward term is also in ``info`` as ``reward_<term>``.
@@ -21,7 +31,7 @@ class BoxingEnv(gymnasium.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
-    def __init__(self, opponent="replay", physics="resolve", action_mode="pose", frames_per_step=1,
+    def __init__(self, opponent="replay", physics="resolve", action_mode="pose", frames_per_step=None,
                  max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, render_mode=None,
                  record=False):
         if render_mode not in (None, "rgb_array"):

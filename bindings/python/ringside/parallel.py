@@ -14,7 +14,7 @@ AGENTS = ["red", "blue"]
 class BoxingParallelEnv(ParallelEnv):
     metadata = {"name": "ringside_boxing_v0", "render_modes": ["rgb_array"], "render_fps": 30}
 
-    def __init__(self, physics="resolve", action_mode="pose", frames_per_step=1, max_frames=1800,
+    def __init__(self, physics="resolve", action_mode="pose", frames_per_step=None, max_frames=1800,
                  start_distance=1.2, tolerance=0.01, rewards=None, render_mode=None):
         self.render_mode = render_mode
         self._env = Env(red="external", blue="external", physics=physics, action_mode=action_mode,
