@@ -14,7 +14,7 @@ use ringside_policy::{Prediction, Query};
 
 use crate::config::{ControllerKind, EnvConfig};
 use crate::brain::{Brain, SharedPolicy};
-use crate::env::{Env, EnvError, StepInfo};
+use crate::env::{Env, EnvError, Step, StepInfo};
 use crate::observation::OBS_DIM;
 
 /// One bout of the batch with its autoreset bookkeeping.
@@ -29,6 +29,8 @@ pub struct VecEnv {
     externals: Vec<usize>,
     action_dim: usize,
     frames_per_step: usize,
+    /// Batch the policy predictions across bouts (default); off, each bout predicts its own fighters.
+    batched: bool,
     pool: rayon::ThreadPool,
     pub infos: Vec<StepInfo>,
 }
@@ -65,7 +67,13 @@ impl VecEnv {
             .num_threads(threads)
             .build()
             .map_err(|e| EnvError::Config(format!("threads = {threads}: {e}")))?;
-        Ok(VecEnv { slots, externals, action_dim, frames_per_step, pool, infos: vec![StepInfo::default(); num_envs] })
+        Ok(VecEnv { slots, externals, action_dim, frames_per_step, batched: true, pool, infos: vec![StepInfo::default(); num_envs] })
+    }
+
+    /// Whether the policy predictions of all bouts run as one batch per model (the default) or bout by bout
+    /// (the comparison `ringside bench env` prints).
+    pub fn set_batched_policy(&mut self, on: bool) {
+        self.batched = on;
     }
 
     pub fn num_envs(&self) -> usize {
@@ -107,7 +115,8 @@ impl VecEnv {
 
     /// Steps every bout with its slice of `actions`; bouts that ended on the previous step are reset instead.
     /// Frame by frame: the bouts' policy predictions of a frame run as one batch per model (so 64 bouts with
-    /// two policy fighters make one batch of 128), then the bouts run the frame's physics across the threads.
+    /// two policy fighters make one batch of 128), then the bouts run the frame's physics across the threads
+    /// (one parallel pass a frame, the resets and the step results folded into it).
     pub fn step(&mut self, actions: &[f32], out: &mut VecStep) -> Result<(), EnvError> {
         let n = self.slots.len();
         let per_env = self.externals.len() * self.action_dim;
@@ -130,75 +139,93 @@ impl VecEnv {
             per_fighter
         };
         // Bouts that ended are reset (autoreset); the others begin their step.
-        let stepping: Vec<bool> = self.slots.iter().map(|s| !s.needs_reset).collect();
+        let mut progress: Vec<Progress> = self.slots.iter().map(|s| Progress { running: !s.needs_reset, outcome: None }).collect();
         for (i, slot) in self.slots.iter_mut().enumerate() {
-            if stepping[i] {
+            if progress[i].running {
                 slot.env.begin_step(split(i))?;
             }
         }
         let pool = &self.pool;
-        let mut running = stepping.clone();
+        let last = self.frames_per_step - 1;
         for k in 0..self.frames_per_step {
             let mut round = vec![false; n];
             for (i, slot) in self.slots.iter_mut().enumerate() {
-                if running[i] {
+                if progress[i].running {
                     round[i] = slot.env.prepare_frame(split(i), k)?;
                 }
             }
-            if round.contains(&true) {
-                predict_batched(&mut self.slots, &round)?;
+            let batched = self.batched;
+            if batched && round.contains(&true) {
+                predict_batched(&mut self.slots, &round, pool.current_num_threads())?;
             }
-            let done: Vec<Result<bool, EnvError>> = pool.install(|| {
+            let results: Vec<Result<(), EnvError>> = pool.install(|| {
                 self.slots
                     .par_iter_mut()
+                    .zip(progress.par_iter_mut())
                     .enumerate()
-                    .map(|(i, slot)| if running[i] { slot.env.run_frame(split(i), k) } else { Ok(false) })
+                    .map(|(i, (slot, pr))| {
+                        if k == 0 && slot.needs_reset {
+                            let (o, inf) = slot.env.reset(slot.next_seed)?;
+                            slot.next_seed = slot.next_seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                            slot.needs_reset = false;
+                            pr.outcome = Some(Outcome::Reset(o, inf));
+                            return Ok(());
+                        }
+                        if !pr.running {
+                            return Ok(());
+                        }
+                        if !batched && round[i] {
+                            slot.env.brain_mut().expect("a round needs a brain").predict().map_err(EnvError::Assets)?;
+                        }
+                        if slot.env.run_frame(split(i), k)? || k == last {
+                            let s = slot.env.end_step();
+                            slot.needs_reset = s.terminated || s.truncated;
+                            pr.running = false;
+                            pr.outcome = Some(Outcome::Stepped(s));
+                        }
+                        Ok(())
+                    })
                     .collect()
             });
-            for (i, d) in done.into_iter().enumerate() {
-                if d? {
-                    running[i] = false;
+            results.into_iter().collect::<Result<(), _>>()?;
+        }
+        for (i, pr) in progress.into_iter().enumerate() {
+            let obs = &mut out.obs[i * 2 * OBS_DIM..(i + 1) * 2 * OBS_DIM];
+            match pr.outcome.expect("every bout was reset or stepped") {
+                Outcome::Reset(o, inf) => {
+                    obs[..OBS_DIM].copy_from_slice(&o[0]);
+                    obs[OBS_DIM..].copy_from_slice(&o[1]);
+                    out.rewards[2 * i..2 * i + 2].fill(0.0);
+                    (out.terminated[i], out.truncated[i]) = (false, false);
+                    self.infos[i] = inf;
+                }
+                Outcome::Stepped(s) => {
+                    obs[..OBS_DIM].copy_from_slice(&s.obs[0]);
+                    obs[OBS_DIM..].copy_from_slice(&s.obs[1]);
+                    out.rewards[2 * i..2 * i + 2].copy_from_slice(&s.reward);
+                    (out.terminated[i], out.truncated[i]) = (s.terminated, s.truncated);
+                    self.infos[i] = s.info;
                 }
             }
         }
-        let results: Vec<Result<(), EnvError>> = pool.install(|| {
-            self.slots
-                .par_iter_mut()
-                .zip(self.infos.par_iter_mut())
-                .zip(out.obs.par_chunks_mut(2 * OBS_DIM))
-                .zip(out.rewards.par_chunks_mut(2))
-                .zip(out.terminated.par_iter_mut().zip(out.truncated.par_iter_mut()))
-                .enumerate()
-                .map(|(i, ((((slot, info), obs), rew), (term, trunc)))| {
-                    if !stepping[i] {
-                        let (o, inf) = slot.env.reset(slot.next_seed)?;
-                        slot.next_seed = slot.next_seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                        slot.needs_reset = false;
-                        obs[..OBS_DIM].copy_from_slice(&o[0]);
-                        obs[OBS_DIM..].copy_from_slice(&o[1]);
-                        rew.fill(0.0);
-                        (*term, *trunc) = (false, false);
-                        *info = inf;
-                        return Ok(());
-                    }
-                    let s = slot.env.end_step();
-                    obs[..OBS_DIM].copy_from_slice(&s.obs[0]);
-                    obs[OBS_DIM..].copy_from_slice(&s.obs[1]);
-                    rew.copy_from_slice(&s.reward);
-                    (*term, *trunc) = (s.terminated, s.truncated);
-                    slot.needs_reset = s.terminated || s.truncated;
-                    *info = s.info;
-                    Ok(())
-                })
-                .collect()
-        });
-        results.into_iter().collect()
+        Ok(())
     }
+}
+
+/// A bout's part of a vector step.
+struct Progress {
+    running: bool,
+    outcome: Option<Outcome>,
+}
+
+enum Outcome {
+    Reset([Vec<f32>; 2], StepInfo),
+    Stepped(Step),
 }
 
 /// The policy predictions of every bout starting a round (`round[i]`), one batch per model, handed back to
 /// each bout's brain. The batch order (bout, then fighter) does not depend on the thread count.
-fn predict_batched(slots: &mut [Slot], round: &[bool]) -> Result<(), EnvError> {
+fn predict_batched(slots: &mut [Slot], round: &[bool], threads: usize) -> Result<(), EnvError> {
     let mut results: Vec<(usize, usize, Prediction)> = Vec::new();
     {
         let brains: Vec<(usize, &Brain)> =
@@ -219,7 +246,13 @@ fn predict_batched(slots: &mut [Slot], round: &[bool]) -> Result<(), EnvError> {
         for m in models {
             let group: Vec<&(usize, usize, &SharedPolicy, Query)> = queries.iter().filter(|q| Arc::ptr_eq(q.2, m)).collect();
             let batch: Vec<Query> = group.iter().map(|q| q.3).collect();
-            let preds = m.lock().expect("policy lock").predict(&batch).map_err(|e| EnvError::Assets(e.to_string()))?;
+            let preds = {
+                let p = m.lock().expect("policy lock");
+                ringside_policy::set_threads(threads);
+                let r = p.predict(&batch);
+                ringside_policy::set_threads(1);
+                r.map_err(|e| EnvError::Assets(e.to_string()))?
+            };
             for (q, p) in group.into_iter().zip(preds) {
                 results.push((q.0, q.1, p));
             }

@@ -126,6 +126,7 @@ fn the_vector_env_batches_the_policy_deterministically() {
         single.extend(s.obs[0].iter().chain(&s.obs[1]).map(|x| x.to_bits()));
     }
     assert_eq!(vec_obs(1, 1, 6), single, "a one-bout vector env is the env");
-    // Three bouts batched: the same whatever the thread count.
+    // Bouts batched: the same whatever the thread count (libtorch runs on the vector env's threads).
     assert_eq!(vec_obs(1, 3, 6), vec_obs(2, 3, 6));
+    assert_eq!(vec_obs(1, 32, 6), vec_obs(2, 32, 6), "64 policy fighters in one batch");
 }

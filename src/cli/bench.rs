@@ -124,8 +124,13 @@ fn physics(args: PhysicsArgs) -> Result<()> {
 
 /// Frames per second of one controller pairing through the vector env.
 fn env_fps(controllers: [ControllerKind; 2], args: &EnvArgs) -> Result<f64> {
+    env_fps_with(controllers, args, true)
+}
+
+fn env_fps_with(controllers: [ControllerKind; 2], args: &EnvArgs, batched: bool) -> Result<f64> {
     let config = EnvConfig { controllers, max_frames: 1800, ..EnvConfig::default() };
     let mut venv = VecEnv::new(config, args.num_envs, args.threads)?;
+    venv.set_batched_policy(batched);
     let actions = vec![0f32; args.num_envs * venv.externals().len() * venv.action_dim()];
     let mut out = venv.reset(0)?;
     for _ in 0..10 {
@@ -147,8 +152,9 @@ fn env(args: EnvArgs) -> Result<()> {
     // The policy is slower by orders of magnitude: a tenth of the steps (at least one policy round).
     let policy_args = EnvArgs { steps: (args.steps / 10).max(4), ..args };
     let policy = env_fps([ControllerKind::Policy, ControllerKind::Policy], &policy_args)?;
+    let policy_unbatched = env_fps_with([ControllerKind::Policy, ControllerKind::Policy], &policy_args, false)?;
     let report = json!({
-        "policy_vs_policy_fps": policy, "policy_target_fps": 2_000,"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "physics": "resolve",
+        "policy_vs_policy_fps": policy, "policy_vs_policy_unbatched_fps": policy_unbatched, "policy_target_fps": 2_000,"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "physics": "resolve",
         "scripted_vs_scripted_fps": scripted, "scripted_target_fps_on_2_cores": 100_000,
         "replay_vs_replay_fps": replay, "external_pose_vs_replay_fps": external,
         "external_pose_vs_scripted_fps": external_scripted});
@@ -161,6 +167,14 @@ fn env(args: EnvArgs) -> Result<()> {
     println!("  replay vs replay                  {:>10.0} frames/s", replay);
     println!("  external (pose actions) vs replay {:>10.0} frames/s", external);
     println!("  external (pose actions) vs scripted {:>8.0} frames/s", external_scripted);
-    println!("  policy vs policy (default model)  {:>10.0} frames/s (target 2000; inference not yet batched across bouts)", policy);
+    println!(
+        "  policy vs policy (default model)  {:>10.0} frames/s (target 2000), inference batched across the {} bouts",
+        policy, args.num_envs
+    );
+    println!(
+        "  policy vs policy, bout by bout    {:>10.0} frames/s: batching gives {:.2}x",
+        policy_unbatched,
+        policy / policy_unbatched
+    );
     Ok(())
 }
