@@ -1,7 +1,7 @@
 """A short PPO (plain PyTorch, no RL library) for the red fighter of ``ringside/Boxing-v0``.
 
-The agent acts with pose actions (normalised agent features, one frame per step) against the chosen
-opponent, through the Rust vector env (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``,
+The agent acts with pose actions (normalised agent features, one frame per step; or another action mode
+with ``--action-mode``) against the chosen opponent (default: the scripted boxer), through the Rust vector env (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``,
 next-step autoreset). It prints, per update, the mean return of the episodes that ended, and at the end
 the mean return of a uniformly random policy measured the same way, so a run shows whether learning beats
 random.
@@ -82,7 +82,8 @@ def main():
     p.add_argument("--num-envs", type=int, default=16)
     p.add_argument("--rollout", type=int, default=128, help="vector steps per update")
     p.add_argument("--episode-frames", type=int, default=300, help="max_frames of each bout")
-    p.add_argument("--opponent", default="replay")
+    p.add_argument("--opponent", default="scripted", help="scripted, replay or policy")
+    p.add_argument("--action-mode", default="pose", help="pose, latent, residual or sparse")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--smoke", action="store_true", help="tiny sizes, for the tests")
@@ -93,7 +94,7 @@ def main():
     torch.manual_seed(a.seed)
     torch.set_num_threads(1)
     make = lambda: gym.make_vec("ringside/Boxing-v0", num_envs=a.num_envs, vectorization_mode="vector_entry_point",
-                                opponent=a.opponent, max_frames=a.episode_frames)
+                                opponent=a.opponent, action_mode=a.action_mode, max_frames=a.episode_frames)
     envs = make()
     obs_dim = envs.single_observation_space.shape[0]
     act_dim = envs.single_action_space.shape[0]
@@ -177,7 +178,7 @@ def main():
             return np.clip(model.actor(torch.as_tensor(norm(o))).numpy(), -bound, bound)
     trained_ret, n_trained = episode_returns(make(), greedy, eval_steps, a.seed + 1000)
     summary = {"updates": a.updates, "num_envs": a.num_envs, "rollout": a.rollout, "episode_frames": a.episode_frames,
-               "opponent": a.opponent, "seconds": time.time() - t0, "training_mean_return_first": history[0],
+               "opponent": a.opponent, "action_mode": a.action_mode, "seconds": time.time() - t0, "training_mean_return_first": history[0],
                "training_mean_return_last": history[-1], "random_policy_return": random_ret,
                "trained_policy_return": trained_ret, "episodes_evaluated": [n_random, n_trained]}
     if a.json:

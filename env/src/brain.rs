@@ -13,13 +13,14 @@
 //! the round's inputs ([`Brain::begin_round`]), anyone runs the [`Brain::queries`] (one batch per model) and
 //! hands the results back ([`Brain::set_prediction`]); [`Brain::predict`] does all of it for one bout.
 
-use std::collections::VecDeque;
+use std::collections::{HashMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
 
 use rand::Rng;
 use rand_pcg::Pcg64Mcg;
 use ringside_motion::features::{sparse_control, AgentFeature, SparseFeature, SPARSE_DIM};
+use ringside_motion::root::RootFrame;
 use ringside_motion::Pose;
 use ringside_policy::{Control, History, LatentChoice, Policy, Prediction, Query};
 
@@ -28,7 +29,9 @@ pub const DEFAULT_MODEL: &str = "assets/models/default";
 /// The bundled sparse-control model (head and hands signals), relative to the repository root.
 pub const SPARSE_MODEL: &str = "assets/models/sparse";
 
-fn model_dir(rel: &str) -> PathBuf {
+/// A bundled model's directory: relative to the working directory when it is there (a checkout), else to
+/// the source tree this crate was built from.
+pub fn bundled_model_dir(rel: &str) -> PathBuf {
     let here = PathBuf::from(rel);
     if here.exists() {
         here
@@ -40,26 +43,29 @@ fn model_dir(rel: &str) -> PathBuf {
 /// A loaded policy shared by every env of a process. libtorch tensors are not `Sync`, so calls take turns.
 pub type SharedPolicy = Arc<Mutex<Policy>>;
 
-fn load_once(cell: &'static OnceLock<Result<SharedPolicy, String>>, rel: &str) -> Result<SharedPolicy, String> {
-    cell.get_or_init(|| {
-        // One libtorch thread: the envs' own threads share the cores.
-        ringside_policy::set_threads(1);
-        let dir = model_dir(rel);
-        Policy::load(&dir, tch::Device::Cpu).map(|p| Arc::new(Mutex::new(p))).map_err(|e| format!("{}: {e}", dir.display()))
-    })
-    .clone()
+/// The model in `dir`, loaded once per process (on the CPU) and shared by every env that names it.
+pub fn load_policy(dir: &Path) -> Result<SharedPolicy, String> {
+    static CACHE: OnceLock<Mutex<HashMap<PathBuf, SharedPolicy>>> = OnceLock::new();
+    let key = dir.canonicalize().map_err(|e| format!("model directory {}: {e}", dir.display()))?;
+    let mut cache = CACHE.get_or_init(Default::default).lock().expect("model cache lock");
+    if let Some(p) = cache.get(&key) {
+        return Ok(p.clone());
+    }
+    // One libtorch thread: the envs' own threads share the cores (a vector env widens it for its batches).
+    ringside_policy::set_threads(1);
+    let p = Policy::load(dir, tch::Device::Cpu).map(|p| Arc::new(Mutex::new(p))).map_err(|e| format!("{}: {e}", dir.display()))?;
+    cache.insert(key, p.clone());
+    Ok(p)
 }
 
-/// The default model, loaded once per process (on the CPU).
+/// The bundled default model.
 pub fn default_policy() -> Result<SharedPolicy, String> {
-    static CELL: OnceLock<Result<SharedPolicy, String>> = OnceLock::new();
-    load_once(&CELL, DEFAULT_MODEL)
+    load_policy(&bundled_model_dir(DEFAULT_MODEL))
 }
 
-/// The sparse-control model, loaded once per process (on the CPU).
+/// The bundled sparse-control model.
 pub fn sparse_policy() -> Result<SharedPolicy, String> {
-    static CELL: OnceLock<Result<SharedPolicy, String>> = OnceLock::new();
-    load_once(&CELL, SPARSE_MODEL)
+    load_policy(&bundled_model_dir(SPARSE_MODEL))
 }
 
 /// Standard normal sample (Box–Muller) from the env's generator.
@@ -286,10 +292,16 @@ impl Brain {
     }
 
     /// Appends both fighters' corrected frame to both histories; ends the round after its 4th frame. A
-    /// sparse-controlled fighter without a new signal for the frame (none was pushed) holds still.
-    pub fn observe(&mut self, corrected: [&Pose; 2]) {
+    /// predicted fighter's frame keeps its own root (`roots[i]`: the integrated root moved with the
+    /// correction) and the prediction it came from ([`History::push_corrected`]); the others' roots are
+    /// derived from their poses. A sparse-controlled fighter without a new signal for the frame (none was
+    /// pushed) holds still.
+    pub fn observe(&mut self, corrected: [&Pose; 2], roots: [&RootFrame; 2]) {
         for i in 0..2 {
-            self.histories[i].push_observed(*corrected[i]);
+            match &self.pending[i] {
+                Some(p) => self.histories[i].push_corrected(&p.features[self.k], *corrected[i], *roots[i]),
+                None => self.histories[i].push_observed(*corrected[i]),
+            }
             let h = &self.histories[i];
             if let Some(log) = &mut self.signals[i] {
                 while log.first + log.signals.len() < h.len() {

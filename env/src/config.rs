@@ -1,8 +1,12 @@
 //! The configuration of an environment: who drives each fighter, how actions are read, the physics, the
 //! episode's limits and the reward weights. `Default` is documented field by field.
 
+use std::path::PathBuf;
+
 use ringside_physics::PhysicsConfig;
 use serde::Serialize;
+
+use crate::brain::{bundled_model_dir, DEFAULT_MODEL, SPARSE_MODEL};
 
 /// Who proposes a fighter's next frames.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -112,6 +116,11 @@ pub struct EnvConfig {
     /// A fighter outside the ring for this many consecutive frames ends the episode: terminated.
     pub out_of_ring_frames: usize,
     pub rewards: RewardWeights,
+    /// The reaction policy's model directory (policy fighters, latent and residual actions; default the
+    /// bundled `assets/models/default`).
+    pub policy_model: PathBuf,
+    /// The sparse-control model's directory (sparse actions; default the bundled `assets/models/sparse`).
+    pub sparse_model: PathBuf,
 }
 
 impl Default for EnvConfig {
@@ -127,6 +136,8 @@ impl Default for EnvConfig {
             knockdown_frames: 30,
             out_of_ring_frames: 60,
             rewards: RewardWeights::default(),
+            policy_model: bundled_model_dir(DEFAULT_MODEL),
+            sparse_model: bundled_model_dir(SPARSE_MODEL),
         }
     }
 }

@@ -20,7 +20,7 @@ use ringside_physics::annotations::Annotations;
 use ringside_physics::{BodyModel, Physics};
 use serde::Serialize;
 
-use crate::brain::{default_policy, sparse_policy, Brain, Role, SharedPolicy};
+use crate::brain::{load_policy, Brain, Role, SharedPolicy};
 use crate::config::{ActionMode, ControllerKind, EnvConfig};
 use crate::fighter::{seed_frames, starting_fighter, Fighter, Opponent};
 use crate::sparring::scripted::bundled_library;
@@ -152,8 +152,8 @@ impl Env {
         for i in 0..2 {
             models[i] = match roles[i] {
                 Role::None => None,
-                Role::Sparse => Some(sparse_policy().map_err(EnvError::Assets)?),
-                _ => Some(default_policy().map_err(EnvError::Assets)?),
+                Role::Sparse => Some(load_policy(&config.sparse_model).map_err(EnvError::Assets)?),
+                _ => Some(load_policy(&config.policy_model).map_err(EnvError::Assets)?),
             };
         }
         let code_dim = |m: &SharedPolicy| m.lock().expect("policy lock").cfg.vq.code_dim;
@@ -162,7 +162,7 @@ impl Env {
             ActionMode::Sparse => config.frames_per_step * SPARSE_DIM,
             ActionMode::Latent | ActionMode::Residual => match models.iter().flatten().next() {
                 Some(m) => code_dim(m),
-                None => default_policy().map(|m| code_dim(&m)).map_err(EnvError::Assets)?,
+                None => load_policy(&config.policy_model).map(|m| code_dim(&m)).map_err(EnvError::Assets)?,
             },
         };
         Ok(Env {
@@ -429,7 +429,7 @@ impl Env {
         fighters[0].contacts(&poses[1], &report.hits, &report.blocks);
         fighters[1].contacts(&poses[0], &report.hits, &report.blocks);
         if let Some(b) = &mut self.brain {
-            b.observe([fighters[0].pose(), fighters[1].pose()]);
+            b.observe([fighters[0].pose(), fighters[1].pose()], [fighters[0].root(), fighters[1].root()]);
         }
         let facing = metrics::root_orient(&[*fighters[0].pose()], &[*fighters[1].pose()]).unwrap_or(0.0) > 0.5;
         for i in 0..2 {

@@ -43,6 +43,9 @@ pub struct LongTerm {
     /// Largest |x| or |z| of either root (m): inside the ring while at most [`RING_HALF_SIDE_M`].
     pub max_root_coord: f64,
     pub mean_fighter_distance: f64,
+    /// Foot sliding (cm per frame) and jitter of both generated fighters.
+    pub foot_slide_cm: f64,
+    pub jitter: f64,
 }
 
 #[derive(Clone, Debug, Default, Serialize)]
@@ -165,6 +168,8 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
             inside_ring_pct: 100.0 * mean(&inside),
             max_root_coord: ra.iter().chain(&rb).map(|r| coord(r.position)).fold(0.0, f64::max),
             mean_fighter_distance: mean(&ra.iter().zip(&rb).map(|(x, y)| (x.position - y.position).length()).collect::<Vec<_>>()),
+            foot_slide_cm: mean(&[&pa, &po].iter().flat_map(|c| foot_slide(&c.iter().map(|q| q.positions).collect::<Vec<_>>())).collect::<Vec<_>>()),
+            jitter: mean(&[&pa, &po].iter().flat_map(|c| jitter(&c.iter().map(|q| q.positions).collect::<Vec<_>>(), fps)).collect::<Vec<_>>()),
         };
     }
     Ok(rep)

@@ -122,6 +122,32 @@ impl History {
         state.pose
     }
 
+    /// Appends a predicted frame as the physics corrected it: `feature` is the prediction (de-normalised),
+    /// `pose` and `root` the corrected frame and its root (the integrated root moved with the correction).
+    /// Without a correction (`pose` and `root` equal to the reconstruction) this is exactly
+    /// [`History::push_predicted`]; with one, the velocities carry the correction's displacement and the root
+    /// motion of the feature is recomputed from the moved root, so the next policy call sees what
+    /// physically happened in the representation it was trained on.
+    pub fn push_corrected(&mut self, feature: &AgentFeature, pose: Pose, root: RootFrame) {
+        let prev = *self.last();
+        let (state, mut vel) = reconstruct_frame(
+            self.options,
+            &self.skeleton,
+            self.fps,
+            &AgentState { root: prev.root, pose: prev.pose },
+            feature,
+        );
+        for (j, v) in vel.iter_mut().enumerate() {
+            *v += (pose.positions[j] - state.pose.positions[j]) * self.fps;
+        }
+        let mut agent = agent_feature(&prev.root, &root, &pose, &vel);
+        if root.position == state.root.position && root.rotation == state.root.rotation {
+            agent[ROOT_CTRL_OFFSET..ROOT_CTRL_OFFSET + 4].copy_from_slice(&feature[ROOT_CTRL_OFFSET..ROOT_CTRL_OFFSET + 4]);
+        }
+        self.last_across = root.rotation.x_axis;
+        self.push(Frame { pose, root, vel, agent });
+    }
+
     pub fn push_latent(&mut self, z: Vec<f32>) {
         if self.latents.len() == self.block {
             self.latents.pop_front();

@@ -82,3 +82,30 @@ fn the_sparse_model_two_agent_mode_runs_against_a_reactive_model() {
     let e = sparse.predict(&[Query::new(&ha, &hb)]).unwrap_err().to_string();
     assert!(e.contains("needs control signals"), "{e}");
 }
+
+#[test]
+fn a_corrected_frame_without_a_correction_is_the_predicted_frame_and_with_one_moves_it() {
+    let p = policy(false);
+    let bout = synthetic_bout(40, 30.0);
+    let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
+    let (h0, hb) = p.start(&a[..4], &b[..4]).unwrap();
+    tch::manual_seed(2);
+    let pred = p.predict(&[Query::new(&h0, &hb)]).unwrap().pop().unwrap();
+    let (mut plain, mut same, mut moved) = (h0.clone(), h0.clone(), h0.clone());
+    let pose = plain.push_predicted(&pred.features[0]);
+    let root = plain.last().root;
+    same.push_corrected(&pred.features[0], pose, root);
+    assert_eq!(same.last().agent, plain.last().agent, "no correction: the predicted frame, bit for bit");
+    assert_eq!(same.last().vel, plain.last().vel);
+    // A correction 2 cm sideways: the stored pose and root are the corrected ones, the velocities carry
+    // the displacement, and the root motion of the feature is recomputed.
+    let shift = glam::DVec3::new(0.02, 0.0, 0.0);
+    let mut moved_root = root;
+    moved_root.position += shift;
+    moved.push_corrected(&pred.features[0], pose.translated(shift), moved_root);
+    assert_eq!(moved.last().pose.positions[0], pose.positions[0] + shift);
+    assert_eq!(moved.last().root.position, moved_root.position);
+    let dv = moved.last().vel[5] - plain.last().vel[5];
+    assert!((dv - shift * 30.0).length() < 1e-9, "velocity change {dv:?}");
+    assert_ne!(moved.last().agent, plain.last().agent);
+}

@@ -35,6 +35,9 @@ pub struct Args {
     /// Distance between the roots at the start, metres.
     #[arg(long, default_value_t = 0.9)]
     pub start_distance: f64,
+    /// The reaction policy's model directory (default: the bundled assets/models/default).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// Where to write the bout.
     #[arg(long, default_value = "out/bout.npz")]
     pub out: PathBuf,
@@ -70,6 +73,9 @@ pub fn run(args: Args) -> Result<()> {
         ..EnvConfig::default()
     };
     config.physics.mode = args.physics;
+    if let Some(m) = &args.model {
+        config.policy_model = m.clone();
+    }
     let tolerance = config.physics.tolerance_m;
     let mut env = Env::new(config)?;
     env.set_recording(true);

@@ -7,7 +7,7 @@ use anyhow::Result;
 use ringside_motion::Pose;
 use ringside_physics::bench::{capture_bout, CAPTURE};
 use ringside_physics::crosscheck::{pairs_of_contacts, Agreement, DEFAULT_MIN_DEPTH_M};
-use ringside_physics::{BodyModel, ContactWorld, Ring};
+use ringside_physics::{BodyModel, ContactWorld};
 use serde_json::json;
 
 use crate::input::{asset, open, BvhOptions};
@@ -52,7 +52,7 @@ pub fn capture_bouts() -> Result<Vec<(String, Arc<BodyModel>, Arc<BodyModel>, Ve
 fn agreement(m0: &Arc<BodyModel>, m1: &Arc<BodyModel>, frames: &[[Pose; 2]], min_depth: f64) -> Result<Agreement> {
     use ringside_physics::mujoco::MujocoWorld;
     let mut rapier = ContactWorld::new(m0.clone(), m1.clone(), 0.0);
-    let mut mujoco = MujocoWorld::new([m0, m1], Ring::default().half_side_m)?;
+    let mut mujoco = MujocoWorld::new([m0, m1], ringside_physics::Ring::default().half_side_m)?;
     let mut agreement = Agreement::default();
     for [a, b] in frames {
         let r = pairs_of_contacts(rapier.contacts(a, b));
