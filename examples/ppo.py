@@ -177,13 +177,17 @@ def main():
         with torch.no_grad():
             return np.clip(model.actor(torch.as_tensor(norm(o))).numpy(), -bound, bound)
     trained_ret, n_trained = episode_returns(make(), greedy, eval_steps, a.seed + 1000)
+    done_updates = [h for h in history if np.isfinite(h)]
+    k = max(1, min(10, len(done_updates) // 2))
     summary = {"updates": a.updates, "num_envs": a.num_envs, "rollout": a.rollout, "episode_frames": a.episode_frames,
-               "opponent": a.opponent, "action_mode": a.action_mode, "seconds": time.time() - t0, "training_mean_return_first": history[0],
-               "training_mean_return_last": history[-1], "random_policy_return": random_ret,
+               "opponent": a.opponent, "action_mode": a.action_mode, "seconds": time.time() - t0, "training_mean_return_first": float(np.mean(done_updates[:k])) if done_updates else float("nan"),
+               "training_mean_return_last": float(np.mean(done_updates[-k:])) if done_updates else float("nan"), "random_policy_return": random_ret,
                "trained_policy_return": trained_ret, "episodes_evaluated": [n_random, n_trained]}
     if a.json:
         print(json.dumps(summary))
     else:
+        print(f"training: mean return {summary['training_mean_return_first']:.3f} over the first {k} updates that ended "
+              f"episodes, {summary['training_mean_return_last']:.3f} over the last {k}")
         print(f"random policy: mean return {random_ret:.3f} over {n_random} episodes")
         print(f"trained policy (mean action): mean return {trained_ret:.3f} over {n_trained} episodes")
 
