@@ -2,9 +2,9 @@
 
     .venv/bin/python examples/bench_env.py
 
-Prints frames per second of the vector env through Gymnasium (`make_vec`, 64 bouts, all cores) and of the
-single env, the Python overhead per step (Python step time minus the Rust core's own step time, measured
-by `ringside bench env` in the same run), and their ratio.
+Prints frames per second of the Rust core (`ringside bench env`), of the native ``VecEnv`` called from
+Python and of the same 64 bouts through Gymnasium's ``make_vec`` (measured in alternating rounds in one
+process), the time the Python layer adds per vector step, and the single env's step time.
 """
 
 import json
@@ -16,21 +16,32 @@ import gymnasium as gym
 import numpy as np
 
 import ringside  # noqa: F401
+from ringside import VecEnv
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
 
-def vector_fps(num_envs, steps, opponent):
+def step_times(num_envs, steps, opponent, rounds=5):
+    """Seconds per vector step of the raw native ``VecEnv`` and of the same bouts through Gymnasium's
+    ``make_vec``, measured in alternating rounds (the best round of each) so machine noise hits both."""
     envs = gym.make_vec("ringside/Boxing-v0", num_envs=num_envs, vectorization_mode="vector_entry_point",
                         opponent=opponent, max_frames=1800)
+    raw = VecEnv(num_envs, red="external", blue=opponent, max_frames=1800)
     envs.reset(seed=0)
+    raw.reset(0)
     a = np.zeros(envs.action_space.shape, dtype=np.float32)
-    for _ in range(10):
-        envs.step(a)
-    t = time.perf_counter()
-    for _ in range(steps):
-        envs.step(a)
-    return num_envs * steps / (time.perf_counter() - t)
+    a_raw = a.reshape(num_envs, 1, -1)
+    best_raw, best_gym = float("inf"), float("inf")
+    for _ in range(rounds):
+        t = time.perf_counter()
+        for _ in range(steps):
+            raw.step(a_raw)
+        best_raw = min(best_raw, (time.perf_counter() - t) / steps)
+        t = time.perf_counter()
+        for _ in range(steps):
+            envs.step(a)
+        best_gym = min(best_gym, (time.perf_counter() - t) / steps)
+    return best_raw, best_gym
 
 
 def single_step_us(steps):
@@ -48,13 +59,16 @@ def main():
     binary = REPO / "target" / "release" / "ringside"
     rust = json.loads(subprocess.run([str(binary), "bench", "env", "--json", "--steps", "200"], check=True,
                                      capture_output=True, text=True).stdout)
-    py_vec = vector_fps(64, 200, "replay")
-    py_single = single_step_us(2000)
-    rust_vec = rust["external_pose_vs_replay_fps"]
-    overhead_vec_us = (64 / py_vec - 64 / rust_vec) * 1e6
-    print(f"vector env, 64 bouts, external (pose) vs replay: Python {py_vec:,.0f} frames/s, Rust {rust_vec:,.0f} frames/s "
-          f"(Python/Rust {py_vec / rust_vec:.2f}); Python overhead {overhead_vec_us:.0f} us per vector step")
-    print(f"single env step through Gymnasium: {py_single:.1f} us (Rust core with 2 threads: {1e6 / rust_vec:.1f} us per frame)")
+    raw_s, gym_s = step_times(64, 100, "replay")
+    rust_fps = rust["external_pose_vs_replay_fps"]
+    print(f"vector env, 64 bouts, external (pose) vs replay, 2 threads: Rust core {rust_fps:,.0f} frames/s "
+          f"(`ringside bench env`); from Python, the native VecEnv {64 / raw_s:,.0f} frames/s "
+          f"({raw_s * 1e3:.3f} ms per vector step), through Gymnasium's make_vec {64 / gym_s:,.0f} frames/s "
+          f"({gym_s * 1e3:.3f} ms): the Python layer adds {(gym_s - raw_s) * 1e3:.3f} ms per vector step "
+          f"(Gymnasium/native {raw_s / gym_s:.2f} of the throughput)")
+    single = single_step_us(2000)
+    print(f"single env step through Gymnasium: {single:.1f} us (Rust core with 2 threads: {1e6 / rust_fps:.1f} us per "
+          f"frame of a 64-bout vector step)")
 
 
 if __name__ == "__main__":
