@@ -68,6 +68,32 @@ pub fn sparse_policy() -> Result<SharedPolicy, String> {
     load_policy(&bundled_model_dir(SPARSE_MODEL))
 }
 
+/// Runs `queries` as one batch per model (models in the order they first appear, queries in their order),
+/// on `threads` libtorch threads (1 again afterwards), and hands each prediction back with its key.
+pub fn predict_by_model<K: Copy>(queries: &[(K, &SharedPolicy, Query)], threads: usize) -> Result<Vec<(K, Prediction)>, String> {
+    let mut models: Vec<&SharedPolicy> = Vec::new();
+    for (_, m, _) in queries {
+        if !models.iter().any(|x| Arc::ptr_eq(x, m)) {
+            models.push(m);
+        }
+    }
+    let mut out = Vec::with_capacity(queries.len());
+    for m in models {
+        let group: Vec<&(K, &SharedPolicy, Query)> = queries.iter().filter(|q| Arc::ptr_eq(q.1, m)).collect();
+        let batch: Vec<Query> = group.iter().map(|q| q.2).collect();
+        let policy = m.lock().expect("policy lock");
+        if threads != 1 {
+            ringside_policy::set_threads(threads);
+        }
+        let preds = policy.predict(&batch);
+        if threads != 1 {
+            ringside_policy::set_threads(1);
+        }
+        out.extend(group.into_iter().map(|q| q.0).zip(preds.map_err(|e| e.to_string())?));
+    }
+    Ok(out)
+}
+
 /// Standard normal sample (Box–Muller) from the env's generator.
 fn gaussian(rng: &mut Pcg64Mcg) -> f32 {
     let u1: f64 = rng.random_range(f64::EPSILON..1.0);
@@ -255,24 +281,11 @@ impl Brain {
 
     /// Runs this round's queries, one batch per model.
     pub fn predict(&mut self) -> Result<(), String> {
-        let fns = self.signal_fns();
-        let qs = self.queries(&fns);
-        let mut results: Vec<(usize, Prediction)> = Vec::new();
-        let mut done = [false; 2];
-        for (n, (_, m, _)) in qs.iter().enumerate() {
-            if done[qs[n].0] {
-                continue;
-            }
-            let group: Vec<&(usize, &SharedPolicy, Query)> = qs.iter().filter(|(_, m2, _)| Arc::ptr_eq(m, m2)).collect();
-            let batch: Vec<Query> = group.iter().map(|(_, _, q)| *q).collect();
-            let preds = m.lock().expect("policy lock").predict(&batch).map_err(|e| e.to_string())?;
-            for ((i, _, _), p) in group.into_iter().zip(preds) {
-                done[*i] = true;
-                results.push((*i, p));
-            }
-        }
-        drop(qs);
-        drop(fns);
+        let results = {
+            let fns = self.signal_fns();
+            let qs = self.queries(&fns);
+            predict_by_model(&qs, 1)?
+        };
         for (i, p) in results {
             self.set_prediction(i, p);
         }

@@ -7,13 +7,11 @@
 //! reset with seed s is seeded s + i; its later episodes continue the sequence from its own generator, so a
 //! seeded run is bit-for-bit repeatable whatever the thread count.
 
-use std::sync::Arc;
-
 use rayon::prelude::*;
-use ringside_policy::{Prediction, Query};
+use ringside_policy::Query;
 
 use crate::config::{ControllerKind, EnvConfig};
-use crate::brain::{Brain, SharedPolicy};
+use crate::brain::{predict_by_model, Brain, SharedPolicy};
 use crate::env::{Env, EnvError, Step, StepInfo};
 use crate::observation::OBS_DIM;
 
@@ -226,39 +224,17 @@ enum Outcome {
 /// The policy predictions of every bout starting a round (`round[i]`), one batch per model, handed back to
 /// each bout's brain. The batch order (bout, then fighter) does not depend on the thread count.
 fn predict_batched(slots: &mut [Slot], round: &[bool], threads: usize) -> Result<(), EnvError> {
-    let mut results: Vec<(usize, usize, Prediction)> = Vec::new();
-    {
+    let results = {
         let brains: Vec<(usize, &Brain)> =
             slots.iter().enumerate().filter(|(i, _)| round[*i]).filter_map(|(i, s)| s.env.brain().map(|b| (i, b))).collect();
         let fns: Vec<_> = brains.iter().map(|(_, b)| b.signal_fns()).collect();
-        let mut queries: Vec<(usize, usize, &SharedPolicy, Query)> = Vec::new();
+        let mut queries: Vec<((usize, usize), &SharedPolicy, Query)> = Vec::new();
         for ((slot, b), f) in brains.iter().zip(&fns) {
-            for (fighter, m, q) in b.queries(f) {
-                queries.push((*slot, fighter, m, q));
-            }
+            queries.extend(b.queries(f).into_iter().map(|(fighter, m, q)| ((*slot, fighter), m, q)));
         }
-        let mut models: Vec<&SharedPolicy> = Vec::new();
-        for (_, _, m, _) in &queries {
-            if !models.iter().any(|x| Arc::ptr_eq(x, m)) {
-                models.push(m);
-            }
-        }
-        for m in models {
-            let group: Vec<&(usize, usize, &SharedPolicy, Query)> = queries.iter().filter(|q| Arc::ptr_eq(q.2, m)).collect();
-            let batch: Vec<Query> = group.iter().map(|q| q.3).collect();
-            let preds = {
-                let p = m.lock().expect("policy lock");
-                ringside_policy::set_threads(threads);
-                let r = p.predict(&batch);
-                ringside_policy::set_threads(1);
-                r.map_err(|e| EnvError::Assets(e.to_string()))?
-            };
-            for (q, p) in group.into_iter().zip(preds) {
-                results.push((q.0, q.1, p));
-            }
-        }
-    }
-    for (slot, fighter, p) in results {
+        predict_by_model(&queries, threads).map_err(EnvError::Assets)?
+    };
+    for ((slot, fighter), p) in results {
         slots[slot].env.brain_mut().expect("a brain made the query").set_prediction(fighter, p);
     }
     Ok(())
