@@ -150,7 +150,8 @@ fn bout_with_resolve_penetrates_less_than_with_physics_off() {
         let mut measured = Vec::new();
         for mode in ["off", "resolve"] {
             let out = dir.path().join(format!("bout_{mode}_{seed}.npz"));
-            let o = ringside(&["bout", "--physics", mode, "--frames", "400", "--seed", seed, "--out", out.to_str().unwrap(), "--json"]);
+            // A close start, so the policy's fighters meet within the 400 frames.
+            let o = ringside(&["bout", "--physics", mode, "--frames", "400", "--seed", seed, "--start-distance", "0.6", "--out", out.to_str().unwrap(), "--json"]);
             assert!(o.status.success(), "{}", stderr(&o));
             let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
             assert_eq!(v["frames"], 401);

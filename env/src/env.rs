@@ -17,6 +17,7 @@ use ringside_motion::metrics;
 use ringside_motion::skeleton::HEAD;
 use ringside_motion::{Clip, Pose};
 use ringside_physics::annotations::Annotations;
+use ringside_physics::correction::Mode;
 use ringside_physics::{BodyModel, Physics};
 use serde::Serialize;
 
@@ -243,28 +244,46 @@ impl Env {
         // A predicted fighter starts from 4 frames of the capture (its history's seed): k ≥ 3.
         let predicted = self.roles.map(|r| r != Role::None);
         let k = [0, 1].map(|i| if predicted[i] { k[i].max(3) } else { k[i] });
-        let red = match s0 {
+        let mut red = match s0 {
             Some(s) => Fighter::scripted(s),
             None => starting_fighter(kinds[0], &self.assets, false, k[0], at[0], 0.0),
         };
-        let blue = match s1 {
+        let mut blue = match s1 {
             Some(s) => Fighter::scripted(s),
             None => starting_fighter(kinds[1], &self.assets, true, k[1], at[1], std::f64::consts::PI),
         };
+        let models = [Arc::new(BodyModel::from_pose(red.pose())), Arc::new(BodyModel::from_pose(blue.pose()))];
+        let mut physics = Physics::new(models[0].clone(), models[1].clone(), self.config.physics)?;
+        if self.config.physics.mode == Mode::Resolve {
+            // The starting frame goes through the correction too (close starts overlap): every frame of a
+            // bout, the first included, is a corrected one.
+            let proposed = [*red.pose(), *blue.pose()];
+            let mut poses = proposed;
+            physics.step(&mut poses, 1.0 / FPS)?;
+            for (f, i) in [&mut red, &mut blue].into_iter().zip(0..2) {
+                let root = *f.root();
+                f.commit(&proposed[i], root, poses[i]);
+                f.previous = poses[i];
+            }
+        }
         self.brain = if predicted.contains(&true) {
             let seeds = [0, 1].map(|i| {
                 let f = if i == 0 { &red } else { &blue };
                 match kinds[i] {
                     ControllerKind::Scripted => vec![*f.pose(); 4],
-                    _ => seed_frames(&self.assets, i == 1, k[i], at[i], if i == 0 { 0.0 } else { std::f64::consts::PI }),
+                    _ => {
+                        let mut s = seed_frames(&self.assets, i == 1, k[i], at[i], if i == 0 { 0.0 } else { std::f64::consts::PI });
+                        // The history ends with the fighter's (corrected) starting frame.
+                        *s.last_mut().expect("4 seed frames") = *f.pose();
+                        s
+                    }
                 }
             });
             Some(Brain::start(self.models.clone(), self.roles, [&seeds[0], &seeds[1]]).map_err(EnvError::Assets)?)
         } else {
             None
         };
-        let models = [Arc::new(BodyModel::from_pose(red.pose())), Arc::new(BodyModel::from_pose(blue.pose()))];
-        self.physics = Some(Physics::new(models[0].clone(), models[1].clone(), self.config.physics)?);
+        self.physics = Some(physics);
         self.centre = (red.root().position + blue.root().position) * 0.5;
         self.frame = 0;
         self.ended = false;

@@ -99,6 +99,23 @@ fn resolve_leaves_fewer_penetrating_frames_than_off() {
 }
 
 #[test]
+fn the_starting_frame_of_a_close_start_is_corrected_too() {
+    use ringside_physics::{ContactWorld, PenetrationSummary};
+    let deepest = |mode: Mode| {
+        let mut env = Env::new(config([ControllerKind::Replay, ControllerKind::Replay], mode, 0.35)).unwrap();
+        env.reset(2).unwrap();
+        let m = env.models().unwrap();
+        let f = env.fighters().unwrap();
+        let mut world = ContactWorld::new(m[0].clone(), m[1].clone(), 0.0);
+        PenetrationSummary::of(world.contacts(f[0].pose(), f[1].pose())).max_depth_m
+    };
+    let (detect, resolve) = (deepest(Mode::Detect), deepest(Mode::Resolve));
+    println!("deepest penetration of the starting frame: detect {detect:.4} m, resolve {resolve:.4} m");
+    assert!(detect > 0.03, "the 0.35 m start must overlap: {detect}");
+    assert!(resolve <= 0.0105, "resolve leaves {resolve} m at reset");
+}
+
+#[test]
 fn bad_actions_and_stepping_after_the_end_are_errors() {
     let mut cfg = config([ControllerKind::External, ControllerKind::Replay], Mode::Resolve, 1.2);
     cfg.max_frames = 2;
