@@ -157,6 +157,16 @@ impl Env {
                 _ => Some(load_policy(&config.policy_model).map_err(EnvError::Assets)?),
             };
         }
+        for i in 0..2 {
+            if let Some(m) = &models[i] {
+                let sparse = m.lock().expect("policy lock").cfg.stage2.ctrl_dim.is_some();
+                let (want, dir) = if roles[i] == Role::Sparse { (true, &config.sparse_model) } else { (false, &config.policy_model) };
+                if sparse != want {
+                    let kind = |s: bool| if s { "a sparse-control model" } else { "a reactive model (no control input)" };
+                    return Err(EnvError::Config(format!("{}: {} is {}, {} needs {}", FIGHTER_NAMES[i], dir.display(), kind(sparse), if want { "sparse actions" } else { "this controller" }, kind(want))));
+                }
+            }
+        }
         let code_dim = |m: &SharedPolicy| m.lock().expect("policy lock").cfg.vq.code_dim;
         let action_dim = match config.action_mode {
             ActionMode::Pose => config.frames_per_step * AGENT_DIM,

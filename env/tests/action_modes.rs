@@ -130,3 +130,20 @@ fn the_vector_env_batches_the_policy_deterministically() {
     assert_eq!(vec_obs(1, 3, 6), vec_obs(2, 3, 6));
     assert_eq!(vec_obs(1, 32, 6), vec_obs(2, 32, 6), "64 policy fighters in one batch");
 }
+
+#[test]
+fn a_missing_or_wrong_model_directory_is_a_clear_error() {
+    let mut c = config([ControllerKind::Policy, ControllerKind::Replay], ActionMode::Pose, 1);
+    c.policy_model = "no/such/model".into();
+    let e = Env::new(c).err().expect("a missing model").to_string();
+    assert!(e.contains("no/such/model"), "{e}");
+    // The sparse-control model where a reactive one is expected, and the other way round.
+    let mut c = config([ControllerKind::Policy, ControllerKind::Replay], ActionMode::Pose, 1);
+    c.policy_model = ringside_env::brain::bundled_model_dir(ringside_env::brain::SPARSE_MODEL);
+    let e = Env::new(c).err().expect("a sparse model for a policy fighter").to_string();
+    assert!(e.contains("red") && e.contains("is a sparse-control model"), "{e}");
+    let mut c = config([ControllerKind::External, ControllerKind::Replay], ActionMode::Sparse, 1);
+    c.sparse_model = ringside_env::brain::bundled_model_dir(ringside_env::brain::DEFAULT_MODEL);
+    let e = Env::new(c).err().expect("a reactive model for sparse actions").to_string();
+    assert!(e.contains("sparse actions needs a sparse-control model"), "{e}");
+}
