@@ -32,6 +32,7 @@ fn make_config(
     start_distance: f64,
     tolerance: f64,
     rewards: Option<&Bound<'_, PyDict>>,
+    models: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<EnvConfig> {
     let mut c = EnvConfig::default();
     let controller = |s: &str, who: &str| ControllerKind::parse(s).map_err(|e| PyValueError::new_err(format!("{who}: {e}")));
@@ -58,6 +59,17 @@ fn make_config(
                 _ => return Err(PyValueError::new_err(format!("rewards: unknown term {key:?}"))),
             };
             *slot = value;
+        }
+    }
+    if let Some(d) = models {
+        for (k, v) in d.iter() {
+            let key: String = k.extract()?;
+            let dir: std::path::PathBuf = v.extract().map_err(|_| PyValueError::new_err(format!("models[{key:?}] must be a path")))?;
+            match key.as_str() {
+                "policy" => c.policy_model = dir,
+                "sparse" => c.sparse_model = dir,
+                _ => return Err(PyValueError::new_err(format!("models: unknown key {key:?} (policy, sparse)"))),
+            }
         }
     }
     c.validate().map_err(|e| PyValueError::new_err(format!("env config: {e}")))?;
@@ -105,7 +117,7 @@ struct PyEnv {
 #[pymethods]
 impl PyEnv {
     #[new]
-    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="pose", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false))]
+    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="pose", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false, models=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         red: &str,
@@ -118,8 +130,9 @@ impl PyEnv {
         tolerance: f64,
         rewards: Option<&Bound<'_, PyDict>>,
         record: bool,
+        models: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards)?;
+        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models)?;
         let mut env = Env::new(config).map_err(err)?;
         env.set_recording(record);
         Ok(PyEnv { env })
@@ -191,7 +204,7 @@ struct PyVecEnv {
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="pose", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0))]
+    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="pose", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, models=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: usize,
@@ -205,8 +218,9 @@ impl PyVecEnv {
         tolerance: f64,
         rewards: Option<&Bound<'_, PyDict>>,
         threads: usize,
+        models: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards)?;
+        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models)?;
         Ok(PyVecEnv { env: VecEnv::new(config, num_envs, threads).map_err(err)?, out: VecStep::default() })
     }
 

@@ -153,8 +153,8 @@ impl Env {
         for i in 0..2 {
             models[i] = match roles[i] {
                 Role::None => None,
-                Role::Sparse => Some(load_policy(&config.sparse_model).map_err(EnvError::Assets)?),
-                _ => Some(load_policy(&config.policy_model).map_err(EnvError::Assets)?),
+                Role::Sparse => Some(load_policy(&config.sparse_model).map_err(|e| EnvError::Config(format!("sparse_model: {e}")))?),
+                _ => Some(load_policy(&config.policy_model).map_err(|e| EnvError::Config(format!("policy_model: {e}")))?),
             };
         }
         for i in 0..2 {
@@ -173,7 +173,7 @@ impl Env {
             ActionMode::Sparse => config.frames_per_step * SPARSE_DIM,
             ActionMode::Latent | ActionMode::Residual => match models.iter().flatten().next() {
                 Some(m) => code_dim(m),
-                None => load_policy(&config.policy_model).map(|m| code_dim(&m)).map_err(EnvError::Assets)?,
+                None => load_policy(&config.policy_model).map(|m| code_dim(&m)).map_err(|e| EnvError::Config(format!("policy_model: {e}")))?,
             },
         };
         Ok(Env {

@@ -97,6 +97,14 @@ def test_unavailable_action_modes_and_controllers_are_clear_errors():
     BoxingEnv(opponent="policy")
     with pytest.raises(ValueError, match="frames_per_step"):
         BoxingEnv(frames_per_step=2)
+    with pytest.raises(ValueError, match="no/such/model"):
+        BoxingEnv(opponent="policy", models={"policy": "no/such/model"})
+    with pytest.raises(ValueError, match="is a reactive model"):
+        import pathlib
+        default = pathlib.Path(__file__).resolve().parents[2] / "assets" / "models" / "default"
+        BoxingEnv(action_mode="sparse", models={"sparse": default})
+    with pytest.raises(ValueError, match="models: unknown key"):
+        BoxingEnv(models={"brain": "x"})
     with pytest.raises(ValueError, match="rewards: unknown term"):
         BoxingEnv(rewards={"knockout": 1.0})
 

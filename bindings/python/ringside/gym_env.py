@@ -25,7 +25,8 @@ class BoxingEnv(gymnasium.Env):
     ``frames_per_step`` (1 or 4; default 4 for latent and residual, which need it, and 1 otherwise),
     ``max_frames`` (truncation, default 1800 = 60 s at 30 fps), ``start_distance`` (m),
     ``tolerance`` (m), ``rewards`` (weights: hit_landed, hit_received, penetration, out_of_ring,
-    facing_away), ``render_mode`` (None or "rgb_array"), ``record`` (keep frames for ``save_bout``).
+    facing_away), ``render_mode`` (None or "rgb_array"), ``record`` (keep frames for ``save_bout``),
+    ``models`` (model directories: ``{"policy": DIR, "sparse": DIR}``; default the bundled ones).
     Each reward term is also in ``info`` as ``reward_<term>``.
     """
 
@@ -33,13 +34,13 @@ class BoxingEnv(gymnasium.Env):
 
     def __init__(self, opponent="replay", physics="resolve", action_mode="pose", frames_per_step=None,
                  max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, render_mode=None,
-                 record=False):
+                 record=False, models=None):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
         self.render_mode = render_mode
         self._env = Env(red="external", blue=opponent, physics=physics, action_mode=action_mode,
                         frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
-                        tolerance=tolerance, rewards=rewards, record=record)
+                        tolerance=tolerance, rewards=rewards, models=models, record=record)
         self.observation_space = observation_space()
         self.action_space = action_space(self._env.action_dim)
 

@@ -15,11 +15,11 @@ class BoxingParallelEnv(ParallelEnv):
     metadata = {"name": "ringside_boxing_v0", "render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, physics="resolve", action_mode="pose", frames_per_step=None, max_frames=1800,
-                 start_distance=1.2, tolerance=0.01, rewards=None, render_mode=None):
+                 start_distance=1.2, tolerance=0.01, rewards=None, render_mode=None, models=None):
         self.render_mode = render_mode
         self._env = Env(red="external", blue="external", physics=physics, action_mode=action_mode,
                         frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
-                        tolerance=tolerance, rewards=rewards)
+                        tolerance=tolerance, rewards=rewards, models=models)
         self.possible_agents = list(AGENTS)
         self.agents = []
         self._obs_space = observation_space()

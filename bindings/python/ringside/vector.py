@@ -15,10 +15,10 @@ class BoxingVectorEnv(VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs=1, opponent="replay", physics="resolve", action_mode="pose", frames_per_step=None,
-                 max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, render_mode=None):
+                 max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, render_mode=None, models=None):
         self._env = VecEnv(num_envs, red="external", blue=opponent, physics=physics, action_mode=action_mode,
                            frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
-                           tolerance=tolerance, rewards=rewards, threads=threads)
+                           tolerance=tolerance, rewards=rewards, models=models, threads=threads)
         self.num_envs = num_envs
         self.render_mode = render_mode
         self.single_observation_space = observation_space()
