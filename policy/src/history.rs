@@ -107,18 +107,8 @@ impl History {
     /// Appends a predicted frame (de-normalised agent feature): §2.8 reconstruction, then the stored feature
     /// is recomputed from the reconstructed pose, keeping the predicted velocities and root motion.
     pub fn push_predicted(&mut self, feature: &AgentFeature) -> Pose {
-        let prev = *self.last();
-        let (state, vel) = reconstruct_frame(
-            self.options,
-            &self.skeleton,
-            self.fps,
-            &AgentState { root: prev.root, pose: prev.pose },
-            feature,
-        );
-        let mut agent = agent_feature(&prev.root, &state.root, &state.pose, &vel);
-        agent[ROOT_CTRL_OFFSET..ROOT_CTRL_OFFSET + 4].copy_from_slice(&feature[ROOT_CTRL_OFFSET..ROOT_CTRL_OFFSET + 4]);
-        self.last_across = state.root.rotation.x_axis;
-        self.push(Frame { pose: state.pose, root: state.root, vel, agent });
+        let (state, vel) = self.reconstruct_next(feature);
+        self.push_moved(feature, &state, vel, state.pose, state.root);
         state.pose
     }
 
@@ -129,18 +119,26 @@ impl History {
     /// motion of the feature is recomputed from the moved root, so the next policy call sees what
     /// physically happened in the representation it was trained on.
     pub fn push_corrected(&mut self, feature: &AgentFeature, pose: Pose, root: RootFrame) {
-        let prev = *self.last();
-        let (state, mut vel) = reconstruct_frame(
-            self.options,
-            &self.skeleton,
-            self.fps,
-            &AgentState { root: prev.root, pose: prev.pose },
-            feature,
-        );
-        for (j, v) in vel.iter_mut().enumerate() {
-            *v += (pose.positions[j] - state.pose.positions[j]) * self.fps;
+        let (state, vel) = self.reconstruct_next(feature);
+        self.push_moved(feature, &state, vel, pose, root);
+    }
+
+    /// §2.8 reconstruction of the frame after the last one.
+    fn reconstruct_next(&self, feature: &AgentFeature) -> (AgentState, [DVec3; J]) {
+        let prev = self.last();
+        reconstruct_frame(self.options, &self.skeleton, self.fps, &AgentState { root: prev.root, pose: prev.pose }, feature)
+    }
+
+    /// Pushes the frame `pose`/`root` that the reconstruction `state` (with velocities `vel`) of `feature`
+    /// became: the displacement from the reconstruction joins the velocities, and the feature's own root
+    /// motion is kept while the root is the reconstructed one.
+    fn push_moved(&mut self, feature: &AgentFeature, state: &AgentState, mut vel: [DVec3; J], pose: Pose, root: RootFrame) {
+        if pose.positions != state.pose.positions {
+            for (j, v) in vel.iter_mut().enumerate() {
+                *v += (pose.positions[j] - state.pose.positions[j]) * self.fps;
+            }
         }
-        let mut agent = agent_feature(&prev.root, &root, &pose, &vel);
+        let mut agent = agent_feature(&self.last().root, &root, &pose, &vel);
         if root.position == state.root.position && root.rotation == state.root.rotation {
             agent[ROOT_CTRL_OFFSET..ROOT_CTRL_OFFSET + 4].copy_from_slice(&feature[ROOT_CTRL_OFFSET..ROOT_CTRL_OFFSET + 4]);
         }
