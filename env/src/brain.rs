@@ -22,7 +22,7 @@ use rand_pcg::Pcg64Mcg;
 use ringside_motion::features::{sparse_control, AgentFeature, SparseFeature, SPARSE_DIM};
 use ringside_motion::root::RootFrame;
 use ringside_motion::Pose;
-use ringside_policy::{Control, History, LatentChoice, Policy, Prediction, Query};
+use ringside_policy::{Control, History, LatentChoice, Policy, Prediction, Query, SignalSource};
 
 /// The bundled default model (the reactive policy), relative to the repository root.
 pub const DEFAULT_MODEL: &str = "assets/models/default";
@@ -127,12 +127,14 @@ struct SignalLog {
     cap: usize,
 }
 
-impl SignalLog {
-    fn get(&self, f: usize) -> SparseFeature {
+impl SignalSource for SignalLog {
+    fn signal(&self, f: usize) -> SparseFeature {
         let i = f.saturating_sub(self.first).min(self.signals.len() - 1);
         self.signals[i]
     }
+}
 
+impl SignalLog {
     fn push(&mut self, s: SparseFeature) {
         if self.signals.len() == self.cap {
             self.signals.pop_front();
@@ -249,7 +251,7 @@ impl Brain {
 
     /// This round's queries, `(fighter, model, query)`, one per predicted fighter (after
     /// [`Brain::begin_round`] and the actions of the round).
-    pub fn queries<'a>(&'a self, signal_fns: &'a [Box<dyn Fn(usize) -> SparseFeature + 'a>; 2]) -> Vec<(usize, &'a SharedPolicy, Query<'a>)> {
+    pub fn queries(&self) -> Vec<(usize, &SharedPolicy, Query<'_>)> {
         let mut out = Vec::new();
         for i in 0..2 {
             let Some(m) = &self.models[i] else { continue };
@@ -258,21 +260,11 @@ impl Brain {
                 Role::Residual => LatentChoice::Offset(&self.latent_action[i]),
                 _ => LatentChoice::Sampled,
             };
-            let control = (self.roles[i] == Role::Sparse).then(|| Control::Signals(&*signal_fns[i]));
+            let control = self.signals[i].as_ref().map(|log| Control::Signals(log));
             let q = Query { own: &self.histories[i], opponent: &self.histories[1 - i], noise: Some(&self.noise[i]), latent, control };
             out.push((i, m, q));
         }
         out
-    }
-
-    /// The closures reading each fighter's signal log, for [`Brain::queries`].
-    pub fn signal_fns(&self) -> [Box<dyn Fn(usize) -> SparseFeature + '_>; 2] {
-        [0, 1].map(|i| -> Box<dyn Fn(usize) -> SparseFeature + '_> {
-            match &self.signals[i] {
-                Some(log) => Box::new(move |f| log.get(f)),
-                None => Box::new(|_| [0.0; SPARSE_DIM]),
-            }
-        })
     }
 
     pub fn set_prediction(&mut self, i: usize, p: Prediction) {
@@ -281,11 +273,7 @@ impl Brain {
 
     /// Runs this round's queries, one batch per model.
     pub fn predict(&mut self) -> Result<(), String> {
-        let results = {
-            let fns = self.signal_fns();
-            let qs = self.queries(&fns);
-            predict_by_model(&qs, 1)?
-        };
+        let results = predict_by_model(&self.queries(), 1)?;
         for (i, p) in results {
             self.set_prediction(i, p);
         }

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use ringside_policy::Query;
 
 use crate::config::{ControllerKind, EnvConfig};
-use crate::brain::{predict_by_model, Brain, SharedPolicy};
+use crate::brain::{predict_by_model, SharedPolicy};
 use crate::env::{Env, EnvError, Step, StepInfo};
 use crate::observation::OBS_DIM;
 
@@ -20,6 +20,22 @@ struct Slot {
     env: Env,
     needs_reset: bool,
     next_seed: u64,
+}
+
+impl Slot {
+    /// Resets the bout with `seed`; its next episode will be seeded from `seed` by one LCG step.
+    fn reset(&mut self, seed: u64) -> Result<([Vec<f32>; 2], StepInfo), EnvError> {
+        let r = self.env.reset(seed)?;
+        self.needs_reset = false;
+        self.next_seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        Ok(r)
+    }
+}
+
+/// Writes a bout's two observations into its `(2, OBS_DIM)` row.
+fn write_obs(row: &mut [f32], obs: &[Vec<f32>; 2]) {
+    row[..OBS_DIM].copy_from_slice(&obs[0]);
+    row[OBS_DIM..].copy_from_slice(&obs[1]);
 }
 
 pub struct VecEnv {
@@ -97,12 +113,8 @@ impl VecEnv {
                 .zip(out.obs.par_chunks_mut(2 * OBS_DIM))
                 .enumerate()
                 .map(|(i, (slot, obs))| {
-                    let s = seed.wrapping_add(i as u64);
-                    let (o, _) = slot.env.reset(s)?;
-                    slot.needs_reset = false;
-                    slot.next_seed = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                    obs[..OBS_DIM].copy_from_slice(&o[0]);
-                    obs[OBS_DIM..].copy_from_slice(&o[1]);
+                    let (o, _) = slot.reset(seed.wrapping_add(i as u64))?;
+                    write_obs(obs, &o);
                     Ok(())
                 })
                 .collect()
@@ -163,9 +175,7 @@ impl VecEnv {
                     .enumerate()
                     .map(|(i, (slot, pr))| {
                         if k == 0 && slot.needs_reset {
-                            let (o, inf) = slot.env.reset(slot.next_seed)?;
-                            slot.next_seed = slot.next_seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                            slot.needs_reset = false;
+                            let (o, inf) = slot.reset(slot.next_seed)?;
                             pr.outcome = Some(Outcome::Reset(o, inf));
                             return Ok(());
                         }
@@ -191,15 +201,13 @@ impl VecEnv {
             let obs = &mut out.obs[i * 2 * OBS_DIM..(i + 1) * 2 * OBS_DIM];
             match pr.outcome.expect("every bout was reset or stepped") {
                 Outcome::Reset(o, inf) => {
-                    obs[..OBS_DIM].copy_from_slice(&o[0]);
-                    obs[OBS_DIM..].copy_from_slice(&o[1]);
+                    write_obs(obs, &o);
                     out.rewards[2 * i..2 * i + 2].fill(0.0);
                     (out.terminated[i], out.truncated[i]) = (false, false);
                     self.infos[i] = inf;
                 }
                 Outcome::Stepped(s) => {
-                    obs[..OBS_DIM].copy_from_slice(&s.obs[0]);
-                    obs[OBS_DIM..].copy_from_slice(&s.obs[1]);
+                    write_obs(obs, &s.obs);
                     out.rewards[2 * i..2 * i + 2].copy_from_slice(&s.reward);
                     (out.terminated[i], out.truncated[i]) = (s.terminated, s.truncated);
                     self.infos[i] = s.info;
@@ -225,12 +233,11 @@ enum Outcome {
 /// each bout's brain. The batch order (bout, then fighter) does not depend on the thread count.
 fn predict_batched(slots: &mut [Slot], round: &[bool], threads: usize) -> Result<(), EnvError> {
     let results = {
-        let brains: Vec<(usize, &Brain)> =
-            slots.iter().enumerate().filter(|(i, _)| round[*i]).filter_map(|(i, s)| s.env.brain().map(|b| (i, b))).collect();
-        let fns: Vec<_> = brains.iter().map(|(_, b)| b.signal_fns()).collect();
         let mut queries: Vec<((usize, usize), &SharedPolicy, Query)> = Vec::new();
-        for ((slot, b), f) in brains.iter().zip(&fns) {
-            queries.extend(b.queries(f).into_iter().map(|(fighter, m, q)| ((*slot, fighter), m, q)));
+        for (slot, s) in slots.iter().enumerate().filter(|(i, _)| round[*i]) {
+            if let Some(b) = s.env.brain() {
+                queries.extend(b.queries().into_iter().map(|(fighter, m, q)| ((slot, fighter), m, q)));
+            }
         }
         predict_by_model(&queries, threads).map_err(EnvError::Assets)?
     };

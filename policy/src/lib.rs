@@ -28,7 +28,7 @@ pub use config::PolicyConfig;
 pub use error::{PolicyError, Result};
 pub use history::History;
 pub use policy::{Policy, Prediction};
-pub use query::{Control, LatentChoice, Query};
+pub use query::{Control, LatentChoice, Query, SignalSource};
 
 /// Sets libtorch's intra-op threads to `n` and inter-op threads to 1 (the recipe: libtorch's OpenMP
 /// otherwise competes with the physics loop for the cores).

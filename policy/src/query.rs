@@ -20,14 +20,25 @@ pub enum LatentChoice<'a> {
     Offset(&'a [f32]),
 }
 
+/// Precomputed sparse-control signals, one per absolute history frame (raw, not normalised).
+pub trait SignalSource {
+    fn signal(&self, frame: usize) -> SparseFeature;
+}
+
+impl<F: Fn(usize) -> SparseFeature> SignalSource for F {
+    fn signal(&self, frame: usize) -> SparseFeature {
+        self(frame)
+    }
+}
+
 /// Where the sparse-control signal of a history frame comes from (spec §2.5: the head and hands of frame
 /// f + 4 in the root frame of frame f).
 #[derive(Clone, Copy)]
 pub enum Control<'a> {
     /// A GT motion (absolute frames, as the history counts them): its head and hands steer the fighter.
     Targets(&'a [Pose]),
-    /// The signal of each absolute history frame, already computed (raw, not normalised).
-    Signals(&'a dyn Fn(usize) -> SparseFeature),
+    /// The signal of each absolute history frame, already computed.
+    Signals(&'a dyn SignalSource),
 }
 
 impl Control<'_> {
@@ -35,7 +46,7 @@ impl Control<'_> {
     pub fn signal(&self, own: &History, f: usize) -> SparseFeature {
         match self {
             Control::Targets(gt) => sparse_control(&own.frame(f).root, &gt[(f + CTRL_LEAD).min(gt.len() - 1)]),
-            Control::Signals(s) => s(f),
+            Control::Signals(s) => s.signal(f),
         }
     }
 
