@@ -101,6 +101,11 @@ pub struct Clip {
     pub poses: Vec<Pose>,
 }
 
+/// Joint positions of every pose, the layout the metrics take.
+pub fn joint_positions(poses: &[Pose]) -> Vec<[DVec3; J]> {
+    poses.iter().map(|p| p.positions).collect()
+}
+
 impl Clip {
     pub fn new(fps: f64, poses: Vec<Pose>) -> Self {
         Clip { fps, poses }
@@ -121,7 +126,7 @@ impl Clip {
 
     /// Joint positions of every frame, for the metrics.
     pub fn positions(&self) -> Vec<[DVec3; J]> {
-        self.poses.iter().map(|p| p.positions).collect()
+        joint_positions(&self.poses)
     }
 
     pub fn check_finite(&self, what: &str) -> Result<(), MotionError> {

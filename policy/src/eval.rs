@@ -7,6 +7,7 @@ use ringside_motion::metrics::{
     twoagent_perclip_feature, twoagent_perframe_feature, twoagent_pertrans_feature,
 };
 use ringside_motion::root::root_frames;
+use ringside_motion::pose::joint_positions as pos;
 use ringside_motion::Pose;
 use serde::Serialize;
 
@@ -103,7 +104,6 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
                         gt_t.extend(twoagent_pertrans_feature(a, o, fps)?);
                         gt_c.extend(twoagent_perclip_feature(a, o)?);
                     }
-                    let pos = |p: &[Pose]| p.iter().map(|q| q.positions).collect::<Vec<_>>();
                     jit.extend(jitter(&pos(pa), fps));
                     fs.extend(foot_slide(&pos(pa)));
                     gjit.extend(jitter(&pos(a), fps));
@@ -168,8 +168,8 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
             inside_ring_pct: 100.0 * mean(&inside),
             max_root_coord: ra.iter().chain(&rb).map(|r| coord(r.position)).fold(0.0, f64::max),
             mean_fighter_distance: mean(&ra.iter().zip(&rb).map(|(x, y)| (x.position - y.position).length()).collect::<Vec<_>>()),
-            foot_slide_cm: mean(&[&pa, &po].iter().flat_map(|c| foot_slide(&c.iter().map(|q| q.positions).collect::<Vec<_>>())).collect::<Vec<_>>()),
-            jitter: mean(&[&pa, &po].iter().flat_map(|c| jitter(&c.iter().map(|q| q.positions).collect::<Vec<_>>(), fps)).collect::<Vec<_>>()),
+            foot_slide_cm: mean(&[&pa, &po].iter().flat_map(|c| foot_slide(&pos(c))).collect::<Vec<_>>()),
+            jitter: mean(&[&pa, &po].iter().flat_map(|c| jitter(&pos(c), fps)).collect::<Vec<_>>()),
         };
     }
     Ok(rep)
@@ -211,7 +211,6 @@ fn sparse_errors(gt: &[Pose], pd: &[Pose], fps: f64) -> SparseMetrics {
         }
         pe.push(e / VR3.len() as f64);
     }
-    let pos = |p: &[Pose]| p.iter().map(|q| q.positions).collect::<Vec<_>>();
     SparseMetrics {
         position_error_cm: mean(&pe),
         rotation_error_deg: mean(&re),

@@ -5,7 +5,7 @@
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use ringside_motion::metrics::{foot_slide, jitter, root_orient_flags};
-use ringside_motion::skeleton::J;
+use ringside_motion::pose::joint_positions;
 use ringside_motion::Clip;
 use serde::Serialize;
 
@@ -103,7 +103,7 @@ impl Stats {
             self.ro_flagged += flags.iter().filter(|&&f| f).count();
         }
         for poses in &b.fighters {
-            let pos: Vec<[glam::DVec3; J]> = poses.iter().map(|p| p.positions).collect();
+            let pos = joint_positions(poses);
             let fs = foot_slide(&pos);
             self.fs_sum_cm += fs.iter().sum::<f64>();
             self.fs_contacts += fs.len();

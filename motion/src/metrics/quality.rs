@@ -154,9 +154,7 @@ mod tests {
     use crate::metrics::{fraction, mean};
     use std::f64::consts::PI;
 
-    fn positions(poses: &[Pose]) -> Vec<[DVec3; J]> {
-        poses.iter().map(|p| p.positions).collect()
-    }
+    use crate::pose::joint_positions as positions;
 
     #[test]
     fn still_pose_has_zero_jitter_and_zero_foot_slide() {
