@@ -1,7 +1,7 @@
 //! The coupled bout loop: determinism, the physics coupling, modes, and bad input.
 
 use ringside_env::observation::OBS_DIM;
-use ringside_env::{ControllerKind, Env, EnvConfig, EnvError};
+use ringside_env::{ControllerKind, Env, EnvConfig, EnvError, Fighter};
 use ringside_motion::features::{agent_feature, velocities, AGENT_DIM};
 use ringside_motion::root::root_frame;
 use ringside_motion::metrics;
@@ -13,6 +13,15 @@ fn config(controllers: [ControllerKind; 2], mode: Mode, distance: f64) -> EnvCon
     let mut c = EnvConfig { controllers, start_distance_m: distance, max_frames: 60, ..EnvConfig::default() };
     c.physics.mode = mode;
     c
+}
+
+/// What each fighter's controller would propose for the next frame, made on copies of the fighters (the
+/// env is untouched): the copies after proposing, and the proposed poses.
+fn proposals(env: &Env) -> ([Fighter; 2], [Pose; 2]) {
+    let before = env.fighters().unwrap().clone();
+    let mut proposed = before.clone();
+    let p = [proposed[0].propose(None, before[1].as_opponent(), 30.0).0, proposed[1].propose(None, before[0].as_opponent(), 30.0).0];
+    (proposed, p)
 }
 
 fn run(env: &mut Env, seed: u64, steps: usize) -> Vec<(Vec<f32>, f64)> {
@@ -53,9 +62,7 @@ fn the_next_input_is_the_corrected_pose_not_the_proposed_one() {
     let mut corrected_frames = 0;
     for _ in 0..40 {
         let before = env.fighters().unwrap().clone();
-        let mut proposed = before.clone();
-        let p0 = proposed[0].propose(None, before[1].as_opponent(), 30.0).0;
-        let p1 = proposed[1].propose(None, before[0].as_opponent(), 30.0).0;
+        let (_, [p0, p1]) = proposals(&env);
         let s = env.step([None, None]).unwrap();
         let after = env.fighters().unwrap();
         let moved = (after[0].pose().positions[0] - p0.positions[0]).length() + (after[1].pose().positions[0] - p1.positions[0]).length();
@@ -232,10 +239,7 @@ fn a_scripted_fighter_builds_its_next_frame_on_the_corrected_pose() {
     env.reset(11).unwrap();
     let mut corrected_frames = 0;
     for _ in 0..600 {
-        let before = env.fighters().unwrap().clone();
-        let mut proposed = before.clone();
-        let p0 = proposed[0].propose(None, before[1].as_opponent(), 30.0).0;
-        let p1 = proposed[1].propose(None, before[0].as_opponent(), 30.0).0;
+        let (proposed, [p0, p1]) = proposals(&env);
         let s = env.step([None, None]).unwrap();
         let after = env.fighters().unwrap();
         for (i, p) in [p0, p1].iter().enumerate() {

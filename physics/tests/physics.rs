@@ -275,7 +275,7 @@ fn same_input_twice_gives_identical_reports() {
     let zs: Vec<f64> = (0..40).map(lunge(6.0, 0.05, 12)).collect();
     let mut frames = punch_frames(&zs, chest_defender());
     frames.extend(overlapping());
-    let once = {
+    let run = || {
         let mut p = physics(PhysicsConfig::default());
         frames.iter().map(|f| {
             let mut poses = *f;
@@ -283,15 +283,8 @@ fn same_input_twice_gives_identical_reports() {
             (r, poses)
         }).collect::<Vec<_>>()
     };
-    let twice = {
-        let mut p = physics(PhysicsConfig::default());
-        frames.iter().map(|f| {
-            let mut poses = *f;
-            let r = p.step(&mut poses, DT).unwrap().clone();
-            (r, poses)
-        }).collect::<Vec<_>>()
-    };
-    assert_eq!(once, twice);
+    let once = run();
+    assert_eq!(once, run());
     // reset() makes a used Physics repeat the bout too.
     let mut p = physics(PhysicsConfig::default());
     for f in &frames {
