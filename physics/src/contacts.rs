@@ -124,35 +124,73 @@ pub fn ring_report(ring: &Ring, models: [&BodyModel; 2], poses: &[Pose; 2], segs
 /// Every cross-fighter pair closer than `margin_m`, computed exactly in f64 without Rapier (axis-aligned
 /// box rejection, then the segment-segment closest points): the same [`Contact`]s as
 /// [`crate::ContactWorld::contacts`] up to Rapier's f32 rounding, sorted the same way. The correction uses it
-/// for its inner rounds; what the physics reports always comes from Rapier.
+/// for its inner rounds; what the physics reports comes from Rapier (whenever [`any_pair_near`] leaves a
+/// pair that may be within the margin).
 ///
 /// The normal is the direction between the closest points of the two segments; where the segments cross
 /// (distance below 1e-9 m) it falls back to the common perpendicular of the two segments, oriented from A's
 /// midpoint towards B's, then to that midpoint difference, then to +Z.
 pub fn exact_contacts(models: [&BodyModel; 2], segs: &[[Segment; N_CAPSULES]; 2], margin_m: f64, out: &mut Vec<Contact>) {
     out.clear();
-    let bounds = |f: usize, i: usize| {
-        let s = &segs[f][i];
-        let r = DVec3::splat(models[f].radius(i) + if f == 0 { margin_m } else { 0.0 });
-        (s.a.min(s.b) - r, s.a.max(s.b) + r)
-    };
-    let mut boxes_b = [(DVec3::ZERO, DVec3::ZERO); N_CAPSULES];
-    for (j, b) in boxes_b.iter_mut().enumerate() {
-        *b = bounds(1, j);
-    }
+    let boxes = CapsuleBoxes::new(models, segs, margin_m);
     for i in 0..N_CAPSULES {
-        let (lo, hi) = bounds(0, i);
-        let sa = &segs[0][i];
         let ra = models[0].radius(i);
-        for (j, (lo_b, hi_b)) in boxes_b.iter().enumerate() {
-            if lo.x > hi_b.x || lo.y > hi_b.y || lo.z > hi_b.z || lo_b.x > hi.x || lo_b.y > hi.y || lo_b.z > hi.z {
+        for j in 0..N_CAPSULES {
+            if !boxes.pair_overlaps(i, j) {
                 continue;
             }
-            let c = capsule_pair(i, sa, ra, j, &segs[1][j], models[1].radius(j));
+            let c = capsule_pair(i, &segs[0][i], ra, j, &segs[1][j], models[1].radius(j));
             if c.depth_m > -margin_m {
                 out.push(c);
             }
         }
+    }
+}
+
+/// Whether any cross-fighter capsule pair could be closer than `margin_m`: the axis-aligned box test of
+/// [`CapsuleBoxes`]. `false` proves that no pair is within the margin (the boxes enclose the capsules, and
+/// a gap of more than `margin_m` between two boxes along one axis is a lower bound of the capsules'
+/// distance); `true` only says a pair may be.
+pub fn any_pair_near(models: [&BodyModel; 2], segs: &[[Segment; N_CAPSULES]; 2], margin_m: f64) -> bool {
+    let boxes = CapsuleBoxes::new(models, segs, margin_m);
+    if !overlaps(&boxes.fighter[0], &boxes.fighter[1]) {
+        return false;
+    }
+    (0..N_CAPSULES).any(|i| (0..N_CAPSULES).any(|j| boxes.pair_overlaps(i, j)))
+}
+
+/// An axis-aligned box: (min corner, max corner), metres.
+type Aabb = (DVec3, DVec3);
+
+fn overlaps(a: &Aabb, b: &Aabb) -> bool {
+    a.0.x <= b.1.x && a.0.y <= b.1.y && a.0.z <= b.1.z && b.0.x <= a.1.x && b.0.y <= a.1.y && b.0.z <= a.1.z
+}
+
+/// Axis-aligned boxes of every capsule (fighter A's grown by the margin, so that an overlap test of an A box
+/// with a B box asks "closer than the margin along every axis"), and of each fighter's whole body.
+struct CapsuleBoxes {
+    capsule: [[Aabb; N_CAPSULES]; 2],
+    fighter: [Aabb; 2],
+}
+
+impl CapsuleBoxes {
+    fn new(models: [&BodyModel; 2], segs: &[[Segment; N_CAPSULES]; 2], margin_m: f64) -> CapsuleBoxes {
+        let mut out = CapsuleBoxes { capsule: [[(DVec3::ZERO, DVec3::ZERO); N_CAPSULES]; 2], fighter: [(DVec3::INFINITY, DVec3::NEG_INFINITY); 2] };
+        for f in 0..2 {
+            let grow = if f == 0 { margin_m } else { 0.0 };
+            for i in 0..N_CAPSULES {
+                let s = &segs[f][i];
+                let r = DVec3::splat(models[f].radius(i) + grow);
+                let b = (s.a.min(s.b) - r, s.a.max(s.b) + r);
+                out.capsule[f][i] = b;
+                out.fighter[f] = (out.fighter[f].0.min(b.0), out.fighter[f].1.max(b.1));
+            }
+        }
+        out
+    }
+
+    fn pair_overlaps(&self, i: usize, j: usize) -> bool {
+        overlaps(&self.capsule[0][i], &self.capsule[1][j])
     }
 }
 

@@ -21,6 +21,13 @@
 //! * Rapier is f32: positions are rounded to f32 around the ring (|x| < 5 m: 5e-7 m), depths are exact to
 //!   about 1e-6 m. The broad phase runs without its incremental tree optimiser (46 leaves: tree quality
 //!   hardly matters, and the optimiser was a third of the query time).
+//! * A box test in front of Rapier: when no capsule's axis-aligned box (fighter A's grown by the margin)
+//!   overlaps one of the other fighter's, no pair can be within the margin, and the query returns no
+//!   contacts without running Rapier's step. That is most frames of a bout (75 % of the scripted sparring's
+//!   queries), and Rapier's broad phase, which mostly sorts out the overlapping capsules *within* each
+//!   fighter before the collision groups drop them, was the largest single cost of a frame. The colliders
+//!   keep the last positions Rapier saw and are updated by the next query that runs it; the contacts are
+//!   the same with the test off ([`ContactWorld::set_box_cull`]), frame by frame (tested).
 //! * Depths: Rapier's narrow phase decides which pairs touch; each reported pair's depth, normal and points
 //!   are the exact f64 closest points of its two segments, since Rapier's manifold points are approximate
 //!   for deep overlaps of crossing capsules (up to 2 mm, found by the MuJoCo cross-check).
@@ -41,7 +48,7 @@ use ringside_motion::Pose;
 use serde::Serialize;
 
 use crate::body::{BodyModel, Segment, N_CAPSULES};
-use crate::contacts::capsule_pair;
+use crate::contacts::{any_pair_near, capsule_pair};
 
 /// Default reporting margin: pairs closer than this (signed distance < 5 mm) are reported.
 pub const DEFAULT_CONTACT_MARGIN_M: f64 = 0.005;
@@ -97,15 +104,21 @@ pub struct ContactWorld {
     kinematic: bool,
     body_handles: [[RigidBodyHandle; N_CAPSULES]; 2],
     collider_handles: [[ColliderHandle; N_CAPSULES]; 2],
-    /// Segments currently in the world (what the last query placed).
+    /// Segments of the last query.
     segments: [[Segment; N_CAPSULES]; 2],
-    /// Whether `segments` have been written to the world at least once.
+    /// Segments written to the Rapier colliders (the last query that ran Rapier's step).
+    in_rapier: [[Segment; N_CAPSULES]; 2],
+    /// Whether `in_rapier` have been written to the world at least once.
     placed: bool,
+    /// Whether a query whose capsule boxes prove every pair farther apart than the margin skips Rapier's
+    /// step (the default; see [`ContactWorld::set_box_cull`]).
+    box_cull: bool,
     /// Half-length of each collider's capsule, as last written to its shape.
     half_lengths: [[f32; N_CAPSULES]; 2],
     margin_m: f64,
     contacts: Vec<Contact>,
     queries: u64,
+    rapier_steps: u64,
 }
 
 impl ContactWorld {
@@ -161,11 +174,14 @@ impl ContactWorld {
             body_handles,
             collider_handles,
             segments: [[Segment::default(); N_CAPSULES]; 2],
+            in_rapier: [[Segment::default(); N_CAPSULES]; 2],
             placed: false,
+            box_cull: true,
             half_lengths: [[0.05; N_CAPSULES]; 2],
             margin_m: margin_m.max(0.0),
             contacts: Vec::with_capacity(64),
             queries: 0,
+            rapier_steps: 0,
         }
     }
 
@@ -182,9 +198,21 @@ impl ContactWorld {
         self.margin_m
     }
 
-    /// Number of collision queries run so far (each is one `CollisionPipeline::step`).
+    /// Number of contact queries answered so far.
     pub fn queries(&self) -> u64 {
         self.queries
+    }
+
+    /// How many of the [`ContactWorld::queries`] ran Rapier's `CollisionPipeline::step`; the others were
+    /// answered by the box test (no pair within the margin).
+    pub fn rapier_steps(&self) -> u64 {
+        self.rapier_steps
+    }
+
+    /// Turns the box test in front of Rapier on (the default) or off (every query runs Rapier's step). The
+    /// contacts are the same either way (tested): the test only skips queries that cannot have a contact.
+    pub fn set_box_cull(&mut self, on: bool) {
+        self.box_cull = on;
     }
 
     /// The segments of the last query, per fighter.
@@ -208,10 +236,19 @@ impl ContactWorld {
 
     /// [`ContactWorld::contacts`] for already placed capsules.
     pub fn contacts_of_segments(&mut self, segs: &[[Segment; N_CAPSULES]; 2]) -> &[Contact] {
+        self.segments = *segs;
+        self.queries += 1;
+        // Fighters apart (most frames of a bout): no pair can be reported, so Rapier's step, whose broad
+        // phase alone costs more than the box test, is skipped. Its colliders stay where they were and are
+        // brought up to date by the next query that needs them.
+        if self.box_cull && !any_pair_near([&*self.models[0], &*self.models[1]], segs, self.margin_m) {
+            self.contacts.clear();
+            return &self.contacts;
+        }
         for f in 0..2 {
             for i in 0..N_CAPSULES {
                 let s = segs[f][i];
-                if self.placed && s == self.segments[f][i] {
+                if self.placed && s == self.in_rapier[f][i] {
                     continue;
                 }
                 let mid = (s.a + s.b) * 0.5;
@@ -238,7 +275,7 @@ impl ContactWorld {
                 }
             }
         }
-        self.segments = *segs;
+        self.in_rapier = *segs;
         self.placed = true;
         self.pipeline.step(
             self.margin_m as f32,
@@ -250,7 +287,7 @@ impl ContactWorld {
             &(),
             &(),
         );
-        self.queries += 1;
+        self.rapier_steps += 1;
         self.read_contacts();
         &self.contacts
     }

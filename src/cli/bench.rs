@@ -23,7 +23,7 @@ pub enum Which {
     Env(EnvArgs),
 }
 
-#[derive(clap::Args, Clone, Copy)]
+#[derive(clap::Args, Clone)]
 pub struct EnvArgs {
     /// Bouts stepped together.
     #[arg(long, default_value_t = 64)]
@@ -34,9 +34,27 @@ pub struct EnvArgs {
     /// Steps timed (after 10 warm-up steps).
     #[arg(long, default_value_t = 300)]
     pub steps: usize,
+    /// Time only this pairing (repeatable; default: all of them).
+    #[arg(long, value_enum)]
+    pub only: Vec<Pairing>,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The controller pairings `bench env` times.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pairing {
+    /// Scripted vs scripted (target 100 000 frames/s on 2 cores).
+    Scripted,
+    /// Replay vs replay.
+    Replay,
+    /// External (pose actions) vs replay.
+    External,
+    /// External (pose actions) vs scripted.
+    ExternalScripted,
+    /// Policy vs policy, batched and bout by bout (target 2 000 frames/s).
+    Policy,
 }
 
 #[derive(clap::Args)]
@@ -84,11 +102,19 @@ fn physics(args: PhysicsArgs) -> Result<()> {
     let bout = capture_bout(&asset(CAPTURE), 30.0, 7.0, 0.8)?;
     let result: BenchResult = bench(&bout, &PhysicsConfig::default(), args.repeats)?;
     let [m0, m1] = &bout.models;
-    let mut world = ContactWorld::new(m0.clone(), m1.clone(), 0.0);
     let frames: &[[Pose; 2]] = &bout.frames;
-    let rapier_us = time_per_frame(frames.len(), args.repeats, |t| {
-        std::hint::black_box(world.contacts(&frames[t][0], &frames[t][1]).len());
-    });
+    // Rapier's step on every frame (the like-for-like peer of MuJoCo's collision), and the query as the
+    // physics runs it, with the box test in front.
+    let rapier_timed = |box_cull: bool| {
+        let mut world = ContactWorld::new(m0.clone(), m1.clone(), 0.0);
+        world.set_box_cull(box_cull);
+        let us = time_per_frame(frames.len(), args.repeats, |t| {
+            std::hint::black_box(world.contacts(&frames[t][0], &frames[t][1]).len());
+        });
+        (us, world.rapier_steps() as f64 / world.queries() as f64)
+    };
+    let (rapier_us, _) = rapier_timed(false);
+    let (query_us, rapier_share) = rapier_timed(true);
     let segs: Vec<[[Segment; N_CAPSULES]; 2]> = frames.iter().map(|[a, b]| [m0.placed(a), m1.placed(b)]).collect();
     let mujoco = mujoco_us([m0, m1], &segs, args.repeats)?;
     let report = json!({
@@ -96,6 +122,7 @@ fn physics(args: PhysicsArgs) -> Result<()> {
         "detect_us_per_frame": result.detect_us_per_frame, "resolve_us_per_frame": result.resolve_us_per_frame,
         "rapier_collision_us_per_frame": rapier_us, "mujoco_collision_us_per_frame": mujoco,
         "rapier_over_mujoco": mujoco.map(|m| rapier_us / m),
+        "query_with_box_test_us_per_frame": query_us, "share_of_queries_running_rapier": rapier_share,
         "contacts_per_frame": result.contacts_per_frame, "max_depth_after_m": result.max_depth_after_m,
         "mean_joint_displacement_m": result.mean_joint_displacement_m,
     });
@@ -111,7 +138,7 @@ fn physics(args: PhysicsArgs) -> Result<()> {
         100.0 * result.max_depth_after_m,
         100.0 * result.mean_joint_displacement_m
     );
-    println!("  collision only, Rapier                   {:>8.2} us/frame ({} capsules per fighter)", rapier_us, N_CAPSULES);
+    println!("  collision only, Rapier (every frame)     {:>8.2} us/frame ({} capsules per fighter)", rapier_us, N_CAPSULES);
     match mujoco {
         Some(m) => {
             println!("  collision only, MuJoCo (kinematics+collision) {:>8.2} us/frame", m);
@@ -119,6 +146,11 @@ fn physics(args: PhysicsArgs) -> Result<()> {
         }
         None => println!("  MuJoCo: not built in (--features mujoco)"),
     }
+    println!(
+        "  contact query with the box test in front  {:>7.2} us/frame (Rapier's step on {:.0} % of the frames)",
+        query_us,
+        100.0 * rapier_share
+    );
     Ok(())
 }
 
@@ -145,14 +177,20 @@ fn env_fps_with(controllers: [ControllerKind; 2], args: &EnvArgs, batched: bool)
 
 fn env(args: EnvArgs) -> Result<()> {
     let threads = if args.threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { args.threads };
-    let scripted = env_fps([ControllerKind::Scripted, ControllerKind::Scripted], &args)?;
-    let replay = env_fps([ControllerKind::Replay, ControllerKind::Replay], &args)?;
-    let external = env_fps([ControllerKind::External, ControllerKind::Replay], &args)?;
-    let external_scripted = env_fps([ControllerKind::External, ControllerKind::Scripted], &args)?;
-    // The policy is slower by orders of magnitude: a tenth of the steps (at least one policy round).
-    let policy_args = EnvArgs { steps: (args.steps / 10).max(4), ..args };
-    let policy = env_fps([ControllerKind::Policy, ControllerKind::Policy], &policy_args)?;
-    let policy_unbatched = env_fps_with([ControllerKind::Policy, ControllerKind::Policy], &policy_args, false)?;
+    let wanted = |p: Pairing| args.only.is_empty() || args.only.contains(&p);
+    let time = |p: Pairing, kinds: [ControllerKind; 2]| -> Result<Option<f64>> { if wanted(p) { env_fps(kinds, &args).map(Some) } else { Ok(None) } };
+    let scripted = time(Pairing::Scripted, [ControllerKind::Scripted, ControllerKind::Scripted])?;
+    let replay = time(Pairing::Replay, [ControllerKind::Replay, ControllerKind::Replay])?;
+    let external = time(Pairing::External, [ControllerKind::External, ControllerKind::Replay])?;
+    let external_scripted = time(Pairing::ExternalScripted, [ControllerKind::External, ControllerKind::Scripted])?;
+    let (policy, policy_unbatched) = if wanted(Pairing::Policy) {
+        // The policy is slower by orders of magnitude: a tenth of the steps (at least one policy round).
+        let policy_args = EnvArgs { steps: (args.steps / 10).max(4), ..args.clone() };
+        let pp = [ControllerKind::Policy, ControllerKind::Policy];
+        (Some(env_fps(pp, &policy_args)?), Some(env_fps_with(pp, &policy_args, false)?))
+    } else {
+        (None, None)
+    };
     let report = json!({
         "policy_vs_policy_fps": policy, "policy_vs_policy_unbatched_fps": policy_unbatched, "policy_target_fps": 2_000,"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "physics": "resolve",
         "scripted_vs_scripted_fps": scripted, "scripted_target_fps_on_2_cores": 100_000,
@@ -163,18 +201,18 @@ fn env(args: EnvArgs) -> Result<()> {
         return Ok(());
     }
     println!("bench env: {} bouts, {} thread(s), {} steps, physics resolve", args.num_envs, threads, args.steps);
-    println!("  scripted vs scripted              {:>10.0} frames/s (target 100000 on 2 cores)", scripted);
-    println!("  replay vs replay                  {:>10.0} frames/s", replay);
-    println!("  external (pose actions) vs replay {:>10.0} frames/s", external);
-    println!("  external (pose actions) vs scripted {:>8.0} frames/s", external_scripted);
-    println!(
-        "  policy vs policy (default model)  {:>10.0} frames/s (target 2000), inference batched across the {} bouts",
-        policy, args.num_envs
-    );
-    println!(
-        "  policy vs policy, bout by bout    {:>10.0} frames/s: batching gives {:.2}x",
-        policy_unbatched,
-        policy / policy_unbatched
-    );
+    let line = |name: &str, fps: Option<f64>, tail: &str| {
+        if let Some(fps) = fps {
+            println!("  {name:<36}{fps:>8.0} frames/s{tail}");
+        }
+    };
+    line("scripted vs scripted", scripted, " (target 100000 on 2 cores)");
+    line("replay vs replay", replay, "");
+    line("external (pose actions) vs replay", external, "");
+    line("external (pose actions) vs scripted", external_scripted, "");
+    line("policy vs policy (default model)", policy, &format!(" (target 2000), inference batched across the {} bouts", args.num_envs));
+    if let (Some(b), Some(u)) = (policy, policy_unbatched) {
+        line("policy vs policy, bout by bout", Some(u), &format!(": batching gives {:.2}x", b / u));
+    }
     Ok(())
 }
