@@ -74,6 +74,15 @@ pub struct Step {
     pub info: StepInfo,
 }
 
+/// A [`Step`] without its observations (which a vector env writes straight into its batch).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct StepOutcome {
+    pub reward: [f64; 2],
+    pub terminated: bool,
+    pub truncated: bool,
+    pub info: StepInfo,
+}
+
 /// Errors a caller can cause.
 #[derive(Debug, thiserror::Error)]
 pub enum EnvError {
@@ -224,6 +233,12 @@ impl Env {
     /// Starts a bout. The same seed gives the same bout, bit for bit: every random choice comes from one
     /// generator seeded here.
     pub fn reset(&mut self, seed: u64) -> Result<([Vec<f32>; 2], StepInfo), EnvError> {
+        self.start(seed)?;
+        Ok((self.observations(), StepInfo::default()))
+    }
+
+    /// [`Env::reset`] without building the observations (see [`Env::write_observations`]).
+    pub(crate) fn start(&mut self, seed: u64) -> Result<(), EnvError> {
         self.rng = Pcg64Mcg::seed_from_u64(seed);
         self.seed = seed;
         let n = STANDING_FRAMES_30FPS.min(self.assets.capture.len());
@@ -306,18 +321,25 @@ impl Env {
             self.recorded.push([*red.pose(), *blue.pose()]);
         }
         self.fighters = Some([red, blue]);
-        Ok((self.observations(), StepInfo::default()))
+        Ok(())
     }
 
     fn observations(&self) -> [Vec<f32>; 2] {
+        let mut both = vec![0f32; 2 * OBS_DIM];
+        self.write_observations(&mut both);
+        let blue = both.split_off(OBS_DIM);
+        [both, blue]
+    }
+
+    /// Writes both fighters' observations into `out`, red's then blue's (length `2 · OBS_DIM`).
+    pub(crate) fn write_observations(&self, out: &mut [f32]) {
         let f = self.fighters.as_ref().expect("reset before observing");
         let t = self.frame as f64 / self.config.max_frames as f64;
         let half = self.config.physics.ring.half_side_m;
-        [0, 1].map(|i| {
-            let mut o = vec![0f32; OBS_DIM];
-            write_observation(&mut o, &f[i], &f[1 - i], self.centre, &self.last_contact[i], half, t, FPS);
-            o
-        })
+        let (red, blue) = out.split_at_mut(OBS_DIM);
+        for (i, o) in [red, blue].into_iter().enumerate() {
+            write_observation(o, &f[i], &f[1 - i], self.centre, &self.last_contact[i], half, t, FPS);
+        }
     }
 
     /// Checks an external fighter's action for length and finiteness.
@@ -460,9 +482,9 @@ impl Env {
         if let Some(b) = &mut self.brain {
             b.observe([fighters[0].pose(), fighters[1].pose()], [fighters[0].root(), fighters[1].root()]);
         }
-        let facing = metrics::root_orient(&[*fighters[0].pose()], &[*fighters[1].pose()]).unwrap_or(0.0) > 0.5;
+        let facing_away = metrics::root_orient_flag(fighters[0].pose(), fighters[1].pose());
         for i in 0..2 {
-            if facing {
+            if facing_away {
                 terms[i].facing_away -= w.facing_away;
             }
             let head_y = fighters[i].pose().positions[HEAD].y;
@@ -484,13 +506,19 @@ impl Env {
 
     /// The step's observations, rewards and flags.
     pub(crate) fn end_step(&mut self) -> Step {
+        let o = self.finish_step();
+        Step { obs: self.observations(), reward: o.reward, terminated: o.terminated, truncated: o.truncated, info: o.info }
+    }
+
+    /// The step's rewards and flags; its observations are then [`Env::write_observations`]'s.
+    pub(crate) fn finish_step(&mut self) -> StepOutcome {
         let StepAcc { mut info, contact, terms, terminated } = std::mem::take(&mut self.acc);
         let truncated = !terminated && self.frame >= self.config.max_frames;
         self.ended = terminated || truncated;
         self.last_contact = contact;
         info.frame = self.frame;
         info.terms = terms;
-        Step { obs: self.observations(), reward: [terms[0].total(), terms[1].total()], terminated, truncated, info }
+        StepOutcome { reward: [terms[0].total(), terms[1].total()], terminated, truncated, info }
     }
 
     /// The per-bout policy state (for a vector env that batches the predictions of many bouts).

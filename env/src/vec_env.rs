@@ -12,7 +12,7 @@ use ringside_policy::Query;
 
 use crate::config::{ControllerKind, EnvConfig};
 use crate::brain::{predict_by_model, SharedPolicy};
-use crate::env::{Env, EnvError, Step, StepInfo};
+use crate::env::{Env, EnvError, StepInfo, StepOutcome};
 use crate::observation::OBS_DIM;
 
 /// One bout of the batch with its autoreset bookkeeping.
@@ -23,19 +23,15 @@ struct Slot {
 }
 
 impl Slot {
-    /// Resets the bout with `seed`; its next episode will be seeded from `seed` by one LCG step.
-    fn reset(&mut self, seed: u64) -> Result<([Vec<f32>; 2], StepInfo), EnvError> {
-        let r = self.env.reset(seed)?;
+    /// Resets the bout with `seed` and writes its first observations into its `(2, OBS_DIM)` row; its next
+    /// episode will be seeded from `seed` by one LCG step.
+    fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), EnvError> {
+        self.env.start(seed)?;
+        self.env.write_observations(obs);
         self.needs_reset = false;
         self.next_seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        Ok(r)
+        Ok(())
     }
-}
-
-/// Writes a bout's two observations into its `(2, OBS_DIM)` row.
-fn write_obs(row: &mut [f32], obs: &[Vec<f32>; 2]) {
-    row[..OBS_DIM].copy_from_slice(&obs[0]);
-    row[OBS_DIM..].copy_from_slice(&obs[1]);
 }
 
 pub struct VecEnv {
@@ -112,11 +108,7 @@ impl VecEnv {
                 .par_iter_mut()
                 .zip(out.obs.par_chunks_mut(2 * OBS_DIM))
                 .enumerate()
-                .map(|(i, (slot, obs))| {
-                    let (o, _) = slot.reset(seed.wrapping_add(i as u64))?;
-                    write_obs(obs, &o);
-                    Ok(())
-                })
+                .map(|(i, (slot, obs))| slot.reset(seed.wrapping_add(i as u64), obs))
                 .collect()
         });
         results.into_iter().collect::<Result<(), _>>()?;
@@ -172,11 +164,12 @@ impl VecEnv {
                 self.slots
                     .par_iter_mut()
                     .zip(progress.par_iter_mut())
+                    .zip(out.obs.par_chunks_mut(2 * OBS_DIM))
                     .enumerate()
-                    .map(|(i, (slot, pr))| {
+                    .map(|(i, ((slot, pr), obs))| {
                         if k == 0 && slot.needs_reset {
-                            let (o, inf) = slot.reset(slot.next_seed)?;
-                            pr.outcome = Some(Outcome::Reset(o, inf));
+                            slot.reset(slot.next_seed, obs)?;
+                            pr.outcome = Some(Outcome::Reset);
                             return Ok(());
                         }
                         if !pr.running {
@@ -186,7 +179,8 @@ impl VecEnv {
                             slot.env.brain_mut().expect("a round needs a brain").predict().map_err(EnvError::Assets)?;
                         }
                         if slot.env.run_frame(split(i), k)? || k == last {
-                            let s = slot.env.end_step();
+                            let s = slot.env.finish_step();
+                            slot.env.write_observations(obs);
                             slot.needs_reset = s.terminated || s.truncated;
                             pr.running = false;
                             pr.outcome = Some(Outcome::Stepped(s));
@@ -198,16 +192,13 @@ impl VecEnv {
             results.into_iter().collect::<Result<(), _>>()?;
         }
         for (i, pr) in progress.into_iter().enumerate() {
-            let obs = &mut out.obs[i * 2 * OBS_DIM..(i + 1) * 2 * OBS_DIM];
             match pr.outcome.expect("every bout was reset or stepped") {
-                Outcome::Reset(o, inf) => {
-                    write_obs(obs, &o);
+                Outcome::Reset => {
                     out.rewards[2 * i..2 * i + 2].fill(0.0);
                     (out.terminated[i], out.truncated[i]) = (false, false);
-                    self.infos[i] = inf;
+                    self.infos[i] = StepInfo::default();
                 }
                 Outcome::Stepped(s) => {
-                    write_obs(obs, &s.obs);
                     out.rewards[2 * i..2 * i + 2].copy_from_slice(&s.reward);
                     (out.terminated[i], out.truncated[i]) = (s.terminated, s.truncated);
                     self.infos[i] = s.info;
@@ -224,9 +215,10 @@ struct Progress {
     outcome: Option<Outcome>,
 }
 
+/// How a bout's part of a vector step ended (its observations are already in the batch).
 enum Outcome {
-    Reset([Vec<f32>; 2], StepInfo),
-    Stepped(Step),
+    Reset,
+    Stepped(StepOutcome),
 }
 
 /// The policy predictions of every bout starting a round (`round[i]`), one batch per model, handed back to

@@ -61,16 +61,18 @@ pub fn across_vector(pose: &Pose) -> DVec3 {
 
 /// Root frames of a sequence, carrying the across vector forward over degenerate frames.
 pub fn root_frames(poses: &[Pose]) -> Vec<RootFrame> {
-    let mut out = Vec::with_capacity(poses.len());
     let mut last = DVec3::X;
-    for pose in poses {
-        let a = across_vector(pose);
-        if a.x * a.x + a.z * a.z >= DEGENERATE_ACROSS_SQ {
-            last = a;
-        }
-        out.push(RootFrame::from_across(pose.positions[HIPS], last));
+    poses.iter().map(|pose| carried_root_frame(pose, &mut last)).collect()
+}
+
+/// One frame of [`root_frames`]: `last` is the across vector carried over degenerate frames (start with
+/// +X).
+pub fn carried_root_frame(pose: &Pose, last: &mut DVec3) -> RootFrame {
+    let a = across_vector(pose);
+    if a.x * a.x + a.z * a.z >= DEGENERATE_ACROSS_SQ {
+        *last = a;
     }
-    out
+    RootFrame::from_across(pose.positions[HIPS], *last)
 }
 
 /// Root frame of one pose (no history: a degenerate across vector falls back to facing +Z).

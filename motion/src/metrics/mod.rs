@@ -29,7 +29,7 @@ pub use fid::{
     PERCLIP_HALF_WINDOW, PERCLIP_OFFSETS, PERFRAME_DIM, PERTRANS_DIM,
 };
 pub use quality::{
-    apd, foot_slide, jitter, root_orient, root_orient_flags, FOOT_CONTACT_MARGIN_M, JITTER_DIVISOR,
+    apd, foot_slide, jitter, root_orient, root_orient_flag, root_orient_flags, FOOT_CONTACT_MARGIN_M, JITTER_DIVISOR,
     ROOT_ORIENT_MAX_ANGLE,
 };
 

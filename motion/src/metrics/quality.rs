@@ -6,7 +6,7 @@ use glam::DVec3;
 
 use crate::error::{MotionError, Result};
 use crate::pose::Pose;
-use crate::root::root_frames;
+use crate::root::{carried_root_frame, root_frames, RootFrame};
 use crate::skeleton::{J, TOES};
 
 /// Jitter is reported in units of 10 m/s³ (GVHMR): the mean third-derivative norm is divided by this.
@@ -77,14 +77,19 @@ pub fn root_orient_flags(a: &[Pose], b: &[Pose]) -> Result<Vec<bool>> {
     check_same_length(a.len(), b.len(), "root orient")?;
     let ra = root_frames(a);
     let rb = root_frames(b);
-    Ok(ra
-        .iter()
-        .zip(&rb)
-        .map(|(r1, r2)| {
-            let rel = r1.rotation.transpose() * r2.rotation;
-            heading_flagged(rel.z_axis.x, rel.z_axis.z)
-        })
-        .collect())
+    Ok(ra.iter().zip(&rb).map(|(r1, r2)| root_frames_flagged(r1, r2)).collect())
+}
+
+/// The root-orient flag of one frame on its own (the first frame of [`root_orient_flags`]), without
+/// allocating: what an env checks every frame.
+pub fn root_orient_flag(a: &Pose, b: &Pose) -> bool {
+    let (mut la, mut lb) = (DVec3::X, DVec3::X);
+    root_frames_flagged(&carried_root_frame(a, &mut la), &carried_root_frame(b, &mut lb))
+}
+
+fn root_frames_flagged(r1: &RootFrame, r2: &RootFrame) -> bool {
+    let rel = r1.rotation.transpose() * r2.rotation;
+    heading_flagged(rel.z_axis.x, rel.z_axis.z)
 }
 
 /// Root orient of one pair of sequences: the fraction of flagged frames (NaN when empty). To pool over a
@@ -288,6 +293,9 @@ mod tests {
         let flags = root_orient_flags(&a[..4], &mixed).unwrap();
         assert_eq!(flags, vec![false, true, false, true]);
         assert_eq!(fraction(&flags), 0.5);
+        // The one-frame flag is the sequences' flag of that frame.
+        let one: Vec<bool> = a[..4].iter().zip(&mixed).map(|(x, y)| root_orient_flag(x, y)).collect();
+        assert_eq!(one, flags);
         assert!(root_orient_flags(&a, &mixed).is_err());
     }
 
