@@ -189,3 +189,17 @@ fn bout_defaults_to_the_policy_on_both_fighters_and_other_controllers_stay_selec
     assert!(!o.status.success());
     assert!(stderr(&o).contains("unknown controller `robot`"), "{}", stderr(&o));
 }
+
+#[test]
+fn bench_env_times_only_the_pairings_asked_for() {
+    let o = ringside(&["bench", "env", "--only", "scripted", "--only", "replay", "--num-envs", "2", "--steps", "3", "--threads", "1", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["scripted_vs_scripted_fps"].as_f64().unwrap() > 0.0);
+    assert!(v["replay_vs_replay_fps"].as_f64().unwrap() > 0.0);
+    assert!(v["policy_vs_policy_fps"].is_null() && v["external_pose_vs_replay_fps"].is_null(), "{v}");
+    // A usage error: clap's exit code 2, naming the value and the choices.
+    let o = ringside(&["bench", "env", "--only", "fastest"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("'fastest'") && stderr(&o).contains("external-scripted"), "{}", stderr(&o));
+}
