@@ -4,7 +4,9 @@
 
 Prints frames per second of the Rust core (`ringside bench env`), of the native ``VecEnv`` called from
 Python and of the same 64 bouts through Gymnasium's ``make_vec`` (measured in alternating rounds in one
-process), the time the Python layer adds per vector step, and the single env's step time.
+process), the time the Python layer adds per vector step, scripted vs scripted through the native
+``VecEnv`` from Python (target 100,000 frames/s on 2 cores) beside the Rust core's figure, and the single
+env's step time.
 """
 
 import json
@@ -44,6 +46,20 @@ def step_times(num_envs, steps, opponent, rounds=5):
     return best_raw, best_gym
 
 
+def native_fps(red, blue, num_envs, steps, rounds=3):
+    """Frames per second of the native ``VecEnv`` from Python with no external fighter (the best round)."""
+    env = VecEnv(num_envs, red=red, blue=blue, max_frames=1800)
+    env.reset(0)
+    a = np.zeros((num_envs, 0, env.action_dim), dtype=np.float32)
+    best = float("inf")
+    for _ in range(rounds):
+        t = time.perf_counter()
+        for _ in range(steps):
+            env.step(a)
+        best = min(best, (time.perf_counter() - t) / steps)
+    return num_envs / best
+
+
 def single_step_us(steps):
     env = gym.make("ringside/Boxing-v0", max_frames=100000).unwrapped
     env.reset(seed=0)
@@ -66,6 +82,9 @@ def main():
           f"({raw_s * 1e3:.3f} ms per vector step), through Gymnasium's make_vec {64 / gym_s:,.0f} frames/s "
           f"({gym_s * 1e3:.3f} ms): the Python layer adds {(gym_s - raw_s) * 1e3:.3f} ms per vector step "
           f"(Gymnasium/native {raw_s / gym_s:.2f} of the throughput)")
+    scripted = native_fps("scripted", "scripted", 64, 200)
+    print(f"scripted vs scripted, 64 bouts, 2 threads: from Python {scripted:,.0f} frames/s, Rust core "
+          f"{rust['scripted_vs_scripted_fps']:,.0f} (target 100,000 on 2 cores)")
     single = single_step_us(2000)
     print(f"single env step through Gymnasium: {single:.1f} us (Rust core with 2 threads: {1e6 / rust_fps:.1f} us per "
           f"frame of a 64-bout vector step)")

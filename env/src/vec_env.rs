@@ -7,7 +7,8 @@
 //! reset with seed s is seeded s + i; its later episodes continue the sequence from its own generator, so a
 //! seeded run is bit-for-bit repeatable whatever the thread count.
 
-use rayon::prelude::*;
+use std::sync::Mutex;
+
 use ringside_policy::Query;
 
 use crate::config::{ControllerKind, EnvConfig};
@@ -41,7 +42,9 @@ pub struct VecEnv {
     frames_per_step: usize,
     /// Batch the policy predictions across bouts (default); off, each bout predicts its own fighters.
     batched: bool,
-    pool: rayon::ThreadPool,
+    /// Threads a step runs on: the caller's and the pool's `threads − 1` workers (no pool for one).
+    threads: usize,
+    pool: Option<rayon::ThreadPool>,
     pub infos: Vec<StepInfo>,
 }
 
@@ -73,11 +76,17 @@ impl VecEnv {
         }
         let action_dim = slots[0].env.action_dim();
         let frames_per_step = config.frames_per_step;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| EnvError::Config(format!("threads = {threads}: {e}")))?;
-        Ok(VecEnv { slots, externals, action_dim, frames_per_step, batched: true, pool, infos: vec![StepInfo::default(); num_envs] })
+        let threads = if threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { threads };
+        let pool = if threads > 1 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads - 1)
+                .build()
+                .map_err(|e| EnvError::Config(format!("threads = {threads}: {e}")))?;
+            Some(pool)
+        } else {
+            None
+        };
+        Ok(VecEnv { slots, externals, action_dim, frames_per_step, batched: true, threads, pool, infos: vec![StepInfo::default(); num_envs] })
     }
 
     /// Whether the policy predictions of all bouts run as one batch per model (the default) or bout by bout
@@ -102,16 +111,8 @@ impl VecEnv {
     /// Resets every bout (bout i with seed + i) and returns the observations.
     pub fn reset(&mut self, seed: u64) -> Result<VecStep, EnvError> {
         let mut out = VecStep::sized(self.slots.len());
-        let pool = &self.pool;
-        let results: Vec<Result<(), EnvError>> = pool.install(|| {
-            self.slots
-                .par_iter_mut()
-                .zip(out.obs.par_chunks_mut(2 * OBS_DIM))
-                .enumerate()
-                .map(|(i, (slot, obs))| slot.reset(seed.wrapping_add(i as u64), obs))
-                .collect()
-        });
-        results.into_iter().collect::<Result<(), _>>()?;
+        let items = self.slots.iter_mut().zip(out.obs.chunks_mut(2 * OBS_DIM)).enumerate();
+        run_all(self.pool.as_ref(), items, |i, (slot, obs)| slot.reset(seed.wrapping_add(i as u64), obs))?;
         Ok(out)
     }
 
@@ -147,7 +148,6 @@ impl VecEnv {
                 slot.env.begin_step(split(i))?;
             }
         }
-        let pool = &self.pool;
         let last = self.frames_per_step - 1;
         for k in 0..self.frames_per_step {
             let mut round = vec![false; n];
@@ -158,38 +158,30 @@ impl VecEnv {
             }
             let batched = self.batched;
             if batched && round.contains(&true) {
-                predict_batched(&mut self.slots, &round, pool.current_num_threads())?;
+                predict_batched(&mut self.slots, &round, self.threads)?;
             }
-            let results: Vec<Result<(), EnvError>> = pool.install(|| {
-                self.slots
-                    .par_iter_mut()
-                    .zip(progress.par_iter_mut())
-                    .zip(out.obs.par_chunks_mut(2 * OBS_DIM))
-                    .enumerate()
-                    .map(|(i, ((slot, pr), obs))| {
-                        if k == 0 && slot.needs_reset {
-                            slot.reset(slot.next_seed, obs)?;
-                            pr.outcome = Some(Outcome::Reset);
-                            return Ok(());
-                        }
-                        if !pr.running {
-                            return Ok(());
-                        }
-                        if !batched && round[i] {
-                            slot.env.brain_mut().expect("a round needs a brain").predict().map_err(EnvError::Assets)?;
-                        }
-                        if slot.env.run_frame(split(i), k)? || k == last {
-                            let s = slot.env.finish_step();
-                            slot.env.write_observations(obs);
-                            slot.needs_reset = s.terminated || s.truncated;
-                            pr.running = false;
-                            pr.outcome = Some(Outcome::Stepped(s));
-                        }
-                        Ok(())
-                    })
-                    .collect()
-            });
-            results.into_iter().collect::<Result<(), _>>()?;
+            let items = self.slots.iter_mut().zip(progress.iter_mut()).zip(out.obs.chunks_mut(2 * OBS_DIM)).enumerate();
+            run_all(self.pool.as_ref(), items, |i, ((slot, pr), obs)| {
+                if k == 0 && slot.needs_reset {
+                    slot.reset(slot.next_seed, obs)?;
+                    pr.outcome = Some(Outcome::Reset);
+                    return Ok(());
+                }
+                if !pr.running {
+                    return Ok(());
+                }
+                if !batched && round[i] {
+                    slot.env.brain_mut().expect("a round needs a brain").predict().map_err(EnvError::Assets)?;
+                }
+                if slot.env.run_frame(split(i), k)? || k == last {
+                    let s = slot.env.finish_step();
+                    slot.env.write_observations(obs);
+                    slot.needs_reset = s.terminated || s.truncated;
+                    pr.running = false;
+                    pr.outcome = Some(Outcome::Stepped(s));
+                }
+                Ok(())
+            })?;
         }
         for (i, pr) in progress.into_iter().enumerate() {
             match pr.outcome.expect("every bout was reset or stepped") {
@@ -207,6 +199,40 @@ impl VecEnv {
         }
         Ok(())
     }
+}
+
+/// Runs `work` on every numbered item across the caller's thread and the pool's workers. They all take
+/// the next item from one shared queue: a bout that needs a long correction holds up only its own thread
+/// while the others go on, and the calling thread works through the queue instead of sleeping until the
+/// pool is done (on the 2-core machine, the pool's `install` left the cores idle about 15 % of a scripted
+/// step, most of it waking threads). Which thread runs an item does not change its result. The error
+/// returned is the one of the lowest-numbered item that failed, as a sequential run would report it.
+fn run_all<T: Send>(
+    pool: Option<&rayon::ThreadPool>,
+    items: impl Iterator<Item = (usize, T)> + Send,
+    work: impl Fn(usize, T) -> Result<(), EnvError> + Sync,
+) -> Result<(), EnvError> {
+    let queue = Mutex::new(items);
+    let errors = Mutex::new(Vec::new());
+    let drain = || loop {
+        let next = queue.lock().expect("work queue").next();
+        let Some((i, item)) = next else { break };
+        if let Err(e) = work(i, item) {
+            errors.lock().expect("error list").push((i, e));
+        }
+    };
+    match pool {
+        Some(pool) => pool.in_place_scope(|s| {
+            let drain = &drain;
+            for _ in 0..pool.current_num_threads() {
+                s.spawn(move |_| drain());
+            }
+            drain();
+        }),
+        None => drain(),
+    }
+    let first = errors.into_inner().expect("error list").into_iter().min_by_key(|(i, _)| *i);
+    first.map_or(Ok(()), |(_, e)| Err(e))
 }
 
 /// A bout's part of a vector step.

@@ -124,8 +124,8 @@ pub fn ring_report(ring: &Ring, models: [&BodyModel; 2], poses: &[Pose; 2], segs
 /// Every cross-fighter pair closer than `margin_m`, computed exactly in f64 without Rapier (axis-aligned
 /// box rejection, then the segment-segment closest points): the same [`Contact`]s as
 /// [`crate::ContactWorld::contacts`] up to Rapier's f32 rounding, sorted the same way. The correction uses it
-/// for its inner rounds; what the physics reports comes from Rapier (whenever [`any_pair_near`] leaves a
-/// pair that may be within the margin).
+/// for its inner rounds; what the physics reports comes from Rapier (whenever [`any_pair_near`] finds a
+/// pair within the margin).
 ///
 /// The normal is the direction between the closest points of the two segments; where the segments cross
 /// (distance below 1e-9 m) it falls back to the common perpendicular of the two segments, oriented from A's
@@ -147,16 +147,20 @@ pub fn exact_contacts(models: [&BodyModel; 2], segs: &[[Segment; N_CAPSULES]; 2]
     }
 }
 
-/// Whether any cross-fighter capsule pair could be closer than `margin_m`: the axis-aligned box test of
-/// [`CapsuleBoxes`]. `false` proves that no pair is within the margin (the boxes enclose the capsules, and
-/// a gap of more than `margin_m` between two boxes along one axis is a lower bound of the capsules'
-/// distance); `true` only says a pair may be.
+/// Whether any cross-fighter capsule pair is closer than `margin_m` by the exact f64 test (depth >
+/// −margin, the very test that filters what Rapier reports): the axis-aligned boxes of [`CapsuleBoxes`]
+/// reject most pairs (and whole fighters) first, the others get the segment-segment closest points. `false`
+/// means no contact can be reported for these capsules.
 pub fn any_pair_near(models: [&BodyModel; 2], segs: &[[Segment; N_CAPSULES]; 2], margin_m: f64) -> bool {
     let boxes = CapsuleBoxes::new(models, segs, margin_m);
     if !overlaps(&boxes.fighter[0], &boxes.fighter[1]) {
         return false;
     }
-    (0..N_CAPSULES).any(|i| (0..N_CAPSULES).any(|j| boxes.pair_overlaps(i, j)))
+    (0..N_CAPSULES).any(|i| {
+        (0..N_CAPSULES).any(|j| {
+            boxes.pair_overlaps(i, j) && capsule_pair(i, &segs[0][i], models[0].radius(i), j, &segs[1][j], models[1].radius(j)).depth_m > -margin_m
+        })
+    })
 }
 
 /// An axis-aligned box: (min corner, max corner), metres.

@@ -21,13 +21,14 @@
 //! * Rapier is f32: positions are rounded to f32 around the ring (|x| < 5 m: 5e-7 m), depths are exact to
 //!   about 1e-6 m. The broad phase runs without its incremental tree optimiser (46 leaves: tree quality
 //!   hardly matters, and the optimiser was a third of the query time).
-//! * A box test in front of Rapier: when no capsule's axis-aligned box (fighter A's grown by the margin)
-//!   overlaps one of the other fighter's, no pair can be within the margin, and the query returns no
-//!   contacts without running Rapier's step. That is most frames of a bout (75 % of the scripted sparring's
-//!   queries), and Rapier's broad phase, which mostly sorts out the overlapping capsules *within* each
-//!   fighter before the collision groups drop them, was the largest single cost of a frame. The colliders
-//!   keep the last positions Rapier saw and are updated by the next query that runs it; the contacts are
-//!   the same with the test off ([`ContactWorld::set_box_cull`]), frame by frame (tested).
+//! * An exact test in front of Rapier: when no cross-fighter pair is within the margin by the exact f64
+//!   capsule test (the same test that filters what Rapier reports, see below; axis-aligned boxes reject
+//!   most pairs before it), no contact can be reported, and the query returns none without running
+//!   Rapier's step. That is most frames of a bout (about 90 % of the scripted sparring's queries), and
+//!   Rapier's broad phase, which mostly sorts out the overlapping capsules *within* each fighter before the
+//!   collision groups drop them, was the largest single cost of a frame. The colliders keep the last
+//!   positions Rapier saw and are updated by the next query that runs it; the contacts are the same with
+//!   the test off ([`ContactWorld::set_skip_when_apart`]), frame by frame (tested).
 //! * Depths: Rapier's narrow phase decides which pairs touch; each reported pair's depth, normal and points
 //!   are the exact f64 closest points of its two segments, since Rapier's manifold points are approximate
 //!   for deep overlaps of crossing capsules (up to 2 mm, found by the MuJoCo cross-check).
@@ -110,9 +111,9 @@ pub struct ContactWorld {
     in_rapier: [[Segment; N_CAPSULES]; 2],
     /// Whether `in_rapier` have been written to the world at least once.
     placed: bool,
-    /// Whether a query whose capsule boxes prove every pair farther apart than the margin skips Rapier's
-    /// step (the default; see [`ContactWorld::set_box_cull`]).
-    box_cull: bool,
+    /// Whether a query with no pair within the margin (exact test) skips Rapier's step (the default; see
+    /// [`ContactWorld::set_skip_when_apart`]).
+    skip_apart: bool,
     /// Half-length of each collider's capsule, as last written to its shape.
     half_lengths: [[f32; N_CAPSULES]; 2],
     margin_m: f64,
@@ -176,7 +177,7 @@ impl ContactWorld {
             segments: [[Segment::default(); N_CAPSULES]; 2],
             in_rapier: [[Segment::default(); N_CAPSULES]; 2],
             placed: false,
-            box_cull: true,
+            skip_apart: true,
             half_lengths: [[0.05; N_CAPSULES]; 2],
             margin_m: margin_m.max(0.0),
             contacts: Vec::with_capacity(64),
@@ -204,15 +205,16 @@ impl ContactWorld {
     }
 
     /// How many of the [`ContactWorld::queries`] ran Rapier's `CollisionPipeline::step`; the others were
-    /// answered by the box test (no pair within the margin).
+    /// answered by the exact test in front of it (no pair within the margin).
     pub fn rapier_steps(&self) -> u64 {
         self.rapier_steps
     }
 
-    /// Turns the box test in front of Rapier on (the default) or off (every query runs Rapier's step). The
-    /// contacts are the same either way (tested): the test only skips queries that cannot have a contact.
-    pub fn set_box_cull(&mut self, on: bool) {
-        self.box_cull = on;
+    /// Turns the exact test in front of Rapier on (the default) or off (every query runs Rapier's step).
+    /// The contacts are the same either way (tested): the test only skips queries that cannot have a
+    /// contact.
+    pub fn set_skip_when_apart(&mut self, on: bool) {
+        self.skip_apart = on;
     }
 
     /// The segments of the last query, per fighter.
@@ -238,10 +240,10 @@ impl ContactWorld {
     pub fn contacts_of_segments(&mut self, segs: &[[Segment; N_CAPSULES]; 2]) -> &[Contact] {
         self.segments = *segs;
         self.queries += 1;
-        // Fighters apart (most frames of a bout): no pair can be reported, so Rapier's step, whose broad
-        // phase alone costs more than the box test, is skipped. Its colliders stay where they were and are
+        // No pair within the margin (most frames of a bout): nothing can be reported, so Rapier's step,
+        // whose broad phase alone costs more than the exact test, is skipped. Its colliders stay where they were and are
         // brought up to date by the next query that needs them.
-        if self.box_cull && !any_pair_near([&*self.models[0], &*self.models[1]], segs, self.margin_m) {
+        if self.skip_apart && !any_pair_near([&*self.models[0], &*self.models[1]], segs, self.margin_m) {
             self.contacts.clear();
             return &self.contacts;
         }

@@ -438,13 +438,13 @@ fn kinematic_bodies_standalone_colliders_and_the_exact_query_agree() {
 }
 
 #[test]
-fn the_box_test_in_front_of_rapier_changes_no_contact() {
+fn the_exact_test_in_front_of_rapier_changes_no_contact() {
     use ringside_physics::ContactWorld;
     let bout = capture_bout(&capture_path(), 30.0, 1.0, 0.9).unwrap();
     let [ma, mb] = bout.models.clone();
     let mut culled = ContactWorld::new(ma.clone(), mb.clone(), 0.005);
     let mut every = ContactWorld::new(ma, mb, 0.005);
-    every.set_box_cull(false);
+    every.set_skip_when_apart(false);
     let (mut touching, mut apart) = (0, 0);
     for (k, frame) in bout.frames.iter().enumerate() {
         // Every few frames fighter B steps 3 m away and back, so queries that skip Rapier are followed by
@@ -458,5 +458,5 @@ fn the_box_test_in_front_of_rapier_changes_no_contact() {
     assert!(touching > 100 && apart > 100, "{touching} frames with contacts, {apart} without");
     assert_eq!(every.rapier_steps(), every.queries());
     assert!(culled.rapier_steps() < culled.queries() && culled.rapier_steps() >= touching as u64);
-    println!("box test: {} of {} queries ran Rapier's step", culled.rapier_steps(), culled.queries());
+    println!("exact test in front of Rapier: {} of {} queries ran Rapier's step", culled.rapier_steps(), culled.queries());
 }

@@ -31,9 +31,13 @@ pub struct EnvArgs {
     /// Threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// Steps timed (after 10 warm-up steps).
+    /// Steps timed per round (after 10 warm-up steps).
     #[arg(long, default_value_t = 300)]
     pub steps: usize,
+    /// Timed rounds per pairing, one after the other in the same bouts; the figure is their median (a
+    /// burst of machine noise spoils one round, not the figure).
+    #[arg(long, default_value_t = 3)]
+    pub rounds: usize,
     /// Time only this pairing (repeatable; default: all of them).
     #[arg(long, value_enum)]
     pub only: Vec<Pairing>,
@@ -104,10 +108,10 @@ fn physics(args: PhysicsArgs) -> Result<()> {
     let [m0, m1] = &bout.models;
     let frames: &[[Pose; 2]] = &bout.frames;
     // Rapier's step on every frame (the like-for-like peer of MuJoCo's collision), and the query as the
-    // physics runs it, with the box test in front.
-    let rapier_timed = |box_cull: bool| {
+    // physics runs it, with the exact test in front.
+    let rapier_timed = |skip_apart: bool| {
         let mut world = ContactWorld::new(m0.clone(), m1.clone(), 0.0);
-        world.set_box_cull(box_cull);
+        world.set_skip_when_apart(skip_apart);
         let us = time_per_frame(frames.len(), args.repeats, |t| {
             std::hint::black_box(world.contacts(&frames[t][0], &frames[t][1]).len());
         });
@@ -122,7 +126,7 @@ fn physics(args: PhysicsArgs) -> Result<()> {
         "detect_us_per_frame": result.detect_us_per_frame, "resolve_us_per_frame": result.resolve_us_per_frame,
         "rapier_collision_us_per_frame": rapier_us, "mujoco_collision_us_per_frame": mujoco,
         "rapier_over_mujoco": mujoco.map(|m| rapier_us / m),
-        "query_with_box_test_us_per_frame": query_us, "share_of_queries_running_rapier": rapier_share,
+        "query_as_run_us_per_frame": query_us, "share_of_queries_running_rapier": rapier_share,
         "contacts_per_frame": result.contacts_per_frame, "max_depth_after_m": result.max_depth_after_m,
         "mean_joint_displacement_m": result.mean_joint_displacement_m,
     });
@@ -147,7 +151,7 @@ fn physics(args: PhysicsArgs) -> Result<()> {
         None => println!("  MuJoCo: not built in (--features mujoco)"),
     }
     println!(
-        "  contact query with the box test in front  {:>7.2} us/frame (Rapier's step on {:.0} % of the frames)",
+        "  contact query with the exact test in front {:>7.2} us/frame (Rapier's step on {:.0} % of the frames)",
         query_us,
         100.0 * rapier_share
     );
@@ -168,11 +172,16 @@ fn env_fps_with(controllers: [ControllerKind; 2], args: &EnvArgs, batched: bool)
     for _ in 0..10 {
         venv.step(&actions, &mut out)?;
     }
-    let t = Instant::now();
-    for _ in 0..args.steps {
-        venv.step(&actions, &mut out)?;
+    let mut fps = Vec::with_capacity(args.rounds.max(1));
+    for _ in 0..args.rounds.max(1) {
+        let t = Instant::now();
+        for _ in 0..args.steps {
+            venv.step(&actions, &mut out)?;
+        }
+        fps.push((args.num_envs * args.steps) as f64 / t.elapsed().as_secs_f64());
     }
-    Ok((args.num_envs * args.steps) as f64 / t.elapsed().as_secs_f64())
+    fps.sort_by(f64::total_cmp);
+    Ok(fps[fps.len() / 2])
 }
 
 fn env(args: EnvArgs) -> Result<()> {
@@ -192,7 +201,7 @@ fn env(args: EnvArgs) -> Result<()> {
         (None, None)
     };
     let report = json!({
-        "policy_vs_policy_fps": policy, "policy_vs_policy_unbatched_fps": policy_unbatched, "policy_target_fps": 2_000,"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "physics": "resolve",
+        "policy_vs_policy_fps": policy, "policy_vs_policy_unbatched_fps": policy_unbatched, "policy_target_fps": 2_000,"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "rounds": args.rounds, "physics": "resolve",
         "scripted_vs_scripted_fps": scripted, "scripted_target_fps_on_2_cores": 100_000,
         "replay_vs_replay_fps": replay, "external_pose_vs_replay_fps": external,
         "external_pose_vs_scripted_fps": external_scripted});
@@ -200,7 +209,13 @@ fn env(args: EnvArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
-    println!("bench env: {} bouts, {} thread(s), {} steps, physics resolve", args.num_envs, threads, args.steps);
+    println!(
+        "bench env: {} bouts, {} thread(s), physics resolve; median of {} rounds of {} steps",
+        args.num_envs,
+        threads,
+        args.rounds.max(1),
+        args.steps
+    );
     let line = |name: &str, fps: Option<f64>, tail: &str| {
         if let Some(fps) = fps {
             println!("  {name:<36}{fps:>8.0} frames/s{tail}");
