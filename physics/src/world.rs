@@ -24,11 +24,11 @@
 //! * An exact test in front of Rapier: when no cross-fighter pair is within the margin by the exact f64
 //!   capsule test (the same test that filters what Rapier reports, see below; axis-aligned boxes reject
 //!   most pairs before it), no contact can be reported, and the query returns none without running
-//!   Rapier's step. That is most frames of a bout (about 90 % of the scripted sparring's queries), and
-//!   Rapier's broad phase, which mostly sorts out the overlapping capsules *within* each fighter before the
-//!   collision groups drop them, was the largest single cost of a frame. The colliders keep the last
-//!   positions Rapier saw and are updated by the next query that runs it; the contacts are the same with
-//!   the test off ([`ContactWorld::set_skip_when_apart`]), frame by frame (tested).
+//!   Rapier's step. That is most frames of a bout (84 % of the queries of 64 scripted bouts of 1800
+//!   frames), and Rapier's broad phase, which mostly sorts out the overlapping capsules *within* each
+//!   fighter before the collision groups drop them, was the largest single cost of a frame. The colliders
+//!   keep the last positions Rapier saw and are updated by the next query that runs it; the contacts are
+//!   the same with the test off ([`ContactWorld::set_skip_when_apart`]), frame by frame (tested).
 //! * Depths: Rapier's narrow phase decides which pairs touch; each reported pair's depth, normal and points
 //!   are the exact f64 closest points of its two segments, since Rapier's manifold points are approximate
 //!   for deep overlaps of crossing capsules (up to 2 mm, found by the MuJoCo cross-check).
