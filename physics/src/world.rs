@@ -241,8 +241,8 @@ impl ContactWorld {
         self.segments = *segs;
         self.queries += 1;
         // No pair within the margin (most frames of a bout): nothing can be reported, so Rapier's step,
-        // whose broad phase alone costs more than the exact test, is skipped. Its colliders stay where they were and are
-        // brought up to date by the next query that needs them.
+        // whose broad phase alone costs more than the exact test, is skipped. Its colliders stay where
+        // they were and are brought up to date by the next query that needs them.
         if self.skip_apart && !any_pair_near([&*self.models[0], &*self.models[1]], segs, self.margin_m) {
             self.contacts.clear();
             return &self.contacts;

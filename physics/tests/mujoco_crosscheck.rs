@@ -15,6 +15,7 @@ fn rapier_and_mujoco_agree_on_overlapping_synthetic_fighters() {
     let skel = synthetic::test_skeleton();
     let model = Arc::new(BodyModel::new(&skel));
     let mut rapier = ContactWorld::new(model.clone(), model.clone(), 0.0);
+    rapier.set_skip_when_apart(false);
     let mut mujoco = MujocoWorld::new([&model, &model], 2.45).unwrap();
     let mut agreement = Agreement::default();
     let mut penetrating_frames = 0;

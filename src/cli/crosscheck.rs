@@ -52,6 +52,8 @@ pub fn capture_bouts() -> Result<Vec<(String, Arc<BodyModel>, Arc<BodyModel>, Ve
 fn agreement(m0: &Arc<BodyModel>, m1: &Arc<BodyModel>, frames: &[[Pose; 2]], min_depth: f64) -> Result<Agreement> {
     use ringside_physics::mujoco::MujocoWorld;
     let mut rapier = ContactWorld::new(m0.clone(), m1.clone(), 0.0);
+    // Rapier's step on every frame: the cross-check compares the two engines, not the test in front.
+    rapier.set_skip_when_apart(false);
     let mut mujoco = MujocoWorld::new([m0, m1], ringside_physics::Ring::default().half_side_m)?;
     let mut agreement = Agreement::default();
     for [a, b] in frames {
@@ -134,6 +136,7 @@ fn dump(path: &std::path::Path, sets: &[BoutSet], every: usize) -> Result<()> {
     let mut frames = Vec::new();
     for (name, m0, m1, poses) in sets {
         let mut world = ContactWorld::new(m0.clone(), m1.clone(), 0.0);
+        world.set_skip_when_apart(false);
         for (t, [a, b]) in poses.iter().enumerate().step_by(every) {
             let pairs = pairs_of_contacts(world.contacts(a, b));
             let segs = world.segments();
