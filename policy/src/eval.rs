@@ -8,6 +8,7 @@ use ringside_motion::metrics::{
 };
 use ringside_motion::root::root_frames;
 use ringside_motion::pose::joint_positions as pos;
+use ringside_motion::rotation::angle_between;
 use ringside_motion::Pose;
 use serde::Serialize;
 
@@ -205,9 +206,7 @@ fn sparse_errors(gt: &[Pose], pd: &[Pose], fps: f64) -> SparseMetrics {
         let mut e = 0.0;
         for &j in VR3.iter() {
             e += (gt[f].positions[j] - pd[f].positions[j]).length() * 100.0;
-            let r = gt[f].rotations[j].transpose() * pd[f].rotations[j];
-            let c = ((r.x_axis.x + r.y_axis.y + r.z_axis.z - 1.0) / 2.0).clamp(-1.0, 1.0);
-            re.push(c.acos().to_degrees());
+            re.push(angle_between(&gt[f].rotations[j], &pd[f].rotations[j]).to_degrees());
         }
         pe.push(e / VR3.len() as f64);
     }
