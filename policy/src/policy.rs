@@ -540,12 +540,8 @@ impl Policy {
         let mut done = 0;
         while done < new_frames {
             let preds = self.predict_batch(&[(&a, &b), (&b, &a)])?;
-            for k in 0..4 {
-                a.push_predicted(&preds[0].features[k]);
-                b.push_predicted(&preds[1].features[k]);
-            }
-            a.push_latent(preds[0].latent.clone());
-            b.push_latent(preds[1].latent.clone());
+            Self::commit(&mut a, &preds[0]);
+            Self::commit(&mut b, &preds[1]);
             done += 4;
         }
         Ok((a.record.take().unwrap(), b.record.take().unwrap()))
@@ -576,12 +572,8 @@ impl Policy {
             let qa = Query { control: Some(Control::Targets(gt_a)), ..Query::new(&a, &b) };
             let pa = self.predict(&[qa])?.pop().unwrap();
             let pb = reactive.predict(&[Query::new(&b, &a)])?.pop().unwrap();
-            for k in 0..4 {
-                a.push_predicted(&pa.features[k]);
-                b.push_predicted(&pb.features[k]);
-            }
-            a.push_latent(pa.latent);
-            b.push_latent(pb.latent);
+            Self::commit(&mut a, &pa);
+            Self::commit(&mut b, &pb);
             ts += 4;
         }
         Ok((a.record.take().unwrap(), b.record.take().unwrap()))
