@@ -25,12 +25,6 @@ pub trait SignalSource {
     fn signal(&self, frame: usize) -> SparseFeature;
 }
 
-impl<F: Fn(usize) -> SparseFeature> SignalSource for F {
-    fn signal(&self, frame: usize) -> SparseFeature {
-        self(frame)
-    }
-}
-
 /// Where the sparse-control signal of a history frame comes from (spec §2.5: the head and hands of frame
 /// f + 4 in the root frame of frame f).
 #[derive(Clone, Copy)]
