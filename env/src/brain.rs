@@ -163,15 +163,12 @@ impl Brain {
     /// fighter i in `roles[i]` (both `None` or both set). Each history's latents come from the VQ-VAE of the
     /// model that predicts it (the default model's for a fighter nobody predicts).
     pub fn start(models: [Option<SharedPolicy>; 2], roles: [Role; 2], seeds: [&[Pose]; 2]) -> Result<Brain, String> {
-        let any = models.iter().flatten().next().cloned().ok_or("a brain needs a predicted fighter")?;
-        let mut hs: Vec<History> = Vec::with_capacity(2);
-        for i in 0..2 {
-            let m = models[i].clone().unwrap_or_else(|| any.clone());
-            let pair = m.lock().expect("policy lock").start(seeds[0], seeds[1]).map_err(|e| e.to_string())?;
-            hs.push(if i == 0 { pair.0 } else { pair.1 });
-        }
-        let b = hs.pop().expect("two histories");
-        let a = hs.pop().expect("two histories");
+        let any = models.iter().flatten().next().ok_or("a brain needs a predicted fighter")?;
+        let [ma, mb] = [0, 1].map(|i| models[i].as_ref().unwrap_or(any));
+        let start = |m: &SharedPolicy| m.lock().expect("policy lock").start(seeds[0], seeds[1]).map_err(|e| e.to_string());
+        // One start gives both histories; a second model only for a fighter another model reads.
+        let (a, b_of_a) = start(ma)?;
+        let b = if Arc::ptr_eq(ma, mb) { b_of_a } else { start(mb)?.1 };
         let histories = [a, b];
         let signals = [0, 1].map(|i| {
             (roles[i] == Role::Sparse).then(|| {
