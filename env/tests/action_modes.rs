@@ -52,7 +52,7 @@ fn a_latent_action_is_the_round_latent_and_steers_the_motion() {
     let n = norm.dim();
     let a = run(&vec![0.0; n]);
     let b = run(&(0..n).map(|k| if k % 2 == 0 { 1.5 } else { -1.5 }).collect::<Vec<_>>());
-    assert!(a.iter().chain(&b).all(|p| p.check_finite("pose").is_ok()));
+    assert!(a.iter().chain(&b).all(|p| p.check_values("pose").is_ok()));
     let moved: f64 = a.iter().zip(&b).map(|(p, q)| (p.positions[RIGHT_HAND] - q.positions[RIGHT_HAND]).length()).sum::<f64>() / a.len() as f64;
     assert!(moved > 0.01, "two latents gave hands {moved} m apart on average");
 }

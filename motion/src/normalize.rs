@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use ndarray::Array2;
-use ndarray_npy::{read_npy, write_npy};
+use ndarray_npy::{read_npy, WriteNpyExt};
 
 use crate::error::MotionError;
 
@@ -82,9 +82,9 @@ impl Normalizer {
             a[[0, i]] = self.mean[i];
             a[[1, i]] = self.std[i];
         }
-        let tmp = path.with_extension("npy.tmp");
-        write_npy(&tmp, &a).map_err(|e| MotionError::field(path, "statistics", e.to_string()))?;
-        std::fs::rename(&tmp, path).map_err(|e| MotionError::io(path, e))
+        let mut bytes = Vec::new();
+        a.write_npy(&mut bytes).map_err(|e| MotionError::field(path, "statistics", e.to_string()))?;
+        crate::formats::atomic_write::write_file_atomically(path, &bytes)
     }
 
     /// Loads a (2, C) `.npy` of mean and std, checking the dimension if one is expected.

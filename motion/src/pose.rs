@@ -3,6 +3,7 @@
 use glam::{DMat3, DVec3};
 
 use crate::error::MotionError;
+use crate::formats::limits::{fps_problem, MAX_COORDINATE_M, MAX_ROTATION_ELEMENT};
 use crate::skeleton::{J, MIRROR_JOINT};
 
 /// One frame of one fighter: global joint positions (metres, Y-up) and global joint rotations.
@@ -19,14 +20,28 @@ impl Default for Pose {
 }
 
 impl Pose {
-    /// Rejects NaN or infinite values; `what` names the source in the error.
-    pub fn check_finite(&self, what: &str) -> Result<(), MotionError> {
+    /// Rejects NaN or infinite values, coordinates beyond [`MAX_COORDINATE_M`] and rotation elements beyond
+    /// [`MAX_ROTATION_ELEMENT`] (values no metric or f32 file survives); `what` names the source in the error.
+    pub fn check_values(&self, what: &str) -> Result<(), MotionError> {
+        let out_of_range = |field: String, value: f64, limit: f64| MotionError::Invalid {
+            what: what.to_string(),
+            reason: format!("{field} has a value {value:e}, beyond the accepted ±{limit:e}"),
+        };
         for j in 0..J {
-            if !self.positions[j].is_finite() {
+            let (p, r) = (self.positions[j], self.rotations[j]);
+            if !p.is_finite() {
                 return Err(MotionError::NonFinite { what: what.to_string(), field: format!("position of joint {j}") });
             }
-            if !self.rotations[j].is_finite() {
+            if !r.is_finite() {
                 return Err(MotionError::NonFinite { what: what.to_string(), field: format!("rotation of joint {j}") });
+            }
+            if p.abs().max_element() > MAX_COORDINATE_M {
+                let value = p.to_array().into_iter().fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m });
+                return Err(out_of_range(format!("position of joint {j} (m)"), value, MAX_COORDINATE_M));
+            }
+            let largest = r.to_cols_array().into_iter().fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m });
+            if largest.abs() > MAX_ROTATION_ELEMENT {
+                return Err(out_of_range(format!("rotation of joint {j}"), largest, MAX_ROTATION_ELEMENT));
             }
         }
         Ok(())
@@ -129,12 +144,12 @@ impl Clip {
         joint_positions(&self.poses)
     }
 
-    pub fn check_finite(&self, what: &str) -> Result<(), MotionError> {
-        if !(self.fps.is_finite() && self.fps > 0.0) {
-            return Err(MotionError::Invalid { what: what.to_string(), reason: format!("frame rate {} is not positive", self.fps) });
+    pub fn check_values(&self, what: &str) -> Result<(), MotionError> {
+        if let Some(reason) = fps_problem(self.fps) {
+            return Err(MotionError::Invalid { what: what.to_string(), reason });
         }
         for (t, p) in self.poses.iter().enumerate() {
-            p.check_finite(&format!("{what}, frame {t}"))?;
+            p.check_values(&format!("{what}, frame {t}"))?;
         }
         Ok(())
     }

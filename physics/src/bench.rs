@@ -66,7 +66,7 @@ pub fn sparring_bout(clip: &Clip, shift_s: f64, distance_m: f64) -> Result<Bout>
             return Err(PhysicsError::Motion(format!("sparring bout: {what} = {v} is not finite")));
         }
     }
-    clip.check_finite("sparring bout").map_err(|e| PhysicsError::Motion(e.to_string()))?;
+    clip.check_values("sparring bout").map_err(|e| PhysicsError::Motion(e.to_string()))?;
     let n = clip.len();
     let mirror: Vec<Pose> = clip.poses.iter().map(mirrored).collect();
     let (ca, fa) = mean_root(&clip.poses);

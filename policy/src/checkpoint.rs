@@ -23,10 +23,9 @@ pub fn save_config(dir: &Path, cfg: &PolicyConfig) -> Result<()> {
     write_atomic(&dir.join(CONFIG_FILE), cfg.to_json().as_bytes())
 }
 
+/// Writes `bytes` to `path` whole or not at all (see `ringside_motion::formats::atomic_write`).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).map_err(|e| PolicyError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| PolicyError::io(path, e))
+    Ok(ringside_motion::formats::atomic_write::write_file_atomically(path, bytes)?)
 }
 
 pub fn load_config(dir: &Path) -> Result<PolicyConfig> {

@@ -145,7 +145,7 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
     if let Some((_, a, o)) = test.iter().find(|(_, a, _)| a.len() >= 8) {
         tch::manual_seed(66);
         let (pa, po) = policy.two_agent(&a[..4], &o[..4], long_frames)?;
-        let finite = pa.iter().chain(&po).all(|p| p.check_finite("long-term").is_ok());
+        let finite = pa.iter().chain(&po).all(|p| p.check_values("long-term").is_ok());
         let ra = root_frames(&pa);
         let rb = root_frames(&po);
         let c = (ra[0].position + rb[0].position) * 0.5;

@@ -190,7 +190,7 @@ impl Policy {
         }
         for (k, s) in [seed_a, seed_b].iter().enumerate() {
             for (t, p) in s.iter().enumerate() {
-                p.check_finite(&format!("seed of fighter {k}, frame {t}"))?;
+                p.check_values(&format!("seed of fighter {k}, frame {t}"))?;
             }
         }
         let centre = (root_frame(&seed_a[0]).position + root_frame(&seed_b[0]).position) * 0.5;

@@ -356,7 +356,7 @@ mod policy_tests {
         let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
         let (ga, gb) = p.two_agent(&a[..4], &b[..4], 120).unwrap();
         assert_eq!((ga.len(), gb.len()), (124, 124));
-        assert!(ga.iter().chain(&gb).all(|q| q.check_finite("gen").is_ok()));
+        assert!(ga.iter().chain(&gb).all(|q| q.check_values("gen").is_ok()));
         let r = p.reactive(&a[..60], &b[..60]).unwrap();
         assert_eq!(r.len(), 60);
         // act() appends 4 frames and one latent, the latent list stays capped.

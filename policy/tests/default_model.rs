@@ -42,7 +42,7 @@ fn the_default_model_loads_and_acts() {
     let poses = policy.act(&mut ha, &hb).unwrap();
     let skeleton = ringside_motion::Skeleton::measure(&a[3]);
     for p in &poses {
-        p.check_finite("generated").unwrap();
+        p.check_values("generated").unwrap();
         for j in 1..J {
             if ALIGNMENT[j] {
                 let len = (p.positions[j] - p.positions[parent(j).unwrap()]).length();

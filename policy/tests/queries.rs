@@ -70,7 +70,7 @@ fn the_sparse_model_two_agent_mode_runs_against_a_reactive_model() {
     tch::manual_seed(1);
     let (ga, gb) = sparse.two_agent_sparse(&reactive, a, b).unwrap();
     assert_eq!((ga.len(), gb.len()), (48, 48));
-    assert!(ga.iter().chain(&gb).all(|q| q.check_finite("generated").is_ok()));
+    assert!(ga.iter().chain(&gb).all(|q| q.check_values("generated").is_ok()));
     assert_eq!(ga[..4], a[..4]);
     // The roles are not interchangeable.
     let e = reactive.two_agent_sparse(&sparse, a, b).unwrap_err().to_string();

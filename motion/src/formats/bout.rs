@@ -7,10 +7,9 @@
 //! (`json.loads(str(z['metadata']))`); and each annotation array under its own key.
 
 use std::collections::BTreeMap;
-use std::fs::{self, File, OpenOptions};
-use std::io::{BufReader, BufWriter, Read, Seek, Write};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::fs::File;
+use std::io::{BufReader, Cursor, Read, Seek, Write};
+use std::path::Path;
 
 use glam::{DMat3, DVec3};
 use ndarray::{arr0, Array, Array1, ArrayD};
@@ -19,6 +18,8 @@ use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipArchive, ZipWriter};
 
 use crate::error::{MotionError, Result};
+use crate::formats::atomic_write::write_file_atomically;
+use crate::formats::limits::{self, fps_problem};
 use crate::formats::npy::{self, NpyArray};
 use crate::pose::{Clip, Pose};
 use crate::skeleton::{J, JOINT_NAMES, PARENTS};
@@ -78,8 +79,8 @@ impl Bout {
                 format!("{} names for {} fighters", self.fighter_names.len(), self.fighters.len()),
             );
         }
-        if !(self.fps.is_finite() && self.fps > 0.0) {
-            return bad("fps", format!("frame rate {} is not positive", self.fps));
+        if let Some(reason) = fps_problem(self.fps) {
+            return bad("fps", reason);
         }
         for (clip, name) in self.fighters.iter().zip(&self.fighter_names) {
             if clip.fps != self.fps {
@@ -91,7 +92,7 @@ impl Bout {
                     format!("fighter `{name}` has {} frames, the first fighter {}", clip.len(), self.frames()),
                 );
             }
-            clip.check_finite(&format!("{}: fighter `{name}`", path.display()))?;
+            clip.check_values(&format!("{}: fighter `{name}`", path.display()))?;
         }
         for key in self.arrays.keys().chain(self.int_arrays.keys()) {
             if RESERVED_KEYS.contains(&key.as_str()) {
@@ -110,16 +111,24 @@ impl Bout {
         Ok(())
     }
 
-    /// Validates, then writes the bout to a temporary file beside `path` and renames it over `path`, so an
-    /// existing file is replaced whole or not at all.
+    /// Validates, then writes the bout as [`crate::formats::atomic_write`] does: an existing file is replaced
+    /// whole or not at all, and nothing but a regular file (or a link to one) is replaced. The archive is built
+    /// in memory first, so a full disk fails one plain write and leaves no half-finished archive behind.
     pub fn write(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         self.validate(path)?;
-        write_atomically(path, |file| self.write_npz(file, path))
+        let bytes = self.npz_bytes(path)?;
+        write_file_atomically(path, &bytes)
     }
 
-    fn write_npz(&self, file: &mut File, path: &Path) -> Result<()> {
-        let mut zip = ZipWriter::new(BufWriter::new(file));
+    /// The `.npz` archive [`Bout::write`] writes, as bytes (validated); `path` names the bout in the errors.
+    pub fn to_npz_bytes(&self, path: &Path) -> Result<Vec<u8>> {
+        self.validate(path)?;
+        self.npz_bytes(path)
+    }
+
+    fn npz_bytes(&self, path: &Path) -> Result<Vec<u8>> {
+        let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
         let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
         let mut put = |key: &str, write: &dyn Fn(&mut dyn Write) -> Result<(), String>| {
             zip.start_file(format!("{key}.npy"), options)
@@ -145,9 +154,7 @@ impl Bout {
         }
         let finish =
             |e: &dyn std::fmt::Display| MotionError::field(path, "(zip)", format!("cannot finish the archive: {e}"));
-        let buffered = zip.finish().map_err(|e| finish(&e))?;
-        buffered.into_inner().map_err(|e| finish(&e.into_error()))?;
-        Ok(())
+        Ok(zip.finish().map_err(|e| finish(&e))?.into_inner())
     }
 
     /// Positions of every fighter as float32 (F, T, 21, 3).
@@ -170,7 +177,13 @@ impl Bout {
     /// bool arrays in `int_arrays`.
     pub fn read(path: impl AsRef<Path>) -> Result<Bout> {
         let path = path.as_ref();
-        let mut entries = read_entries(path)?;
+        let file = File::open(path).map_err(|e| MotionError::io(path, e))?;
+        Bout::read_from(BufReader::new(file), path)
+    }
+
+    /// [`Bout::read`] of an archive already open (or in memory); `path` names it in the errors.
+    pub fn read_from(archive: impl Read + Seek, path: &Path) -> Result<Bout> {
+        let mut entries = read_entries(archive, path)?;
         let mut take = |key: &str| entries.remove(key);
 
         let positions = take("positions").ok_or_else(|| MotionError::field(path, "positions", "missing"))?;
@@ -193,35 +206,73 @@ impl Bout {
 
         let clips = clips_from_arrays(fps, &positions, &rotations, fighters, frames);
         for (clip, name) in clips.iter().zip(&fighter_names) {
-            clip.check_finite(&format!("{}: fighter `{name}`", path.display()))?;
+            clip.check_values(&format!("{}: fighter `{name}`", path.display()))?;
         }
         Ok(Bout { fps, fighters: clips, fighter_names, arrays, int_arrays, metadata })
     }
 }
 
-/// The file's arrays by key (numpy's `.npy` suffix stripped).
-fn read_entries(path: &Path) -> Result<BTreeMap<String, NpyArray>> {
-    let file = File::open(path).map_err(|e| MotionError::io(path, e))?;
-    let mut zip = ZipArchive::new(BufReader::new(file)).map_err(|e| MotionError::Invalid {
+/// The file's arrays by key (numpy's `.npy` suffix stripped). Each member's inflated size is bounded by
+/// [`limits::member_inflation_cap`] of its compressed size and all of them by
+/// [`limits::MAX_ARCHIVE_INFLATED_BYTES`], checked on the sizes the archive declares before inflating and
+/// enforced while inflating, so a zip bomb or a lying size is refused within its first bytes.
+fn read_entries(archive: impl Read + Seek, path: &Path) -> Result<BTreeMap<String, NpyArray>> {
+    let mut zip = ZipArchive::new(archive).map_err(|e| MotionError::Invalid {
         what: path.display().to_string(),
         reason: format!("not a readable .npz (zip) archive: {e}"),
     })?;
     let mut entries = BTreeMap::new();
+    let mut inflated = 0u64;
     for i in 0..zip.len() {
-        let (key, array) = read_entry(&mut zip, i).map_err(|(key, reason)| MotionError::field(path, key, reason))?;
+        let (key, array) =
+            read_entry(&mut zip, i, &mut inflated).map_err(|(key, reason)| MotionError::field(path, key, reason))?;
+        if entries.contains_key(&key) {
+            return Err(MotionError::field(path, key, "appears twice in the archive"));
+        }
         entries.insert(key, array);
     }
     Ok(entries)
 }
 
-/// Entry `i` of the archive; errors carry the entry's key.
-fn read_entry<R: Read + Seek>(zip: &mut ZipArchive<R>, i: usize) -> Result<(String, NpyArray), (String, String)> {
-    let mut entry = zip.by_index(i).map_err(|e| (format!("(zip entry {i})"), format!("corrupt archive: {e}")))?;
+/// Entry `i` of the archive; errors carry the entry's key. `inflated` is the running total of the archive.
+fn read_entry<R: Read + Seek>(
+    zip: &mut ZipArchive<R>,
+    i: usize,
+    inflated: &mut u64,
+) -> Result<(String, NpyArray), (String, String)> {
+    let entry = zip.by_index(i).map_err(|e| (format!("(zip entry {i})"), format!("corrupt archive: {e}")))?;
     let name = entry.name();
     let key = name.strip_suffix(".npy").unwrap_or(name).to_string();
+    let (declared, compressed) = (entry.size(), entry.compressed_size());
+    let cap = limits::member_inflation_cap(compressed);
+    if declared > cap {
+        return Err((
+            key,
+            format!(
+                "declares {declared} bytes inflated from {compressed} compressed, more than the {cap} accepted \
+                 ({} MiB plus {}x the compressed size)",
+                limits::MEMBER_INFLATION_ALLOWANCE_BYTES >> 20,
+                limits::MAX_INFLATION_RATIO
+            ),
+        ));
+    }
+    *inflated = inflated.saturating_add(declared);
+    if *inflated > limits::MAX_ARCHIVE_INFLATED_BYTES {
+        return Err((
+            key,
+            format!(
+                "the archive's members inflate to more than the {} GiB accepted",
+                limits::MAX_ARCHIVE_INFLATED_BYTES >> 30
+            ),
+        ));
+    }
+    // One byte past the declared size tells a member that inflates to more than it declares.
     let mut bytes = Vec::new();
-    if let Err(e) = entry.read_to_end(&mut bytes) {
+    if let Err(e) = entry.take(declared.saturating_add(1)).read_to_end(&mut bytes) {
         return Err((key, format!("corrupt archive: {e}")));
+    }
+    if bytes.len() as u64 != declared {
+        return Err((key, format!("inflates to {} bytes or more, its header declares {declared}", bytes.len())));
     }
     match npy::read_any(&bytes) {
         Ok(array) => Ok((key, array)),
@@ -259,8 +310,10 @@ fn read_fps(path: &Path, array: Option<NpyArray>) -> Result<f64> {
         _ => None,
     };
     match value {
-        Some(fps) if fps.is_finite() && fps > 0.0 => Ok(fps),
-        Some(fps) => Err(MotionError::field(path, "fps", format!("frame rate {fps} is not positive"))),
+        Some(fps) => match fps_problem(fps) {
+            None => Ok(fps),
+            Some(reason) => Err(MotionError::field(path, "fps", reason)),
+        },
         None => Err(MotionError::field(
             path,
             "fps",
@@ -340,8 +393,18 @@ fn annotations(path: &Path, entries: BTreeMap<String, NpyArray>) -> Result<Annot
     let (mut floats, mut ints) = (BTreeMap::new(), BTreeMap::new());
     for (key, array) in entries {
         match array {
-            NpyArray::F32(a) => drop(floats.insert(key, a)),
-            NpyArray::F64(a) => drop(floats.insert(key, a.mapv(|v| v as f32))),
+            NpyArray::F32(a) => {
+                if a.iter().any(|v| !v.is_finite()) {
+                    return Err(MotionError::field(path, &key, "holds NaN or infinite values"));
+                }
+                floats.insert(key, a);
+            }
+            NpyArray::F64(a) => {
+                if a.iter().any(|v| !(v.abs() <= f64::from(f32::MAX))) {
+                    return Err(MotionError::field(path, &key, "holds NaN, infinite or values beyond float32's range"));
+                }
+                floats.insert(key, a.mapv(|v| v as f32));
+            }
             NpyArray::I32(a) => drop(ints.insert(key, a)),
             NpyArray::Bool(a) => drop(ints.insert(key, a.mapv(i32::from))),
             NpyArray::I64(a) => {
@@ -391,34 +454,11 @@ fn strings<S: AsRef<str>>(items: &[S]) -> ArrayD<String> {
     items.iter().map(|s| s.as_ref().to_string()).collect::<Array1<String>>().into_dyn()
 }
 
-/// Makes each temporary name unique within the process (with the process id, across processes).
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// Writes a file through `fill` under a fresh temporary name in `path`'s directory, flushes it to disk and
-/// renames it to `path`: readers and crashes see the old file or the new one, never a part. On failure the
-/// temporary file is removed and `path` is untouched.
-pub fn write_atomically(path: &Path, fill: impl FnOnce(&mut File) -> Result<()>) -> Result<()> {
-    let name = path
-        .file_name()
-        .ok_or_else(|| MotionError::Invalid { what: path.display().to_string(), reason: "not a file path".into() })?;
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let unique = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-    let temp: PathBuf = dir.join(format!(".{}.{}-{unique}.tmp", name.to_string_lossy(), std::process::id()));
-    let mut file = OpenOptions::new().write(true).create_new(true).open(&temp).map_err(|e| MotionError::io(path, e))?;
-    let result = fill(&mut file)
-        .and_then(|()| file.sync_all().map_err(|e| MotionError::io(path, e)))
-        .and_then(|()| fs::rename(&temp, path).map_err(|e| MotionError::io(path, e)));
-    if result.is_err() {
-        // Best effort: the error that matters is the one returned.
-        let _ = fs::remove_file(&temp);
-    }
-    result
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use glam::EulerRot;
+    use std::fs;
     use ndarray::{Array2, Array3};
 
     fn clip(frames: usize, shift: f64) -> Clip {
@@ -488,7 +528,7 @@ mod tests {
         let m = DMat3::from_cols(DVec3::new(1.0, 2.0, 3.0), DVec3::new(4.0, 5.0, 6.0), DVec3::new(7.0, 8.0, 9.0));
         bout.fighters[0].poses[0].rotations[3] = m;
         bout.write(&path).unwrap();
-        let mut entries = read_entries(&path).unwrap();
+        let mut entries = read_entries(BufReader::new(File::open(&path).unwrap()), &path).unwrap();
         let Some(NpyArray::F32(rot)) = entries.remove("rotations") else { panic!("rotations not float32") };
         // Row 0 of the matrix is the x components of its columns.
         assert_eq!(rot[[0, 0, 3, 0, 1]], 4.0);
@@ -521,13 +561,6 @@ mod tests {
         reserved.arrays.insert("fps".into(), ArrayD::zeros(vec![1]));
         let err = reserved.write(&path).unwrap_err().to_string();
         assert!(err.contains("bout.npz") && err.contains("`fps`") && err.contains("reserved"), "{err}");
-
-        // A failure after the temporary file exists: the fill step itself fails.
-        let err = write_atomically(&path, |file| {
-            file.write_all(b"partial").unwrap();
-            Err(MotionError::field(&path, "positions", "simulated failure"))
-        });
-        assert!(err.is_err());
 
         assert_eq!(fs::read(&path).unwrap(), before);
         assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1, "temporary files are removed");

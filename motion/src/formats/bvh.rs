@@ -19,11 +19,13 @@
 
 use std::collections::HashSet;
 use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::{DMat3, DVec3};
 
 use crate::error::{MotionError, Result};
+use crate::formats::atomic_write::write_file_atomically;
+use crate::formats::limits::fps_problem;
 use crate::rotation::Axis;
 
 /// One channel of a joint's motion.
@@ -198,17 +200,11 @@ impl Bvh {
         Ok(Bvh { joints, frame_time_s, frames })
     }
 
-    /// Writes the file atomically: to a temporary name in the same directory, then renamed.
+    /// Writes the file as [`crate::formats::atomic_write`] does: whole or not at all, removing its temporary
+    /// file on every error (a full disk among them).
     pub fn write(&self, path: &Path) -> Result<()> {
         self.validate()?;
-        let tmp = temp_path(path).ok_or_else(|| {
-            MotionError::io(path, std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path"))
-        })?;
-        std::fs::write(&tmp, self.to_string()).map_err(|e| MotionError::io(&tmp, e))?;
-        std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            MotionError::io(path, e)
-        })
+        write_file_atomically(path, self.to_string().as_bytes())
     }
 
     /// Frames per second.
@@ -250,6 +246,9 @@ impl Bvh {
         }
         if !(self.frame_time_s.is_finite() && self.frame_time_s > 0.0) {
             return Err(invalid(format!("frame time {} is not positive", self.frame_time_s)));
+        }
+        if let Some(reason) = fps_problem(1.0 / self.frame_time_s) {
+            return Err(invalid(format!("frame time {} s: {reason}", self.frame_time_s)));
         }
         let mut names = HashSet::new();
         let mut open: Vec<usize> = Vec::new();
@@ -393,11 +392,6 @@ fn fmt_num(v: f64) -> String {
     }
 }
 
-/// `<dir>/.<name>.tmp`, beside the target so the rename stays on one file system.
-fn temp_path(path: &Path) -> Option<PathBuf> {
-    let name = path.file_name()?.to_string_lossy();
-    Some(path.with_file_name(format!(".{name}.tmp")))
-}
 
 /// An open `{ … }` block of the hierarchy.
 #[derive(Clone, Copy, Debug)]
@@ -643,6 +637,9 @@ fn parse_motion<'t>(
     let frame_time = number(path, time_line, &time)?;
     if frame_time <= 0.0 {
         return Err(MotionError::parse(path, time_line, format!("Frame Time must be positive, got {time}")));
+    }
+    if let Some(reason) = fps_problem(1.0 / frame_time) {
+        return Err(MotionError::parse(path, time_line, format!("Frame Time {time} s: {reason}")));
     }
     let mut frames = Vec::with_capacity(expected.min(1 << 20));
     let mut last = time_line;

@@ -46,14 +46,16 @@ pub struct DuoBoxFile {
 /// NaN or infinite values.
 pub fn read_duobox(path: impl AsRef<Path>, fps: f64) -> Result<DuoBoxFile> {
     let path = path.as_ref();
-    if !(fps.is_finite() && fps > 0.0) {
-        return Err(MotionError::Invalid {
-            what: path.display().to_string(),
-            reason: format!("frame rate {fps} is not positive"),
-        });
-    }
     let bytes = std::fs::read(path).map_err(|e| MotionError::io(path, e))?;
-    let entries = pickled_dict(path, &bytes)?;
+    parse_duobox(&bytes, path, fps)
+}
+
+/// [`read_duobox`] of a file's bytes already in memory; `path` names it in the errors.
+pub fn parse_duobox(bytes: &[u8], path: &Path, fps: f64) -> Result<DuoBoxFile> {
+    if let Some(reason) = crate::formats::limits::fps_problem(fps) {
+        return Err(MotionError::Invalid { what: path.display().to_string(), reason });
+    }
+    let entries = pickled_dict(path, bytes)?;
     let subjects = subjects_from_entries(path, &entries, fps)?;
     Ok(DuoBoxFile { path: path.to_path_buf(), subjects })
 }
@@ -126,7 +128,7 @@ fn subjects_from_entries(path: &Path, entries: &[(String, Value)], fps: f64) -> 
         let positions = float_entry(path, entries, &format!("{name}{POSITION_SUFFIX}"))?;
         let rotations = float_entry(path, entries, &format!("{name}{ROTATION_SUFFIX}"))?;
         let clip = subject_clip(path, &name, fps, &positions, &rotations)?;
-        clip.check_finite(&format!("{}: subject `{name}`", path.display()))?;
+        clip.check_values(&format!("{}: subject `{name}`", path.display()))?;
         subjects.push((name, clip));
     }
     if subjects.is_empty() {

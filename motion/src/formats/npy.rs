@@ -69,9 +69,12 @@ pub fn read_header(bytes: &mut &[u8]) -> Result<(Header, String), String> {
     Ok((header, descr))
 }
 
-/// Reads a whole `.npy` file held in memory, whatever its (supported) dtype.
+/// Reads a whole `.npy` file held in memory, whatever its (supported) dtype. The header's shape must account
+/// for exactly the data bytes present, which is checked before anything is allocated for the array.
 pub fn read_any(bytes: &[u8]) -> Result<NpyArray, String> {
-    let (header, descr) = read_header(&mut &bytes[..])?;
+    let mut data = bytes;
+    let (header, descr) = read_header(&mut data)?;
+    check_data_length(&header, &descr, data.len())?;
     let numeric = |e: ndarray_npy::ReadNpyError| format!("bad .npy data: {e}");
     Ok(match descr.as_str() {
         "<f4" | ">f4" => NpyArray::F32(ArrayD::read_npy(bytes).map_err(numeric)?),
@@ -86,6 +89,35 @@ pub fn read_any(bytes: &[u8]) -> Result<NpyArray, String> {
         }
         d => return Err(format!("unsupported dtype '{d}' (expected float32, float64, int32, int64, bool or unicode)")),
     })
+}
+
+/// Bytes per element of the dtypes [`read_any`] reads (unicode: 4 per code point); `None` for the others.
+fn item_size(descr: &str) -> Option<usize> {
+    match descr.get(1..)? {
+        "f4" | "i4" => Some(4),
+        "f8" | "i8" => Some(8),
+        "b1" => Some(1),
+        d if d.starts_with('U') => d[1..].parse::<usize>().ok()?.checked_mul(4),
+        _ => None,
+    }
+}
+
+/// Refuses a header whose shape does not account for exactly `present` data bytes: a header that claims
+/// (2, 10^12, 21, 3) over a few bytes must not make the reader allocate for it.
+fn check_data_length(header: &Header, descr: &str, present: usize) -> Result<(), String> {
+    let Some(item) = item_size(descr) else { return Ok(()) };
+    let needed = header.shape.iter().try_fold(item, |n, &d| n.checked_mul(d));
+    match needed {
+        Some(n) if n == present => Ok(()),
+        Some(n) => Err(format!(
+            "the header's shape {} of '{descr}' needs {n} data bytes, the file holds {present}",
+            super::bout::py_shape(&header.shape)
+        )),
+        None => Err(format!(
+            "the header's shape {} of '{descr}' overflows the address space",
+            super::bout::py_shape(&header.shape)
+        )),
+    }
 }
 
 /// Decodes UCS-4 data: each element holds `n` code points, padded with NULs that numpy strips on reading.
@@ -157,6 +189,31 @@ mod tests {
         let mut bytes = Vec::new();
         write_unicode(&mut bytes, &meta).unwrap();
         assert_eq!(read_any(&bytes).unwrap(), NpyArray::Unicode(meta));
+    }
+
+    #[test]
+    fn a_shape_that_the_data_cannot_fill_is_refused_before_allocating() {
+        let header = |shape: Vec<usize>, descr: &str| {
+            Header { type_descriptor: PyValue::String(descr.into()), layout: Layout::Standard, shape }.to_bytes().unwrap()
+        };
+        // The report's reproducer: (2, 10^12, 21, 3) float32 over 16 bytes would be 504 TB.
+        let mut bytes = header(vec![2, 1_000_000_000_000, 21, 3], "<f4");
+        bytes.extend([0u8; 16]);
+        let err = read_any(&bytes).unwrap_err();
+        assert!(err.contains("(2, 1000000000000, 21, 3)") && err.contains("holds 16"), "{err}");
+        // A product past usize.
+        let mut bytes = header(vec![usize::MAX, usize::MAX], "<f8");
+        bytes.extend([0u8; 8]);
+        assert!(read_any(&bytes).unwrap_err().contains("overflows"));
+        // One byte short, one byte over, for each dtype.
+        for descr in ["<f4", "<f8", "<i4", "<i8", "|b1", "<U3"] {
+            let size = item_size(descr).unwrap();
+            for extra in [-1i64, 1] {
+                let mut bytes = header(vec![2, 3], descr);
+                bytes.resize(bytes.len() + (6 * size as i64 + extra) as usize, 0);
+                assert!(read_any(&bytes).unwrap_err().contains("needs"), "{descr} {extra}");
+            }
+        }
     }
 
     #[test]

@@ -283,12 +283,23 @@ impl Obj {
             .collect()
     }
 
-    /// The plain value, copied out of the shared cells.
-    fn freeze(&self, depth: usize) -> Result<Value, String> {
+    /// The plain value, copied out of the shared cells. Each copy is charged to `budget` (bytes): a pickle
+    /// can reference one object from many places (a list holding the same list twice, nested 60 deep), which
+    /// the copy would multiply without bound.
+    fn freeze(&self, depth: usize, budget: &mut usize) -> Result<Value, String> {
         if depth > MAX_DEPTH {
             return Err(format!("nesting deeper than {MAX_DEPTH} (a cyclic pickle?)"));
         }
-        let all = |items: &[Obj]| items.iter().map(|o| o.freeze(depth + 1)).collect::<Result<Vec<_>, _>>();
+        let payload = match self {
+            Obj::Str(s) => s.len(),
+            Obj::Bytes(b) => b.len(),
+            _ => 0,
+        };
+        *budget = budget
+            .checked_sub(std::mem::size_of::<Value>() + payload)
+            .ok_or("the objects it references expand to more than 16 times its size (shared references)")?;
+        let all =
+            |items: &[Obj], budget: &mut usize| items.iter().map(|o| o.freeze(depth + 1, budget)).collect::<Result<Vec<_>, _>>();
         Ok(match self {
             Obj::None => Value::None,
             Obj::Bool(b) => Value::Bool(*b),
@@ -296,12 +307,12 @@ impl Obj {
             Obj::Float(x) => Value::Float(*x),
             Obj::Str(s) => Value::Str(s.to_string()),
             Obj::Bytes(b) => Value::Bytes(b.to_vec()),
-            Obj::Tuple(t) => Value::Tuple(all(t)?),
-            Obj::List(l) => Value::List(all(&l.borrow())?),
+            Obj::Tuple(t) => Value::Tuple(all(t, budget)?),
+            Obj::List(l) => Value::List(all(&l.borrow(), budget)?),
             Obj::Dict(d) => Value::Dict(
                 d.borrow()
                     .iter()
-                    .map(|(k, v)| Ok((k.freeze(depth + 1)?, v.freeze(depth + 1)?)))
+                    .map(|(k, v)| Ok((k.freeze(depth + 1, budget)?, v.freeze(depth + 1, budget)?)))
                     .collect::<Result<_, String>>()?,
             ),
             Obj::Global(g) => return Err(format!("{g:?} is a function, not data")),
@@ -309,14 +320,23 @@ impl Obj {
             Obj::Array(a) => {
                 let a = a.borrow();
                 let data = match &a.data {
-                    Obj::Bytes(b) => ArrayData::Raw(b.to_vec()),
-                    Obj::List(l) => ArrayData::Objects(all(&l.borrow())?),
+                    Obj::Bytes(b) => {
+                        *budget = budget.checked_sub(b.len()).ok_or("its arrays expand to more than 16 times its size")?;
+                        ArrayData::Raw(b.to_vec())
+                    }
+                    Obj::List(l) => ArrayData::Objects(all(&l.borrow(), budget)?),
                     o => return Err(format!("array data is a {}", o.type_name())),
                 };
                 Value::Array(NdArray { shape: a.shape.clone(), dtype: a.dtype, fortran: a.fortran, data })
             }
         })
     }
+}
+
+/// How many bytes the plain copy of a pickle of `input_len` bytes may take: real pickles copy each object
+/// once, about their own size.
+fn freeze_budget(input_len: usize) -> usize {
+    (1 << 20) + input_len.saturating_mul(16)
 }
 
 /// Number of elements of `shape`, `None` on overflow.
@@ -360,7 +380,7 @@ impl<'a> Machine<'a> {
             let op = self.take(1).map_err(fail)?[0];
             if op == b'.' {
                 let top = self.pop().map_err(fail)?;
-                return top.freeze(0).map_err(fail);
+                return top.freeze(0, &mut freeze_budget(self.input.len())).map_err(fail);
             }
             self.step(op).map_err(fail)?;
         }
@@ -784,5 +804,24 @@ mod tests {
         // l = []; l.append(l)
         let pickle = b"\x80\x04]\x94h\x00a.";
         assert!(loads(pickle).unwrap_err().reason.contains("nesting"));
+    }
+
+    #[test]
+    fn shared_references_cannot_multiply_the_copy() {
+        // t0 = []; t(k+1) = (tk, tk), 40 levels: 80 bytes of pickle that would copy 2^40 objects.
+        let mut pickle = b"\x80\x04]\x94".to_vec();
+        for k in 0..40u8 {
+            pickle.extend([b'h', k, b'h', k, 0x86, 0x94]);
+        }
+        pickle.push(b'.');
+        let err = loads(&pickle).unwrap_err();
+        assert!(err.reason.contains("more than 16 times its size"), "{err}");
+        // The same shape a few levels deep is ordinary data.
+        let mut small = b"\x80\x04]\x94".to_vec();
+        for k in 0..4u8 {
+            small.extend([b'h', k, b'h', k, 0x86, 0x94]);
+        }
+        small.push(b'.');
+        assert!(loads(&small).is_ok());
     }
 }

@@ -211,7 +211,7 @@ pub fn bvh_to_clip(bvh: &Bvh, map: &JointMap, unit: Unit, up: UpAxis) -> Result<
         })
         .collect();
     let clip = Clip::new(bvh.fps(), poses);
-    clip.check_finite(&format!("BVH retargeted with `{}`", map.name))?;
+    clip.check_values(&format!("BVH retargeted with `{}`", map.name))?;
     Ok(clip)
 }
 
