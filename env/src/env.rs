@@ -96,6 +96,8 @@ pub enum EnvError {
     Ended,
     #[error("step() before reset()")]
     NotReset,
+    #[error("save_bout: recording is off (build the env with record=True), so there is nothing to save")]
+    NotRecording,
     #[error("physics: {0}")]
     Physics(#[from] ringside_physics::PhysicsError),
     #[error("{0}")]
@@ -566,6 +568,9 @@ impl Env {
     }
 
     pub fn save_bout(&self, path: &Path) -> Result<(), EnvError> {
+        if !self.record {
+            return Err(EnvError::NotRecording);
+        }
         Ok(self.bout().write(path)?)
     }
 }

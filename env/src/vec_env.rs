@@ -46,7 +46,13 @@ pub struct VecEnv {
     threads: usize,
     pool: Option<rayon::ThreadPool>,
     pub infos: Vec<StepInfo>,
+    /// `step` before the first `reset` is an error, as in the single env.
+    was_reset: bool,
 }
+
+/// The most threads a vector env may use: more than any machine it runs on has cores, few enough that a
+/// typo (`threads=100000`) is an error instead of thousands of spinning threads.
+pub const MAX_THREADS: usize = 256;
 
 /// What a batched step writes, reused between steps.
 #[derive(Clone, Debug, Default)]
@@ -64,10 +70,16 @@ impl VecStep {
 }
 
 impl VecEnv {
-    /// `threads` = 0 uses all cores.
+    /// `threads` = 0 uses all cores; at most [`MAX_THREADS`].
     pub fn new(config: EnvConfig, num_envs: usize, threads: usize) -> Result<VecEnv, EnvError> {
         if num_envs == 0 {
             return Err(EnvError::Config("num_envs = 0: must be at least 1".into()));
+        }
+        if threads > MAX_THREADS {
+            return Err(EnvError::Config(format!(
+                "threads = {threads}: at most {MAX_THREADS} (0 uses every core, {} here)",
+                std::thread::available_parallelism().map_or(1, |n| n.get())
+            )));
         }
         let externals = (0..2).filter(|&i| config.controllers[i] == ControllerKind::External).collect();
         let mut slots = Vec::with_capacity(num_envs);
@@ -86,7 +98,17 @@ impl VecEnv {
         } else {
             None
         };
-        Ok(VecEnv { slots, externals, action_dim, frames_per_step, batched: true, threads, pool, infos: vec![StepInfo::default(); num_envs] })
+        Ok(VecEnv {
+            slots,
+            externals,
+            action_dim,
+            frames_per_step,
+            batched: true,
+            threads,
+            pool,
+            infos: vec![StepInfo::default(); num_envs],
+            was_reset: false,
+        })
     }
 
     /// Whether the policy predictions of all bouts run as one batch per model (the default) or bout by bout
@@ -113,6 +135,7 @@ impl VecEnv {
         let mut out = VecStep::sized(self.slots.len());
         let items = self.slots.iter_mut().zip(out.obs.chunks_mut(2 * OBS_DIM)).enumerate();
         run_all(self.pool.as_ref(), items, |i, (slot, obs)| slot.reset(seed.wrapping_add(i as u64), obs))?;
+        self.was_reset = true;
         Ok(out)
     }
 
@@ -121,6 +144,9 @@ impl VecEnv {
     /// two policy fighters make one batch of 128), then the bouts run the frame's physics across the threads
     /// (one parallel pass a frame, the resets and the step results folded into it).
     pub fn step(&mut self, actions: &[f32], out: &mut VecStep) -> Result<(), EnvError> {
+        if !self.was_reset {
+            return Err(EnvError::NotReset);
+        }
         let n = self.slots.len();
         let per_env = self.externals.len() * self.action_dim;
         if actions.len() != n * per_env {

@@ -227,3 +227,30 @@ def test_ppo_example_smoke_run():
     summary = json.loads(out.stdout.strip().splitlines()[-1])
     assert summary["updates"] == 2
     assert np.isfinite(summary["random_policy_return"]) and np.isfinite(summary["trained_policy_return"])
+
+
+def test_careless_use_is_a_clear_error_not_silently_ignored(tmp_path):
+    # Saving without recording would write a bout of 0 frames.
+    env = BoxingEnv(max_frames=4)
+    env.reset(seed=0)
+    with pytest.raises(RuntimeError, match="record=True"):
+        env.save_bout(tmp_path / "empty.npz")
+    assert not list(tmp_path.iterdir())
+    # reset() takes no options: an unknown one is an error, None and {} are fine.
+    with pytest.raises(ValueError, match="takes none"):
+        env.reset(seed=0, options={"start_distance": 3.0})
+    env.reset(seed=0, options={})
+    par = ringside.parallel_env()
+    with pytest.raises(ValueError, match="takes none"):
+        par.reset(seed=0, options={"x": 1})
+    vec = gym.make_vec("ringside/Boxing-v0", num_envs=2, vectorization_mode="vector_entry_point", max_frames=4)
+    with pytest.raises(ValueError, match="takes none"):
+        vec.reset(seed=0, options={"x": 1})
+    # The native vector env: a thread count past the documented cap, and a step before reset.
+    with pytest.raises(ValueError, match="at most 256"):
+        ringside.VecEnv(2, threads=100000)
+    native = ringside.VecEnv(2, threads=1)
+    with pytest.raises(RuntimeError, match="before reset"):
+        native.step(np.zeros((2, 1, native.action_dim), dtype=np.float32))
+    native.reset(0)
+    native.step(np.zeros((2, 1, native.action_dim), dtype=np.float32))

@@ -30,6 +30,17 @@ def as_action(action, shape, what="action"):
     return a
 
 
+def check_reset_options(options):
+    """``reset(options=...)`` takes no options yet: ``None`` or an empty dict; anything else is an error
+    rather than silently ignored."""
+    if options is None:
+        return
+    if not isinstance(options, dict):
+        raise TypeError(f"reset options: expected a dict or None, got {type(options).__name__}")
+    if options:
+        raise ValueError(f"reset options: ringside takes none, got {sorted(map(str, options))}")
+
+
 def seed_from(rng):
     """A 63-bit seed drawn from a numpy Generator (so unseeded resets follow the seeded sequence)."""
     return int(rng.integers(0, 2**63 - 1))

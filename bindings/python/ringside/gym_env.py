@@ -3,7 +3,7 @@
 import gymnasium
 import numpy as np
 
-from ringside._common import action_space, as_action, observation_space, seed_from
+from ringside._common import action_space, as_action, check_reset_options, observation_space, seed_from
 from ringside._ringside import Env
 
 
@@ -45,6 +45,8 @@ class BoxingEnv(gymnasium.Env):
         self.action_space = action_space(self._env.action_dim)
 
     def reset(self, *, seed=None, options=None):
+        """``options`` must be None or empty (ringside takes none; anything else is a ValueError)."""
+        check_reset_options(options)
         super().reset(seed=seed)
         obs = self._env.reset(seed_from(self.np_random))
         return obs[0], {}

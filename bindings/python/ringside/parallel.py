@@ -5,7 +5,7 @@ import functools
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from ringside._common import action_space, as_action, observation_space
+from ringside._common import action_space, as_action, check_reset_options, observation_space
 from ringside._ringside import Env
 
 AGENTS = ["red", "blue"]
@@ -35,6 +35,8 @@ class BoxingParallelEnv(ParallelEnv):
         return self._act_space
 
     def reset(self, seed=None, options=None):
+        """``options`` must be None or empty (ringside takes none; anything else is a ValueError)."""
+        check_reset_options(options)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
             for agent in AGENTS:

@@ -4,7 +4,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ringside._common import action_space, as_action, observation_space, seed_from
+from ringside._common import action_space, as_action, check_reset_options, observation_space, seed_from
 from ringside._ringside import VecEnv
 
 
@@ -28,6 +28,8 @@ class BoxingVectorEnv(VectorEnv):
         self._np_random = None
 
     def reset(self, *, seed=None, options=None):
+        """``options`` must be None or empty (ringside takes none; anything else is a ValueError)."""
+        check_reset_options(options)
         if seed is not None:
             self._np_random = np.random.default_rng(seed)
         elif self._np_random is None:

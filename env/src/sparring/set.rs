@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use serde_json::json;
 
 use super::generator::{bout_seed, generate, BoutOptions, ContactModel};
@@ -12,6 +12,7 @@ use super::labels::{Action, Stance};
 use super::library::Library;
 use super::stats::{capture_reference, Figures, Stats};
 use super::FPS;
+use ringside_motion::formats::atomic_write::{write_file_atomically, StagedDir};
 
 #[derive(Clone, Debug)]
 pub struct SetOptions {
@@ -44,23 +45,34 @@ impl SetReport {
     }
 }
 
-/// Writes `value` as pretty JSON atomically (temporary name, then rename).
+/// Writes `value` as pretty JSON, whole or not at all.
 fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
-    let tmp = path.with_extension("json.tmp");
-    std::fs::write(&tmp, serde_json::to_string_pretty(value)? + "\n")
-        .with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    let text = serde_json::to_string_pretty(value)? + "\n";
+    write_file_atomically(path, text.as_bytes())?;
     Ok(())
 }
 
+/// Whether `dir` holds a set this module wrote (its manifest names the generator), which a new set may
+/// replace as a whole.
+fn is_sparring_set(dir: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(dir.join(MANIFEST)) else { return false };
+    serde_json::from_str::<serde_json::Value>(&text).is_ok_and(|m| m["generator"] == GENERATOR)
+}
+
+const MANIFEST: &str = "manifest.json";
+const GENERATOR: &str = "ringside-env sparring";
+
 /// Generates and writes the set; `progress` is called after each bout with the number done.
+///
+/// The folder is written as one ([`StagedDir`]): until the last bout and the manifest are written, `opts.out`
+/// keeps what it held, and then it holds exactly the new set. An existing folder is replaced only when it
+/// is empty or holds an earlier set (its `manifest.json`); any other folder is refused.
 pub fn generate_set(
     lib: &Library,
     opts: &SetOptions,
     mut progress: impl FnMut(usize),
 ) -> Result<SetReport> {
-    std::fs::create_dir_all(&opts.out)
-        .with_context(|| format!("cannot create {}", opts.out.display()))?;
+    let staged = StagedDir::begin(&opts.out, is_sparring_set)?;
     let mut stats = Stats::new();
     let mut entries = Vec::new();
     let mut files = Vec::new();
@@ -79,10 +91,9 @@ pub fn generate_set(
         );
         generate_s += t0.elapsed().as_secs_f64();
         let name = format!("bout_{i:04}.npz");
-        let path = opts.out.join(&name);
         let t1 = Instant::now();
         bout.to_bout(json!({ "set_seed": opts.seed, "index": i }))
-            .write(&path)?;
+            .write(staged.path().join(&name))?;
         write_s += t1.elapsed().as_secs_f64();
         let mut one = Stats::new();
         one.add(&bout);
@@ -95,17 +106,16 @@ pub fn generate_set(
             "frames": bout.frames(),
             "statistics": one.figures(),
         }));
-        files.push(path);
+        files.push(opts.out.join(&name));
         progress(i + 1);
     }
     let capture = capture_reference(&lib.capture_30fps);
     let figures = stats.figures();
     let generated_s = opts.bouts as f64 * (opts.seconds * FPS).round() / FPS;
-    let manifest = opts.out.join("manifest.json");
     write_json(
-        &manifest,
+        &staged.path().join(MANIFEST),
         &json!({
-            "generator": "ringside-env sparring",
+            "generator": GENERATOR,
             "version": env!("CARGO_PKG_VERSION"),
             "seed": opts.seed,
             "bouts": opts.bouts,
@@ -125,6 +135,8 @@ pub fn generate_set(
             "bout_files": entries,
         }),
     )?;
+    staged.commit()?;
+    let manifest = opts.out.join(MANIFEST);
     Ok(SetReport {
         figures,
         capture,
