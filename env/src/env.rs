@@ -106,6 +106,11 @@ pub enum EnvError {
 
 pub const FIGHTER_NAMES: [&str; 2] = ["red", "blue"];
 
+/// The largest action element `step` accepts. Every action mode is in units of the data's spread (the
+/// action spaces are a few units wide); a value past this means nothing to any mode, and values near
+/// f32's limit (found by fuzzing) made the reconstructed pose, and so the observations, overflow.
+pub const MAX_ACTION_MAGNITUDE: f32 = 1000.0;
+
 /// What a step gathers frame by frame.
 #[derive(Clone, Debug, Default)]
 struct StepAcc {
@@ -344,7 +349,7 @@ impl Env {
         }
     }
 
-    /// Checks an external fighter's action for length and finiteness.
+    /// Checks an external fighter's action for length, finiteness and magnitude ([`MAX_ACTION_MAGNITUDE`]).
     fn check_action(&self, fighter: usize, action: &[f32]) -> Result<(), EnvError> {
         let name = FIGHTER_NAMES[fighter];
         if action.len() != self.action_dim() {
@@ -352,6 +357,12 @@ impl Env {
         }
         if let Some(i) = action.iter().position(|x| !x.is_finite()) {
             return Err(EnvError::Action { fighter: name, reason: format!("element {i} is {}", action[i]) });
+        }
+        if let Some(i) = action.iter().position(|x| x.abs() > MAX_ACTION_MAGNITUDE) {
+            return Err(EnvError::Action {
+                fighter: name,
+                reason: format!("element {i} is {:e}, beyond the accepted ±{MAX_ACTION_MAGNITUDE}", action[i]),
+            });
         }
         Ok(())
     }

@@ -36,10 +36,18 @@ pub fn load_config(dir: &Path) -> Result<PolicyConfig> {
 
 /// Saves a var store as safetensors (temporary `*.tmp.safetensors`, then renamed).
 pub fn save_vars(vs: &VarStore, path: &Path) -> Result<()> {
-    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("weights");
-    let tmp = path.with_file_name(format!("{stem}.tmp.safetensors"));
-    vs.save(&tmp).map_err(|e| PolicyError::checkpoint(&tmp, e.to_string()))?;
-    std::fs::rename(&tmp, path).map_err(|e| PolicyError::io(path, e))
+    // tch writes to a path of its own, so the temporary is named here; the target rules are the atomic writer's.
+    let target = ringside_motion::formats::atomic_write::replaceable_target(path)?;
+    let stem = target.file_stem().and_then(|s| s.to_str()).unwrap_or("weights");
+    let tmp = target.with_file_name(format!(".{stem}.{}.tmp.safetensors", std::process::id()));
+    let result = vs
+        .save(&tmp)
+        .map_err(|e| PolicyError::checkpoint(&tmp, e.to_string()))
+        .and_then(|()| std::fs::rename(&tmp, &target).map_err(|e| PolicyError::io(path, e)));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 /// Loads safetensors `path` into `vs`, requiring every variable of `vs` with its exact shape.

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::Result;
+use ringside_motion::formats::atomic_write::write_file_atomically;
 use ringside_motion::Pose;
 use ringside_physics::bench::{capture_bout, CAPTURE};
 use ringside_physics::crosscheck::{pairs_of_contacts, Agreement, DEFAULT_MIN_DEPTH_M};
@@ -146,6 +147,6 @@ fn dump(path: &std::path::Path, sets: &[BoutSet], every: usize) -> Result<()> {
                 "rapier_pairs": pairs.iter().map(|p| json!([p.capsule_a, p.capsule_b, p.depth_m])).collect::<Vec<_>>()}));
         }
     }
-    std::fs::write(path, serde_json::to_vec(&json!({"frames": frames}))?)?;
+    write_file_atomically(path, &serde_json::to_vec(&json!({"frames": frames}))?)?;
     Ok(())
 }

@@ -55,8 +55,9 @@ pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomically(path, |file| file.write_all(bytes).map_err(|e| MotionError::io(path, e)))
 }
 
-/// The file a write to `path` replaces: `path` itself, or the regular file a symbolic link names.
-fn replaceable_target(path: &Path) -> Result<PathBuf> {
+/// The file a write to `path` replaces: `path` itself, or the regular file a symbolic link names; an error
+/// for anything else (see the module). For writers that must name their temporary file themselves.
+pub fn replaceable_target(path: &Path) -> Result<PathBuf> {
     let refuse = |reason: String| MotionError::Invalid { what: path.display().to_string(), reason };
     let meta = match fs::symlink_metadata(path) {
         Ok(meta) => meta,
