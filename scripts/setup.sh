@@ -21,8 +21,8 @@ site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purel
 mkdir -p .venv/mujoco-link
 for name in libmujoco.so libmujoco.so.3.17.0; do ln -sf "$site/mujoco/libmujoco.so.3.17.0" ".venv/mujoco-link/$name"; done
 
-echo "setup: building ringside (release)"
-cargo build --release -q -p ringside --features mujoco
+echo "setup: building ringside and ringside-full (release)"
+cargo build --release -q -p ringside -p ringside-full --features ringside/mujoco,ringside-full/mujoco
 
 echo "setup: building the Python package into .venv (maturin)"
 VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" maturin develop --release -q -m bindings/Cargo.toml >/dev/null

@@ -3,5 +3,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-cargo test --workspace --release -q --features mujoco 2>&1
+cargo test --workspace --release -q --features ringside/mujoco,ringside-full/mujoco 2>&1
 .venv/bin/python -m pytest -q tests/python

@@ -1,12 +1,14 @@
-//! The `ringside` command line.
+//! The `ringside` command line. The commands that need no policy run here, without libtorch, so they start
+//! in milliseconds; `bout`, `synth`, `train` and `bench` are handed, with their arguments, to the
+//! `ringside-full` binary beside this one (it links libtorch through the policy and the env).
 
+use std::ffi::OsString;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-
-mod cli;
-mod input;
-mod progress;
+use ringside_cli::cli;
 
 #[derive(Parser)]
 #[command(name = "ringside", version, about = "Physics-coupled two-fighter boxing: motion files, bouts and reports")]
@@ -23,19 +25,29 @@ enum Command {
     Convert(cli::convert::Args),
     /// Motion-quality metrics of a file at the model rate: jitter, foot sliding, root orientation, feature round trip.
     Report(cli::report::Args),
-    /// Generate the synthetic sparring set: N bouts of two scripted boxers on the real capture, with labels.
-    Synth(cli::synth::Args),
-    /// Train the reaction policy (VQ-VAE or stage 2) on two-fighter bouts.
-    Train(cli::train::Args),
-    /// Generate a two-fighter bout through the coupled loop (the main job) and summarise it.
-    Bout(cli::bout::Args),
     /// Run the physics over a two-fighter bout: contacts, penetration, hits, blocks; correct it (mode resolve).
     Physics(cli::physics::Args),
     /// Compare Rapier's contacts with MuJoCo's on the same capsules.
     Crosscheck(cli::crosscheck::Args),
+    /// Generate the synthetic sparring set: N bouts of two scripted boxers on the real capture, with labels.
+    #[command(disable_help_flag = true)]
+    Synth(Forwarded),
+    /// Train the reaction policy (VQ-VAE or stage 2) on two-fighter bouts.
+    #[command(disable_help_flag = true)]
+    Train(Forwarded),
+    /// Generate a two-fighter bout through the coupled loop (the main job) and summarise it.
+    #[command(disable_help_flag = true)]
+    Bout(Forwarded),
     /// Benchmarks that print their figures and the ratio against a peer measured in the same run.
-    #[command(subcommand)]
-    Bench(cli::bench::Which),
+    #[command(disable_help_flag = true)]
+    Bench(Forwarded),
+}
+
+/// The arguments of a command that `ringside-full` runs, passed on as they are (`--help` included).
+#[derive(clap::Args)]
+struct Forwarded {
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+    args: Vec<OsString>,
 }
 
 fn main() -> ExitCode {
@@ -44,34 +56,45 @@ fn main() -> ExitCode {
         Command::Inspect(a) => cli::inspect::run(a),
         Command::Convert(a) => cli::convert::run(a),
         Command::Report(a) => cli::report::run(a),
-        Command::Synth(a) => cli::synth::run(a),
-        Command::Train(a) => cli::train::run(a),
-        Command::Bout(a) => cli::bout::run(a),
         Command::Physics(a) => cli::physics::run(a),
         Command::Crosscheck(a) => cli::crosscheck::run(a),
-        Command::Bench(w) => cli::bench::run(w),
+        Command::Synth(f) => forward("synth", f),
+        Command::Train(f) => forward("train", f),
+        Command::Bout(f) => forward("bout", f),
+        Command::Bench(f) => forward("bench", f),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("ringside: error: {}", error_message(&e));
-            ExitCode::FAILURE
-        }
-    }
+    ringside_cli::exit_code(result)
 }
 
-/// The error and its causes joined by `: `, each said once: an error that wraps another usually repeats its
-/// text (`path: No such file` over `No such file`), which anyhow's `{:#}` would print twice.
-fn error_message(e: &anyhow::Error) -> String {
-    let mut message = String::new();
-    for cause in e.chain() {
-        let text = cause.to_string();
-        if !message.contains(&text) {
-            if !message.is_empty() {
-                message.push_str(": ");
-            }
-            message.push_str(&text);
-        }
+/// The `ringside-full` binary: beside this one, or where `RINGSIDE_FULL` points.
+fn full_binary() -> Result<PathBuf> {
+    if let Some(path) = std::env::var_os("RINGSIDE_FULL") {
+        return Ok(PathBuf::from(path));
     }
-    message
+    let me = std::env::current_exe().context("cannot find the ringside binary's own path")?;
+    Ok(me.with_file_name(format!("ringside-full{}", std::env::consts::EXE_SUFFIX)))
+}
+
+/// Replaces this process with `ringside-full COMMAND ARGS...`; returns only on failure.
+fn forward(command: &str, f: Forwarded) -> Result<()> {
+    let full = full_binary()?;
+    if !full.is_file() {
+        anyhow::bail!(
+            "`ringside {command}` runs in {}, which is missing (build it: cargo build --release -p ringside-full)",
+            full.display()
+        );
+    }
+    let mut cmd = std::process::Command::new(&full);
+    cmd.arg(command).args(&f.args);
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::CommandExt;
+        let e = cmd.exec();
+        Err(e).with_context(|| format!("cannot start {}", full.display()))
+    }
+    #[cfg(not(unix))]
+    {
+        let status = cmd.status().with_context(|| format!("cannot start {}", full.display()))?;
+        std::process::exit(status.code().unwrap_or(1));
+    }
 }

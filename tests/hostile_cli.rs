@@ -48,6 +48,15 @@ fn names(dir: &Path) -> Vec<String> {
 }
 
 #[test]
+fn the_commands_that_need_no_policy_start_without_libtorch() {
+    // Not linked at all: the binary names no libtorch library, so none is loaded when it starts.
+    let binary = std::fs::read(env!("CARGO_BIN_EXE_ringside")).unwrap();
+    assert!(!binary.windows(8).any(|w| w == b"libtorch"), "the light ringside binary links libtorch");
+    let o = ringside(&["inspect", &capture(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
 fn an_os_error_is_printed_once() {
     let o = ringside(&["inspect", "/no/such/file.bvh"]);
     let err = assert_clean_error(&o, &["/no/such/file.bvh"]);

@@ -1,12 +1,9 @@
-//! One module per subcommand.
+//! The commands that need no policy, one module each: they start without loading libtorch. The others
+//! (`bout`, `synth`, `train`, `bench`) live in `cli-full/` and run in the `ringside-full` binary, which
+//! `ringside` starts for them.
 
-pub mod bench;
-pub mod bench_policy;
-pub mod bout;
 pub mod convert;
 pub mod crosscheck;
 pub mod inspect;
 pub mod physics;
 pub mod report;
-pub mod synth;
-pub mod train;

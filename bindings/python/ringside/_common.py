@@ -1,5 +1,7 @@
 """What the Gymnasium, PettingZoo and vector layers share: spaces and argument checks."""
 
+import warnings
+
 import numpy as np
 from gymnasium import spaces
 
@@ -30,15 +32,21 @@ def as_action(action, shape, what="action"):
     return a
 
 
-def check_reset_options(options):
-    """``reset(options=...)`` takes no options yet: ``None`` or an empty dict; anything else is an error
-    rather than silently ignored."""
+def check_reset_options(options, strict=True):
+    """``reset(options=...)`` takes no options yet: ``None`` or an empty dict. Anything else is a ValueError
+    (``strict``) or, where the API's own test requires an env to accept options (PettingZoo's
+    ``parallel_api_test`` passes ``{"options": 1}``), a ``UserWarning`` saying they are ignored: never
+    silently ignored."""
     if options is None:
         return
     if not isinstance(options, dict):
         raise TypeError(f"reset options: expected a dict or None, got {type(options).__name__}")
-    if options:
-        raise ValueError(f"reset options: ringside takes none, got {sorted(map(str, options))}")
+    if not options:
+        return
+    message = f"reset options: ringside takes none, got {sorted(map(str, options))}"
+    if strict:
+        raise ValueError(message)
+    warnings.warn(message + " (ignored)", UserWarning, stacklevel=3)
 
 
 def seed_from(rng):

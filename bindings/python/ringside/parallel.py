@@ -35,8 +35,9 @@ class BoxingParallelEnv(ParallelEnv):
         return self._act_space
 
     def reset(self, seed=None, options=None):
-        """``options`` must be None or empty (ringside takes none; anything else is a ValueError)."""
-        check_reset_options(options)
+        """``options``: ringside takes none; any given are ignored with a ``UserWarning`` (PettingZoo's API test
+        requires an env to accept them)."""
+        check_reset_options(options, strict=False)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
             for agent in AGENTS:

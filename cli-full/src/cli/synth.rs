@@ -11,7 +11,7 @@ use ringside_env::sparring::library::{labels_path, Library};
 use ringside_env::sparring::set::{generate_set, SetOptions};
 use ringside_env::sparring::stats::table;
 
-use crate::progress::bar;
+use ringside_cli::progress::bar;
 
 #[derive(clap::Args)]
 pub struct Args {

@@ -12,8 +12,8 @@ use ringside_physics::volume::{penetration_volumes_cm3, summarize_penetration};
 use ringside_physics::{ContactWorld, PenetrationSummary};
 use serde_json::json;
 
-use crate::cli::physics::parse_mode;
-use crate::progress::bar;
+use ringside_cli::cli::physics::parse_mode;
+use ringside_cli::progress::bar;
 
 #[derive(clap::Args)]
 pub struct Args {

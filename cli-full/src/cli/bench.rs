@@ -11,7 +11,7 @@ use ringside_env::{ControllerKind, EnvConfig, VecEnv};
 use ringside_physics::{BodyModel, ContactWorld, PhysicsConfig};
 use serde_json::json;
 
-use crate::input::asset;
+use ringside_cli::input::asset;
 
 #[derive(clap::Subcommand)]
 pub enum Which {

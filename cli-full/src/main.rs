@@ -1,0 +1,38 @@
+//! `ringside-full`: the commands of the `ringside` command line that run a policy or the env and so link
+//! libtorch. `ringside bout ...` starts this binary as `ringside-full bout ...`; it can be run directly too.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod cli;
+
+#[derive(Parser)]
+#[command(name = "ringside", bin_name = "ringside", version, about = "ringside's commands that run the policy or the env")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Generate the synthetic sparring set: N bouts of two scripted boxers on the real capture, with labels.
+    Synth(cli::synth::Args),
+    /// Train the reaction policy (VQ-VAE or stage 2) on two-fighter bouts.
+    Train(cli::train::Args),
+    /// Generate a two-fighter bout through the coupled loop (the main job) and summarise it.
+    Bout(cli::bout::Args),
+    /// Benchmarks that print their figures and the ratio against a peer measured in the same run.
+    #[command(subcommand)]
+    Bench(cli::bench::Which),
+}
+
+fn main() -> ExitCode {
+    let result = match Cli::parse().command {
+        Command::Synth(a) => cli::synth::run(a),
+        Command::Train(a) => cli::train::run(a),
+        Command::Bout(a) => cli::bout::run(a),
+        Command::Bench(w) => cli::bench::run(w),
+    };
+    ringside_cli::exit_code(result)
+}
