@@ -29,7 +29,9 @@ flags=(
 )
 echo "fuzz: building the targets (instrumented, target/fuzz)"
 # --target keeps the instrumentation off build scripts and proc macros.
-RUSTFLAGS="${flags[*]}" cargo build --release -q -p ringside-fuzz --features libfuzzer --bins \
+# Line tables are enough for a crash's backtrace, and build faster than full debug info.
+RUSTFLAGS="${flags[*]}" CARGO_PROFILE_RELEASE_DEBUG=line-tables-only \
+  cargo build --release -q -p ringside-fuzz --features libfuzzer --bins \
   --target "$triple" --target-dir target/fuzz
 bin=target/fuzz/$triple/release
 
