@@ -8,6 +8,9 @@
 # the cases found before (fuzz/regressions/TARGET). Prints runs, inputs per second and crashes per target and
 # exits 1 if any target crashed; a crashing input is written to fuzz/artifacts/TARGET/ (copy it into
 # fuzz/regressions/TARGET/ once fixed: `cargo test -p ringside-fuzz` runs every regression case).
+# FUZZ_SEED=N fixes libFuzzer's random seed: the run is then the same sequence of inputs every time, so a run
+# of S seconds is a prefix of a longer run with the same seed (CI uses this: its result does not depend on
+# luck). Without it each run explores anew.
 # With cargo-fuzz and a nightly toolchain, `cargo +nightly fuzz run TARGET` runs the same targets.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -43,7 +46,7 @@ for t in "${targets[@]}"; do
   log=$(mktemp)
   rc=0
   # New corpus entries go to a scratch folder; the committed seeds are only read.
-  "$bin/$t" -max_total_time="$seconds" -print_final_stats=1 -timeout=20 -rss_limit_mb=2048 -max_len=65536 \
+  "$bin/$t" ${FUZZ_SEED:+-seed="$FUZZ_SEED"} -max_total_time="$seconds" -print_final_stats=1 -timeout=20 -rss_limit_mb=2048 -max_len=65536 \
     -artifact_prefix="fuzz/artifacts/$t/" "$work" "fuzz/corpus/$t" "fuzz/regressions/$t" >"$log" 2>&1 || rc=$?
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)

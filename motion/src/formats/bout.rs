@@ -95,12 +95,7 @@ impl Bout {
             clip.check_values(&format!("{}: fighter `{name}`", path.display()))?;
         }
         for key in self.arrays.keys().chain(self.int_arrays.keys()) {
-            if RESERVED_KEYS.contains(&key.as_str()) {
-                return bad(key, "is reserved for the bout itself; choose another annotation key".into());
-            }
-            if key.is_empty() || key.contains('/') {
-                return bad(key, "annotation keys must be non-empty and contain no `/`".into());
-            }
+            check_annotation_key(path, key)?;
         }
         if let Some(key) = self.arrays.keys().find(|k| self.int_arrays.contains_key(*k)) {
             return bad(key, "is both a float and an integer annotation".into());
@@ -388,10 +383,23 @@ fn read_metadata(path: &Path, metadata: Option<NpyArray>) -> Result<serde_json::
 
 type Annotations = (BTreeMap<String, ArrayD<f32>>, BTreeMap<String, ArrayD<i32>>);
 
+/// An annotation key the bout file can hold: not one of the bout's own, non-empty and without `/` (a zip
+/// member of a folder). The reader checks it as the writer does, so every bout read can be written back.
+fn check_annotation_key(path: &Path, key: &str) -> Result<()> {
+    if RESERVED_KEYS.contains(&key) {
+        return Err(MotionError::field(path, key, "is reserved for the bout itself; choose another annotation key"));
+    }
+    if key.is_empty() || key.contains('/') {
+        return Err(MotionError::field(path, key, "annotation keys must be non-empty and contain no `/`"));
+    }
+    Ok(())
+}
+
 /// Sorts the remaining arrays into float and integer annotations.
 fn annotations(path: &Path, entries: BTreeMap<String, NpyArray>) -> Result<Annotations> {
     let (mut floats, mut ints) = (BTreeMap::new(), BTreeMap::new());
     for (key, array) in entries {
+        check_annotation_key(path, &key)?;
         match array {
             NpyArray::F32(a) => {
                 if a.iter().any(|v| !v.is_finite()) {
