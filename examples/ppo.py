@@ -1,10 +1,13 @@
-"""A short PPO (plain PyTorch, no RL library) for the red fighter of ``ringside/Boxing-v0``.
+"""A short PPO (plain PyTorch, no RL library) for the red fighter of ``ringside/Boxing-v0``: a reference for
+what the Stable-Baselines3 example (``examples/sb3_ppo.py``, the measured one) does, in one file.
 
-The agent acts with pose actions (normalised agent features, one frame per step; or another action mode
-with ``--action-mode``) against the chosen opponent (default: the scripted boxer), through the Rust vector env (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``,
-next-step autoreset). It prints, per update, the mean return of the episodes that ended, and at the end
-the mean return of a uniformly random policy measured the same way, so a run shows whether learning beats
-random.
+The agent acts with body actions (its own joints and root, 4 frames a step; or another action mode with
+``--action-mode``) against the chosen opponent (default: the scripted boxer), through the Rust vector env
+(``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, next-step autoreset; observations
+come normalised). It prints, per update, the mean return of the episodes that ended, and at the end the
+mean return of the trained policy's mean action and of the two honest baselines on the same bouts: a zero
+action (the guard held; in residual mode, the untrained reaction policy) and Gaussian noise at the spread
+the trained policy explores with.
 
     .venv/bin/python examples/ppo.py --updates 150           # the documented run (README)
     .venv/bin/python examples/ppo.py --updates 2 --smoke     # the smoke run of the tests
@@ -20,26 +23,6 @@ import torch
 from torch import nn
 
 import ringside  # noqa: F401  (registers ringside/Boxing-v0)
-
-
-class RunningNorm:
-    """Running mean and variance of the observations (Welford, batched)."""
-
-    def __init__(self, dim):
-        self.mean = np.zeros(dim)
-        self.var = np.ones(dim)
-        self.count = 1e-4
-
-    def update(self, x):
-        m, v, n = x.mean(0), x.var(0), x.shape[0]
-        delta = m - self.mean
-        total = self.count + n
-        self.mean = self.mean + delta * n / total
-        self.var = (self.var * self.count + v * n + delta**2 * self.count * n / total) / total
-        self.count = total
-
-    def __call__(self, x):
-        return np.clip((x - self.mean) / np.sqrt(self.var + 1e-8), -10, 10).astype(np.float32)
 
 
 class ActorCritic(nn.Module):
@@ -83,23 +66,23 @@ def main():
     p.add_argument("--rollout", type=int, default=128, help="vector steps per update")
     p.add_argument("--episode-frames", type=int, default=300, help="max_frames of each bout")
     p.add_argument("--opponent", default="scripted", help="scripted, replay or policy")
-    p.add_argument("--action-mode", default="pose", help="pose, latent, residual or sparse")
+    p.add_argument("--action-mode", default="body", help="body, pose, latent, residual or sparse")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--smoke", action="store_true", help="tiny sizes, for the tests")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     a = p.parse_args()
     if a.smoke:
-        a.num_envs, a.rollout, a.episode_frames = 2, 16, 20
+        a.num_envs, a.rollout, a.episode_frames = 2, 16, 40
     torch.manual_seed(a.seed)
     torch.set_num_threads(1)
     make = lambda: gym.make_vec("ringside/Boxing-v0", num_envs=a.num_envs, vectorization_mode="vector_entry_point",
-                                opponent=a.opponent, action_mode=a.action_mode, max_frames=a.episode_frames)
+                                opponent=a.opponent, action_mode=a.action_mode, frames_per_step=4,
+                                max_frames=a.episode_frames, threads=1)
     envs = make()
     obs_dim = envs.single_observation_space.shape[0]
     act_dim = envs.single_action_space.shape[0]
     bound = float(envs.single_action_space.high[0])
-    norm = RunningNorm(obs_dim)
     model = ActorCritic(obs_dim, act_dim)
     opt = torch.optim.Adam(model.parameters(), lr=a.lr)
     gamma, lam, clip, epochs, minibatches = 0.99, 0.95, 0.2, 4, 4
@@ -112,8 +95,7 @@ def main():
         buf = {k: [] for k in ["obs", "act", "logp", "rew", "val", "mask"]}
         finished = []
         for _ in range(a.rollout):
-            norm.update(obs)
-            o = torch.as_tensor(norm(obs))
+            o = torch.as_tensor(obs)
             with torch.no_grad():
                 d = model.dist(o)
                 act = d.sample()
@@ -135,7 +117,7 @@ def main():
             done_prev = done
             obs = nobs
         with torch.no_grad():
-            last_val = model.value(torch.as_tensor(norm(obs)))
+            last_val = model.value(torch.as_tensor(obs))
         rews, vals, dones = torch.stack(buf["rew"]), torch.stack(buf["val"]), torch.stack(buf["done"])
         adv = torch.zeros_like(rews)
         gae = torch.zeros(a.num_envs)
@@ -169,26 +151,33 @@ def main():
         if not a.json:
             print(f"update {update + 1:3d}/{a.updates}  episodes {len(finished):3d}  mean return {mean_ret:9.3f}  "
                   f"std {model.log_std.exp().mean().item():.3f}  {time.time() - t0:6.1f} s", flush=True)
-    eval_steps = a.episode_frames * 2 + 2
+    eval_steps = a.episode_frames // 4 * 2 + 2
     rng = np.random.default_rng(a.seed)
-    random_ret, n_random = episode_returns(make(), lambda o: rng.uniform(-bound, bound, (a.num_envs, act_dim)).astype(np.float32),
-                                           eval_steps, a.seed + 1000)
+    sigma = float(model.log_std.exp().mean().item())
+    zero_ret, n_zero = episode_returns(make(), lambda o: np.zeros((a.num_envs, act_dim), dtype=np.float32),
+                                       eval_steps, a.seed + 1000)
+    noise_ret, n_noise = episode_returns(
+        make(), lambda o: np.clip(rng.normal(0, sigma, (a.num_envs, act_dim)), -bound, bound).astype(np.float32),
+        eval_steps, a.seed + 1000)
+
     def greedy(o):
         with torch.no_grad():
-            return np.clip(model.actor(torch.as_tensor(norm(o))).numpy(), -bound, bound)
+            return np.clip(model.actor(torch.as_tensor(o)).numpy(), -bound, bound)
     trained_ret, n_trained = episode_returns(make(), greedy, eval_steps, a.seed + 1000)
     done_updates = [h for h in history if np.isfinite(h)]
     k = max(1, min(10, len(done_updates) // 2))
     summary = {"updates": a.updates, "num_envs": a.num_envs, "rollout": a.rollout, "episode_frames": a.episode_frames,
                "opponent": a.opponent, "action_mode": a.action_mode, "seconds": time.time() - t0, "training_mean_return_first": float(np.mean(done_updates[:k])) if done_updates else float("nan"),
-               "training_mean_return_last": float(np.mean(done_updates[-k:])) if done_updates else float("nan"), "random_policy_return": random_ret,
-               "trained_policy_return": trained_ret, "episodes_evaluated": [n_random, n_trained]}
+               "training_mean_return_last": float(np.mean(done_updates[-k:])) if done_updates else float("nan"),
+               "zero_action_return": zero_ret, "noise_return": noise_ret, "noise_sigma": sigma,
+               "trained_policy_return": trained_ret, "episodes_evaluated": [n_zero, n_noise, n_trained]}
     if a.json:
         print(json.dumps(summary))
     else:
         print(f"training: mean return {summary['training_mean_return_first']:.3f} over the first {k} updates that ended "
               f"episodes, {summary['training_mean_return_last']:.3f} over the last {k}")
-        print(f"random policy: mean return {random_ret:.3f} over {n_random} episodes")
+        print(f"zero action: mean return {zero_ret:.3f} over {n_zero} episodes")
+        print(f"Gaussian noise, sigma {sigma:.3f} (the trained policy's): mean return {noise_ret:.3f} over {n_noise} episodes")
         print(f"trained policy (mean action): mean return {trained_ret:.3f} over {n_trained} episodes")
 
 

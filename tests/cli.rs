@@ -146,11 +146,12 @@ fn bad_npz_and_unknown_formats_are_clear_errors() {
 #[test]
 fn bout_with_resolve_penetrates_less_than_with_physics_off() {
     let dir = tempfile::tempdir().unwrap();
-    for seed in ["0", "1"] {
+    // Seeds whose policy fighters meet within the 400 frames from a close start (not all do: seed 1's keep
+    // apart).
+    for seed in ["0", "3"] {
         let mut measured = Vec::new();
         for mode in ["off", "resolve"] {
             let out = dir.path().join(format!("bout_{mode}_{seed}.npz"));
-            // A close start, so the policy's fighters meet within the 400 frames.
             let o = ringside(&["bout", "--physics", mode, "--frames", "400", "--seed", seed, "--start-distance", "0.6", "--out", out.to_str().unwrap(), "--json"]);
             assert!(o.status.success(), "{}", stderr(&o));
             let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

@@ -1,12 +1,16 @@
 //! ringside-py: the native part of the Python package `ringside` (`ringside._ringside`). The Gymnasium,
 //! PettingZoo and vector-env classes are thin Python layers over [`PyEnv`] and [`PyVecEnv`]
-//! (bindings/python/ringside). Every error becomes a Python exception; nothing panics across.
+//! (bindings/python/ringside). Every error becomes a Python exception; nothing panics across. Each class
+//! holds its Rust state behind a mutex, so an object may be used from any Python thread (one call at a
+//! time).
+
+use std::sync::{Mutex, MutexGuard};
 
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use ringside_env::{ActionMode, ControllerKind, Env, EnvConfig, EnvError, StepInfo, VecEnv, VecStep, OBS_DIM};
+use ringside_env::{ActionMode, ControllerKind, Env, EnvConfig, EnvError, RewardTerms, StepInfo, VecEnv, VecStep, OBS_DIM};
 use ringside_physics::correction::Mode;
 
 fn err(e: EnvError) -> PyErr {
@@ -14,6 +18,11 @@ fn err(e: EnvError) -> PyErr {
         EnvError::Action { .. } | EnvError::Config(_) => PyValueError::new_err(e.to_string()),
         _ => PyRuntimeError::new_err(e.to_string()),
     }
+}
+
+/// The lock of an object's Rust state; a poisoned lock (a panic in an earlier call) is a RuntimeError.
+fn locked<T>(m: &Mutex<T>) -> PyResult<MutexGuard<'_, T>> {
+    m.lock().map_err(|_| PyRuntimeError::new_err("an earlier call on this object failed inside Rust; build a new one"))
 }
 
 fn mode(s: &str) -> PyResult<Mode> {
@@ -33,6 +42,8 @@ fn make_config(
     tolerance: f64,
     rewards: Option<&Bound<'_, PyDict>>,
     models: Option<&Bound<'_, PyDict>>,
+    normalize_observations: bool,
+    rigid: bool,
 ) -> PyResult<EnvConfig> {
     let mut c = EnvConfig::default();
     let controller = |s: &str, who: &str| ControllerKind::parse(s).map_err(|e| PyValueError::new_err(format!("{who}: {e}")));
@@ -45,20 +56,13 @@ fn make_config(
     c.frames_per_step = frames_per_step.unwrap_or(if round { 4 } else { 1 });
     c.max_frames = max_frames;
     c.start_distance_m = start_distance;
+    c.normalize_observations = normalize_observations;
+    c.rigid_bodies = rigid;
     if let Some(d) = rewards {
         for (k, v) in d.iter() {
             let key: String = k.extract()?;
             let value: f64 = v.extract().map_err(|_| PyValueError::new_err(format!("rewards[{key:?}] must be a number")))?;
-            let w = &mut c.rewards;
-            let slot = match key.as_str() {
-                "hit_landed" => &mut w.hit_landed,
-                "hit_received" => &mut w.hit_received,
-                "penetration" => &mut w.penetration,
-                "out_of_ring" => &mut w.out_of_ring,
-                "facing_away" => &mut w.facing_away,
-                _ => return Err(PyValueError::new_err(format!("rewards: unknown term {key:?}"))),
-            };
-            *slot = value;
+            c.rewards.set(&key, value).map_err(|e| PyValueError::new_err(format!("rewards: {e}")))?;
         }
     }
     if let Some(d) = models {
@@ -78,12 +82,9 @@ fn make_config(
 
 fn info_dict<'py>(py: Python<'py>, info: &StepInfo, fighter: usize) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let t = &info.terms[fighter];
-    d.set_item("reward_hit_landed", t.hit_landed)?;
-    d.set_item("reward_hit_received", t.hit_received)?;
-    d.set_item("reward_penetration", t.penetration)?;
-    d.set_item("reward_out_of_ring", t.out_of_ring)?;
-    d.set_item("reward_facing_away", t.facing_away)?;
+    for (name, value) in info.terms[fighter].named() {
+        d.set_item(format!("reward_{name}"), value)?;
+    }
     d.set_item("hits_landed", info.hits[fighter])?;
     d.set_item("hits_received", info.hits[1 - fighter])?;
     d.set_item("blocks", info.blocks[fighter])?;
@@ -109,15 +110,15 @@ fn action_values(a: &PyReadonlyArrayDyn<'_, f32>, n: usize, what: &str) -> PyRes
 }
 
 /// One bout. Fighter 0 is red, 1 is blue.
-#[pyclass(name = "Env", unsendable)]
+#[pyclass(name = "Env")]
 struct PyEnv {
-    env: Env,
+    env: Mutex<Env>,
 }
 
 #[pymethods]
 impl PyEnv {
     #[new]
-    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="pose", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false, models=None))]
+    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false, models=None, normalize_observations=true, rigid=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         red: &str,
@@ -131,11 +132,13 @@ impl PyEnv {
         rewards: Option<&Bound<'_, PyDict>>,
         record: bool,
         models: Option<&Bound<'_, PyDict>>,
+        normalize_observations: bool,
+        rigid: bool,
     ) -> PyResult<Self> {
-        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models)?;
+        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid)?;
         let mut env = Env::new(config).map_err(err)?;
         env.set_recording(record);
-        Ok(PyEnv { env })
+        Ok(PyEnv { env: Mutex::new(env) })
     }
 
     #[getter]
@@ -144,19 +147,32 @@ impl PyEnv {
     }
 
     #[getter]
-    fn action_dim(&self) -> usize {
-        self.env.action_dim()
+    fn action_dim(&self) -> PyResult<usize> {
+        Ok(locked(&self.env)?.action_dim())
+    }
+
+    /// Frames each step advances.
+    #[getter]
+    fn frames_per_step(&self) -> PyResult<usize> {
+        Ok(locked(&self.env)?.config().frames_per_step)
     }
 
     /// Indices of the fighters whose actions `step` takes.
     #[getter]
-    fn externals(&self) -> Vec<usize> {
-        (0..2).filter(|&i| self.env.config().controllers[i] == ControllerKind::External).collect()
+    fn externals(&self) -> PyResult<Vec<usize>> {
+        let env = locked(&self.env)?;
+        Ok((0..2).filter(|&i| env.config().controllers[i] == ControllerKind::External).collect())
     }
 
     /// Returns observations (2, OBS_DIM) float32.
-    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let (obs, _) = self.env.reset(seed).map_err(err)?;
+    fn reset<'py>(&self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let (obs, _) = locked(&self.env)?.reset(seed).map_err(err)?;
+        Ok(PyArray2::from_vec2(py, &[obs[0].clone(), obs[1].clone()])?)
+    }
+
+    /// The current raw (unnormalised) observations (2, OBS_DIM), whatever `normalize_observations` says.
+    fn raw_observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let obs = locked(&self.env)?.raw_observations().ok_or_else(|| PyRuntimeError::new_err("raw_observations() before reset()"))?;
         Ok(PyArray2::from_vec2(py, &[obs[0].clone(), obs[1].clone()])?)
     }
 
@@ -164,15 +180,16 @@ impl PyEnv {
     /// (obs (2, OBS_DIM), rewards (2,), terminated, truncated, [info_red, info_blue]).
     #[allow(clippy::type_complexity)]
     fn step<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         red: Option<PyReadonlyArrayDyn<'py, f32>>,
         blue: Option<PyReadonlyArrayDyn<'py, f32>>,
     ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, bool, bool, Vec<Bound<'py, PyDict>>)> {
-        let n = self.env.action_dim();
+        let mut env = locked(&self.env)?;
+        let n = env.action_dim();
         let a0 = red.map(|a| action_values(&a, n, "red action")).transpose()?;
         let a1 = blue.map(|a| action_values(&a, n, "blue action")).transpose()?;
-        let s = self.env.step([a0.as_deref(), a1.as_deref()]).map_err(err)?;
+        let s = env.step([a0.as_deref(), a1.as_deref()]).map_err(err)?;
         let obs = PyArray2::from_vec2(py, &[s.obs[0].clone(), s.obs[1].clone()])?;
         let infos = vec![info_dict(py, &s.info, 0)?, info_dict(py, &s.info, 1)?];
         Ok((obs, PyArray1::from_slice(py, &s.reward), s.terminated, s.truncated, infos))
@@ -181,30 +198,39 @@ impl PyEnv {
     /// An RGB image (height, width, 3) uint8 of the current frame.
     #[pyo3(signature = (width=320, height=240))]
     fn render<'py>(&self, py: Python<'py>, width: usize, height: usize) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        if width == 0 || height == 0 || width > 4096 || height > 4096 {
-            return Err(PyValueError::new_err(format!("render size {width}x{height}: each side must be 1..4096")));
-        }
-        let img = self.env.render(width, height).ok_or_else(|| PyRuntimeError::new_err("render() before reset()"))?;
+        check_render_size(width, height)?;
+        let img = locked(&self.env)?.render(width, height).ok_or_else(|| PyRuntimeError::new_err("render() before reset()"))?;
         Ok(PyArray1::from_vec(py, img.pixels).reshape([height, width, 3])?)
     }
 
     /// Writes the frames since the last reset as a bout .npz (the env must be built with record=True).
     fn save_bout(&self, path: &str) -> PyResult<()> {
-        self.env.save_bout(std::path::Path::new(path)).map_err(err)
+        locked(&self.env)?.save_bout(std::path::Path::new(path)).map_err(err)
     }
 }
 
+fn check_render_size(width: usize, height: usize) -> PyResult<()> {
+    if width == 0 || height == 0 || width > 4096 || height > 4096 {
+        return Err(PyValueError::new_err(format!("render size {width}x{height}: each side must be 1..4096")));
+    }
+    Ok(())
+}
+
+/// The names of the reward terms, in the order of the vector env's `reward_terms` array.
+fn reward_term_names() -> Vec<&'static str> {
+    RewardTerms::default().named().iter().map(|(n, _)| *n).collect()
+}
+
 /// Many bouts stepped together in Rust threads, with next-step autoreset.
-#[pyclass(name = "VecEnv", unsendable)]
+#[pyclass(name = "VecEnv")]
 struct PyVecEnv {
-    env: VecEnv,
-    out: VecStep,
+    inner: Mutex<(VecEnv, VecStep)>,
 }
 
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="pose", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, models=None))]
+    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, models=None, normalize_observations=true, rigid=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: usize,
@@ -219,60 +245,113 @@ impl PyVecEnv {
         rewards: Option<&Bound<'_, PyDict>>,
         threads: usize,
         models: Option<&Bound<'_, PyDict>>,
+        normalize_observations: bool,
+        rigid: bool,
     ) -> PyResult<Self> {
-        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models)?;
-        Ok(PyVecEnv { env: VecEnv::new(config, num_envs, threads).map_err(err)?, out: VecStep::default() })
+        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid)?;
+        let env = VecEnv::new(config, num_envs, threads).map_err(err)?;
+        Ok(PyVecEnv { inner: Mutex::new((env, VecStep::default())) })
     }
 
     #[getter]
-    fn num_envs(&self) -> usize {
-        self.env.num_envs()
+    fn num_envs(&self) -> PyResult<usize> {
+        Ok(locked(&self.inner)?.0.num_envs())
     }
 
     #[getter]
-    fn action_dim(&self) -> usize {
-        self.env.action_dim()
+    fn action_dim(&self) -> PyResult<usize> {
+        Ok(locked(&self.inner)?.0.action_dim())
     }
 
     #[getter]
-    fn externals(&self) -> Vec<usize> {
-        self.env.externals().to_vec()
+    fn externals(&self) -> PyResult<Vec<usize>> {
+        Ok(locked(&self.inner)?.0.externals().to_vec())
+    }
+
+    /// The names of the reward terms, the last axis of `infos()["reward_terms"]`.
+    #[getter]
+    fn reward_terms(&self) -> Vec<&'static str> {
+        reward_term_names()
     }
 
     /// Observations (num_envs, 2, OBS_DIM); bout i is seeded seed + i.
-    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray3<f32>>> {
-        let s = self.env.reset(seed).map_err(err)?;
-        Ok(PyArray1::from_vec(py, s.obs).reshape([self.env.num_envs(), 2, OBS_DIM])?)
+    fn reset<'py>(&self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        let mut g = locked(&self.inner)?;
+        let n = g.0.num_envs();
+        let s = g.0.reset(seed).map_err(err)?;
+        Ok(PyArray1::from_vec(py, s.obs).reshape([n, 2, OBS_DIM])?)
     }
 
     /// `actions` (num_envs, externals, action_dim) float32 → (obs, rewards (num_envs, 2), terminated,
-    /// truncated, hits (num_envs, 2), penetrating pairs after correction (num_envs,)).
+    /// truncated); the step's details are then in [`PyVecEnv::infos`].
     #[allow(clippy::type_complexity)]
     fn step<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         actions: PyReadonlyArrayDyn<'py, f32>,
-    ) -> PyResult<(
-        Bound<'py, PyArray3<f32>>,
-        Bound<'py, PyArray2<f64>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray2<i64>>,
-    )> {
-        let n = self.env.num_envs();
-        let want = n * self.env.externals().len() * self.env.action_dim();
+    ) -> PyResult<(Bound<'py, PyArray3<f32>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>)> {
+        let (n, want) = {
+            let g = locked(&self.inner)?;
+            (g.0.num_envs(), g.0.num_envs() * g.0.externals().len() * g.0.action_dim())
+        };
         let a = action_values(&actions, want, "actions")?;
-        let env = &mut self.env;
-        let out = &mut self.out;
-        py.detach(|| env.step(&a, out)).map_err(err)?;
-        let hits: Vec<i64> = self.env.infos.iter().flat_map(|i| [i.hits[0] as i64, i.hits[1] as i64]).collect();
+        py.detach(|| -> Result<(), PyErr> {
+            let mut g = locked(&self.inner)?;
+            let (env, out) = &mut *g;
+            env.step(&a, out).map_err(err)
+        })?;
+        let g = locked(&self.inner)?;
+        let out = &g.1;
         Ok((
-            PyArray1::from_slice(py, &self.out.obs).reshape([n, 2, OBS_DIM])?,
-            PyArray1::from_slice(py, &self.out.rewards).reshape([n, 2])?,
-            PyArray1::from_slice(py, &self.out.terminated),
-            PyArray1::from_slice(py, &self.out.truncated),
-            PyArray1::from_vec(py, hits).reshape([n, 2])?,
+            PyArray1::from_slice(py, &out.obs).reshape([n, 2, OBS_DIM])?,
+            PyArray1::from_slice(py, &out.rewards).reshape([n, 2])?,
+            PyArray1::from_slice(py, &out.terminated),
+            PyArray1::from_slice(py, &out.truncated),
         ))
+    }
+
+    /// The last step's details per bout: `reward_terms` (num_envs, 2, terms) in the order of
+    /// `reward_terms`, `hits` and `blocks` (num_envs, 2), `frame` (num_envs,), `termination` (a list of
+    /// "knockdown", "out_of_ring" or ""), `penetrating_pairs_after` (num_envs,), `max_depth_before_m`
+    /// (num_envs,).
+    fn infos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let g = locked(&self.inner)?;
+        let infos = &g.0.infos;
+        let n = infos.len();
+        let k = reward_term_names().len();
+        let terms: Vec<f64> = infos.iter().flat_map(|i| i.terms.iter().flat_map(|t| t.named().map(|(_, v)| v))).collect();
+        let d = PyDict::new(py);
+        d.set_item("reward_terms", PyArray1::from_vec(py, terms).reshape([n, 2, k])?)?;
+        let pair = |f: &dyn Fn(&StepInfo) -> [usize; 2]| -> Vec<i64> { infos.iter().flat_map(|i| f(i).map(|x| x as i64)).collect() };
+        d.set_item("hits", PyArray1::from_vec(py, pair(&|i| i.hits)).reshape([n, 2])?)?;
+        d.set_item("blocks", PyArray1::from_vec(py, pair(&|i| i.blocks)).reshape([n, 2])?)?;
+        d.set_item("frame", PyArray1::from_vec(py, infos.iter().map(|i| i.frame as i64).collect::<Vec<_>>()))?;
+        d.set_item("termination", infos.iter().map(|i| i.termination).collect::<Vec<_>>())?;
+        d.set_item("penetrating_pairs_after", PyArray1::from_vec(py, infos.iter().map(|i| i.penetrating_pairs_after as i64).collect::<Vec<_>>()))?;
+        d.set_item("max_depth_before_m", PyArray1::from_vec(py, infos.iter().map(|i| i.max_depth_before_m).collect::<Vec<_>>()))?;
+        Ok(d)
+    }
+
+    /// Resets now every bout that ended on the last step (same-step autoreset, as Stable-Baselines3 wants);
+    /// returns (their indices, the new observations of every bout (num_envs, 2, OBS_DIM): rows of bouts not
+    /// reset are zero).
+    fn reset_ended<'py>(&self, py: Python<'py>) -> PyResult<(Vec<usize>, Bound<'py, PyArray3<f32>>)> {
+        let mut g = locked(&self.inner)?;
+        let n = g.0.num_envs();
+        let mut out = VecStep::default();
+        let done = g.0.reset_ended(&mut out).map_err(err)?;
+        Ok((done, PyArray1::from_vec(py, out.obs).reshape([n, 2, OBS_DIM])?))
+    }
+
+    /// An RGB image (height, width, 3) uint8 of bout `index`'s current frame.
+    #[pyo3(signature = (index, width=320, height=240))]
+    fn render<'py>(&self, py: Python<'py>, index: usize, width: usize, height: usize) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        check_render_size(width, height)?;
+        let g = locked(&self.inner)?;
+        let n = g.0.num_envs();
+        let env = g.0.env(index).ok_or_else(|| PyValueError::new_err(format!("render: index {index} out of range (num_envs {n})")))?;
+        let img = env.render(width, height).ok_or_else(|| PyRuntimeError::new_err("render() before reset()"))?;
+        Ok(PyArray1::from_vec(py, img.pixels).reshape([height, width, 3])?)
     }
 }
 
@@ -281,6 +360,7 @@ fn _ringside(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyEnv>()?;
     m.add_class::<PyVecEnv>()?;
     m.add("OBS_DIM", OBS_DIM)?;
+    m.add("OBS_CLIP", ringside_env::observation::OBS_CLIP)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -51,7 +51,9 @@ pub fn load_policy(dir: &Path) -> Result<SharedPolicy, String> {
     if let Some(p) = cache.get(&key) {
         return Ok(p.clone());
     }
-    // One libtorch thread: the envs' own threads share the cores (a vector env widens it for its batches).
+    // One libtorch thread, always: the envs' own threads share the cores, and a GEMM split over more
+    // threads sums in another order on some CPUs (an AMD EPYC here), so a bout would depend on the thread
+    // count.
     ringside_policy::set_threads(1);
     let p = Policy::load(dir, tch::Device::Cpu).map(|p| Arc::new(Mutex::new(p))).map_err(|e| format!("{}: {e}", dir.display()))?;
     cache.insert(key, p.clone());
@@ -69,8 +71,8 @@ pub fn sparse_policy() -> Result<SharedPolicy, String> {
 }
 
 /// Runs `queries` as one batch per model (models in the order they first appear, queries in their order),
-/// on `threads` libtorch threads (1 again afterwards), and hands each prediction back with its key.
-pub fn predict_by_model<K: Copy>(queries: &[(K, &SharedPolicy, Query)], threads: usize) -> Result<Vec<(K, Prediction)>, String> {
+/// on one libtorch thread, and hands each prediction back with its key.
+pub fn predict_by_model<K: Copy>(queries: &[(K, &SharedPolicy, Query)]) -> Result<Vec<(K, Prediction)>, String> {
     let mut models: Vec<&SharedPolicy> = Vec::new();
     for (_, m, _) in queries {
         if !models.iter().any(|x| Arc::ptr_eq(x, m)) {
@@ -82,13 +84,7 @@ pub fn predict_by_model<K: Copy>(queries: &[(K, &SharedPolicy, Query)], threads:
         let group: Vec<&(K, &SharedPolicy, Query)> = queries.iter().filter(|q| Arc::ptr_eq(q.1, m)).collect();
         let batch: Vec<Query> = group.iter().map(|q| q.2).collect();
         let policy = m.lock().expect("policy lock");
-        if threads != 1 {
-            ringside_policy::set_threads(threads);
-        }
         let preds = policy.predict(&batch);
-        if threads != 1 {
-            ringside_policy::set_threads(1);
-        }
         out.extend(group.into_iter().map(|q| q.0).zip(preds.map_err(|e| e.to_string())?));
     }
     Ok(out)
@@ -270,7 +266,7 @@ impl Brain {
 
     /// Runs this round's queries, one batch per model.
     pub fn predict(&mut self) -> Result<(), String> {
-        let results = predict_by_model(&self.queries(), 1)?;
+        let results = predict_by_model(&self.queries())?;
         for (i, p) in results {
             self.set_prediction(i, p);
         }

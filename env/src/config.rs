@@ -42,33 +42,52 @@ impl ControllerKind {
     }
 }
 
-/// How an external fighter's action is read.
+/// How an external fighter's action is read. Every mode takes values in [-1, 1] (values beyond are clipped
+/// to it; beyond ±[`crate::env::MAX_ACTION_MAGNITUDE`] they are refused), scaled by [`ActionMode::scale`]
+/// into the mode's own units.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub enum ActionMode {
-    /// The next frames' agent features (Eq. 2, 256 numbers a frame), normalised with the action statistics,
-    /// reconstructed into poses as spec §2.8.
+    /// The default: the fighter's own body moved through bounded joint rotations and a root velocity
+    /// ([`crate::body`], 66 numbers per step, held for each of its frames). No action can break the body.
+    Body,
+    /// The next frames' agent features (Eq. 2, 256 numbers a frame), normalised with the action statistics
+    /// (in units of [`ActionMode::scale`] = 3 standard deviations), reconstructed into poses as spec §2.8 and
+    /// projected onto the fighter's skeleton (rigid, on or above the floor).
     Pose,
     /// One motion latent per policy round (the VQ code size; `frames_per_step` 4), in units of the
     /// codebook's per-dimension mean and spread (`mean + a·std`): the default model's online decoder turns
-    /// it into the next 4 frames in place of the diffusion sample.
+    /// it into the next 4 frames in place of the diffusion sample (`a` in units of 3 spreads).
     Latent,
-    /// One latent offset per round (`frames_per_step` 4), `a·std` added to the default policy's own sample.
+    /// One latent offset per round (`frames_per_step` 4), `a·std` added to the default policy's own sample
+    /// (`a` in units of 2 spreads): a zero action is the policy itself.
     Residual,
     /// Head and hands targets for the sparse-control model (`assets/models/sparse`), 27 numbers a frame
     /// (normalised with the model's `ctrl_info` statistics): the target of frame f + 4 in the fighter's root
-    /// frame at f (spec §2.5); a target steers the round after the one it is given in.
+    /// frame at f (spec §2.5); a target steers the round after the one it is given in (`a` in units of 3
+    /// standard deviations).
     Sparse,
 }
 
 impl ActionMode {
-    pub const ALL: [ActionMode; 4] = [ActionMode::Pose, ActionMode::Latent, ActionMode::Residual, ActionMode::Sparse];
+    pub const ALL: [ActionMode; 5] = [ActionMode::Body, ActionMode::Pose, ActionMode::Latent, ActionMode::Residual, ActionMode::Sparse];
 
     pub fn parse(s: &str) -> Result<ActionMode, String> {
-        Self::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| format!("unknown action mode `{s}` (pose, latent, residual, sparse)"))
+        Self::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| format!("unknown action mode `{s}` (body, pose, latent, residual, sparse)"))
+    }
+
+    /// What an action value of 1 means in the mode's own units: joint ranges and speed limits (body), standard
+    /// deviations of the data (pose, sparse), spreads of the codebook (latent, residual).
+    pub fn scale(self) -> f32 {
+        match self {
+            ActionMode::Body => 1.0,
+            ActionMode::Pose | ActionMode::Latent | ActionMode::Sparse => 3.0,
+            ActionMode::Residual => 2.0,
+        }
     }
 
     pub fn name(self) -> &'static str {
         match self {
+            ActionMode::Body => "body",
             ActionMode::Pose => "pose",
             ActionMode::Latent => "latent",
             ActionMode::Residual => "residual",
@@ -77,24 +96,84 @@ impl ActionMode {
     }
 }
 
-/// Weights of the reward terms (each term is also reported in `info`).
+/// Weights of the reward terms (each term is also reported in `info`). The terms a bout's result rests on
+/// (hits, knockdowns, leaving the ring) outweigh the shaping (range, glove speed, guard), which only makes
+/// the way to them easier to find: a whole bout of perfect shaping (1800 frames) is worth about as much as
+/// a few hard hits.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct RewardWeights {
     /// Per N·s of impulse of hits landed.
     pub hit_landed: f64,
     /// Per N·s of impulse of hits received (subtracted).
     pub hit_received: f64,
-    /// Per metre of the deepest penetration of the proposed frame, before correction (subtracted).
+    /// Per metre of the deepest penetration of the proposed frame, before correction (subtracted from both
+    /// fighters, whoever moved into whom: a small weight, a nudge to keep bodies apart).
     pub penetration: f64,
     /// Per frame spent outside the ring (subtracted).
     pub out_of_ring: f64,
     /// Per frame facing more than 45° away from the opponent (subtracted).
     pub facing_away: f64,
+    /// Once, when the episode ends in a knockdown: subtracted from the fighter who is down, added to the
+    /// other. A knockdown loses the bout, so it costs more than a whole bout of taking punches (ending a
+    /// bout early must never pay).
+    pub knockdown: f64,
+    /// Once, when the episode ends because a fighter stayed outside the ring (subtracted from that
+    /// fighter); as large as a knockdown, for the same reason.
+    pub ring_out: f64,
+    /// Per frame at punching range: the roots 0.55–1.0 m apart (falling linearly to 0 at 0.25 m and 1.5 m).
+    pub range: f64,
+    /// Per m/s of each glove's speed toward the nearer of the opponent's head and chest, while that target
+    /// is within 0.7 m of the glove (throwing punches that could land).
+    pub glove_speed: f64,
+    /// Per frame and glove held within 0.3 m of the fighter's own head (the guard).
+    pub guard: f64,
 }
 
 impl Default for RewardWeights {
     fn default() -> Self {
-        RewardWeights { hit_landed: 1.0, hit_received: 1.0, penetration: 10.0, out_of_ring: 0.1, facing_away: 0.01 }
+        RewardWeights {
+            hit_landed: 1.0,
+            hit_received: 1.0,
+            penetration: 1.0,
+            out_of_ring: 0.1,
+            facing_away: 0.01,
+            knockdown: 100.0,
+            ring_out: 100.0,
+            range: 0.005,
+            glove_speed: 0.002,
+            guard: 0.001,
+        }
+    }
+}
+
+impl RewardWeights {
+    /// Every weight by its name (the order of [`crate::env::RewardTerms::named`]).
+    pub fn named_mut(&mut self) -> [(&'static str, &mut f64); 10] {
+        [
+            ("hit_landed", &mut self.hit_landed),
+            ("hit_received", &mut self.hit_received),
+            ("penetration", &mut self.penetration),
+            ("out_of_ring", &mut self.out_of_ring),
+            ("facing_away", &mut self.facing_away),
+            ("knockdown", &mut self.knockdown),
+            ("ring_out", &mut self.ring_out),
+            ("range", &mut self.range),
+            ("glove_speed", &mut self.glove_speed),
+            ("guard", &mut self.guard),
+        ]
+    }
+
+    /// Sets the weight called `name`; the error lists the names.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let mut names = Vec::new();
+        for (n, slot) in self.named_mut() {
+            if n == name {
+                *slot = value;
+                return Ok(());
+            }
+            names.push(n);
+        }
+        Err(format!("unknown reward term {name:?} ({})", names.join(", ")))
     }
 }
 
@@ -116,6 +195,13 @@ pub struct EnvConfig {
     /// A fighter outside the ring for this many consecutive frames ends the episode: terminated.
     pub out_of_ring_frames: usize,
     pub rewards: RewardWeights,
+    /// Observations divided by the bundled statistics and clipped (see [`crate::observation`]); off, the
+    /// raw values.
+    pub normalize_observations: bool,
+    /// Every pose a predicted or pose-action fighter proposes is projected onto its skeleton (all 20 bones
+    /// at their lengths, positions the forward kinematics of the rotations, nothing under the floor). Off,
+    /// the spec's reconstruction alone (§2.8, which aligns only some bones), for paper fidelity.
+    pub rigid_bodies: bool,
     /// The reaction policy's model directory (policy fighters, latent and residual actions; default the
     /// bundled `assets/models/default`).
     pub policy_model: PathBuf,
@@ -127,7 +213,7 @@ impl Default for EnvConfig {
     fn default() -> Self {
         EnvConfig {
             controllers: [ControllerKind::External, ControllerKind::Replay],
-            action_mode: ActionMode::Pose,
+            action_mode: ActionMode::Body,
             frames_per_step: 1,
             physics: PhysicsConfig::default(),
             max_frames: 1800,
@@ -136,6 +222,8 @@ impl Default for EnvConfig {
             knockdown_frames: 30,
             out_of_ring_frames: 60,
             rewards: RewardWeights::default(),
+            normalize_observations: true,
+            rigid_bodies: true,
             policy_model: bundled_model_dir(DEFAULT_MODEL),
             sparse_model: bundled_model_dir(SPARSE_MODEL),
         }
@@ -167,16 +255,10 @@ impl EnvConfig {
                 return Err(format!("{name} = {v}: must be finite and positive"));
             }
         }
-        let w = &self.rewards;
-        for (name, v) in [
-            ("rewards.hit_landed", w.hit_landed),
-            ("rewards.hit_received", w.hit_received),
-            ("rewards.penetration", w.penetration),
-            ("rewards.out_of_ring", w.out_of_ring),
-            ("rewards.facing_away", w.facing_away),
-        ] {
+        let mut w = self.rewards;
+        for (name, v) in w.named_mut() {
             if !v.is_finite() {
-                return Err(format!("{name} = {v}: must be finite"));
+                return Err(format!("rewards.{name} = {v}: must be finite"));
             }
         }
         self.physics.validate().map_err(|e| e.to_string())

@@ -21,18 +21,21 @@ use ringside_physics::correction::Mode;
 use ringside_physics::{BodyModel, Physics};
 use serde::Serialize;
 
+use crate::body::{BodyController, BODY_DIM};
 use crate::brain::{load_policy, Brain, Role, SharedPolicy};
+use crate::shaping::shaping_terms;
 use crate::config::{ActionMode, ControllerKind, EnvConfig};
 use crate::fighter::{seed_frames, starting_fighter, Fighter, Opponent};
 use crate::sparring::scripted::bundled_library;
 use crate::sparring::{Library, ScriptedFighter, Style};
-use crate::observation::{write_observation, StepContact, OBS_DIM};
+use crate::observation::{observation_stats, write_observation, StepContact, OBS_DIM};
 use crate::start::{Assets, STANDING_FRAMES_30FPS};
 
 /// Frames per second of every bout (the models' rate).
 pub const FPS: f64 = 30.0;
 
-/// The reward terms of one fighter over one step (their weighted sum is the reward).
+/// The weighted reward terms of one fighter over one step (their sum is the reward; see
+/// [`crate::RewardWeights`] for what each pays).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct RewardTerms {
     pub hit_landed: f64,
@@ -40,11 +43,32 @@ pub struct RewardTerms {
     pub penetration: f64,
     pub out_of_ring: f64,
     pub facing_away: f64,
+    pub knockdown: f64,
+    pub ring_out: f64,
+    pub range: f64,
+    pub glove_speed: f64,
+    pub guard: f64,
 }
 
 impl RewardTerms {
+    /// Every term by its name (the names of [`crate::RewardWeights::named_mut`]).
+    pub fn named(&self) -> [(&'static str, f64); 10] {
+        [
+            ("hit_landed", self.hit_landed),
+            ("hit_received", self.hit_received),
+            ("penetration", self.penetration),
+            ("out_of_ring", self.out_of_ring),
+            ("facing_away", self.facing_away),
+            ("knockdown", self.knockdown),
+            ("ring_out", self.ring_out),
+            ("range", self.range),
+            ("glove_speed", self.glove_speed),
+            ("guard", self.guard),
+        ]
+    }
+
     pub fn total(&self) -> f64 {
-        self.hit_landed + self.hit_received + self.penetration + self.out_of_ring + self.facing_away
+        self.named().iter().map(|(_, v)| v).sum()
     }
 }
 
@@ -131,6 +155,10 @@ pub struct Env {
     roles: [Role; 2],
     /// Numbers of an external fighter's action.
     action_dim: usize,
+    /// The step's actions, clipped to [-1, 1] and scaled into their mode's units (external fighters only).
+    actions: [Vec<f32>; 2],
+    /// The body controllers of external fighters in the body action mode (set at reset).
+    body: [Option<BodyController>; 2],
     brain: Option<Brain>,
     /// What the step in progress has gathered so far.
     acc: StepAcc,
@@ -185,6 +213,7 @@ impl Env {
         }
         let code_dim = |m: &SharedPolicy| m.lock().expect("policy lock").cfg.vq.code_dim;
         let action_dim = match config.action_mode {
+            ActionMode::Body => BODY_DIM,
             ActionMode::Pose => config.frames_per_step * AGENT_DIM,
             ActionMode::Sparse => config.frames_per_step * SPARSE_DIM,
             ActionMode::Latent | ActionMode::Residual => match models.iter().flatten().next() {
@@ -199,6 +228,8 @@ impl Env {
             models,
             roles,
             action_dim,
+            actions: [Vec::new(), Vec::new()],
+            body: [None, None],
             brain: None,
             acc: StepAcc::default(),
             rng: Pcg64Mcg::seed_from_u64(0),
@@ -231,8 +262,9 @@ impl Env {
         self.fighters.as_ref()
     }
 
-    /// Length of an external fighter's action: `frames_per_step` agent features (pose), one latent of the
-    /// code size (latent, residual), or `frames_per_step` control signals of 27 numbers (sparse).
+    /// Length of an external fighter's action: one body action (body, held for the step's frames),
+    /// `frames_per_step` agent features (pose), one latent of the code size (latent, residual), or
+    /// `frames_per_step` control signals of 27 numbers (sparse).
     pub fn action_dim(&self) -> usize {
         self.action_dim
     }
@@ -284,6 +316,8 @@ impl Env {
             Some(s) => Fighter::scripted(s),
             None => starting_fighter(kinds[1], &self.assets, true, k[1], at[1], std::f64::consts::PI),
         };
+        red.rigid = self.config.rigid_bodies;
+        blue.rigid = self.config.rigid_bodies;
         let models = [Arc::new(BodyModel::from_pose(red.pose())), Arc::new(BodyModel::from_pose(blue.pose()))];
         let mut physics = Physics::new(models[0].clone(), models[1].clone(), self.config.physics)?;
         if self.config.physics.mode == Mode::Resolve {
@@ -315,6 +349,10 @@ impl Env {
         } else {
             None
         };
+        self.body = [0, 1].map(|i| {
+            let f = if i == 0 { &red } else { &blue };
+            (kinds[i] == ControllerKind::External && self.config.action_mode == ActionMode::Body).then(|| BodyController::new(&f.state))
+        });
         self.physics = Some(physics);
         self.centre = (red.root().position + blue.root().position) * 0.5;
         self.frame = 0;
@@ -338,8 +376,29 @@ impl Env {
         [both, blue]
     }
 
-    /// Writes both fighters' observations into `out`, red's then blue's (length `2 · OBS_DIM`).
+    /// Writes both fighters' observations into `out`, red's then blue's (length `2 · OBS_DIM`): normalised
+    /// and clipped unless the config says raw.
     pub(crate) fn write_observations(&self, out: &mut [f32]) {
+        self.write_raw_observations(out);
+        if self.config.normalize_observations {
+            let stats = observation_stats();
+            for o in out.chunks_mut(OBS_DIM) {
+                stats.normalize(o);
+            }
+        }
+    }
+
+    /// Both fighters' raw observations (metres, m/s, counts: [`crate::observation`]'s table), whatever the
+    /// config's normalisation.
+    pub fn raw_observations(&self) -> Option<[Vec<f32>; 2]> {
+        self.fighters.as_ref()?;
+        let mut both = vec![0f32; 2 * OBS_DIM];
+        self.write_raw_observations(&mut both);
+        let blue = both.split_off(OBS_DIM);
+        Some([both, blue])
+    }
+
+    fn write_raw_observations(&self, out: &mut [f32]) {
         let f = self.fighters.as_ref().expect("reset before observing");
         let t = self.frame as f64 / self.config.max_frames as f64;
         let half = self.config.physics.ring.half_side_m;
@@ -367,7 +426,7 @@ impl Env {
         Ok(())
     }
 
-    /// De-normalised agent feature of frame `k` of a (checked) pose action.
+    /// De-normalised agent feature of frame `k` of a (checked, scaled) pose action.
     fn action_feature(&self, action: &[f32], k: usize) -> AgentFeature {
         let mut f = [0f32; AGENT_DIM];
         f.copy_from_slice(&action[k * AGENT_DIM..(k + 1) * AGENT_DIM]);
@@ -380,17 +439,18 @@ impl Env {
     pub fn step(&mut self, actions: [Option<&[f32]>; 2]) -> Result<Step, EnvError> {
         self.begin_step(actions)?;
         for k in 0..self.config.frames_per_step {
-            if self.prepare_frame(actions, k)? {
+            if self.prepare_frame(k)? {
                 self.brain.as_mut().expect("a round needs a brain").predict().map_err(EnvError::Assets)?;
             }
-            if self.run_frame(actions, k)? {
+            if self.run_frame(k)? {
                 break;
             }
         }
         Ok(self.end_step())
     }
 
-    /// Checks a step's actions and starts gathering its results.
+    /// Checks a step's actions, clips them to [-1, 1], scales them into their mode's units and starts
+    /// gathering the step's results.
     pub(crate) fn begin_step(&mut self, actions: [Option<&[f32]>; 2]) -> Result<(), EnvError> {
         if self.fighters.is_none() {
             return Err(EnvError::NotReset);
@@ -398,10 +458,13 @@ impl Env {
         if self.ended {
             return Err(EnvError::Ended);
         }
+        let scale = self.config.action_mode.scale();
         for i in 0..2 {
             if self.config.controllers[i] == ControllerKind::External {
                 let a = actions[i].ok_or_else(|| EnvError::Action { fighter: FIGHTER_NAMES[i], reason: "an external fighter needs an action".into() })?;
                 self.check_action(i, a)?;
+                self.actions[i].clear();
+                self.actions[i].extend(a.iter().map(|x| x.clamp(-1.0, 1.0) * scale));
             }
         }
         self.acc = StepAcc::default();
@@ -410,14 +473,17 @@ impl Env {
 
     /// Hands frame `k`'s actions to the policy state; true when a round starts and the predictions of
     /// [`Env::brain_mut`]'s queries are needed before [`Env::run_frame`].
-    pub(crate) fn prepare_frame(&mut self, actions: [Option<&[f32]>; 2], k: usize) -> Result<bool, EnvError> {
+    pub(crate) fn prepare_frame(&mut self, k: usize) -> Result<bool, EnvError> {
         let Some(b) = &mut self.brain else { return Ok(false) };
         let round = b.at_round_start();
         if round {
             b.begin_round(&mut self.rng);
         }
         for i in 0..2 {
-            let Some(a) = actions[i].filter(|_| self.config.controllers[i] == ControllerKind::External) else { continue };
+            if self.config.controllers[i] != ControllerKind::External {
+                continue;
+            }
+            let a = &self.actions[i];
             let err = |reason: String| EnvError::Action { fighter: FIGHTER_NAMES[i], reason };
             match self.roles[i] {
                 Role::Latent | Role::Residual if round => b.set_latent_action(i, a).map_err(err)?,
@@ -430,14 +496,15 @@ impl Env {
 
     /// Runs frame `k` of the step (its predictions made); true when the step ends here (termination or
     /// truncation).
-    pub(crate) fn run_frame(&mut self, actions: [Option<&[f32]>; 2], k: usize) -> Result<bool, EnvError> {
+    pub(crate) fn run_frame(&mut self, k: usize) -> Result<bool, EnvError> {
         let mut features: [Option<AgentFeature>; 2] = match &self.brain {
             Some(b) => b.features().map_err(EnvError::Assets)?,
             None => [None, None],
         };
+        let pose_mode = self.config.action_mode == ActionMode::Pose;
         for (i, f) in features.iter_mut().enumerate() {
-            if self.config.controllers[i] == ControllerKind::External && self.roles[i] == Role::None {
-                *f = Some(self.action_feature(actions[i].expect("checked by begin_step"), k));
+            if self.config.controllers[i] == ControllerKind::External && self.roles[i] == Role::None && pose_mode {
+                *f = Some(self.action_feature(&self.actions[i], k));
             }
         }
         let w = self.config.rewards;
@@ -447,8 +514,14 @@ impl Env {
         // either proposes).
         let [f0, f1] = &mut *fighters;
         let cues = [f0.as_opponent().cues, f1.as_opponent().cues];
-        let (p0, r0) = f0.propose(features[0].as_ref(), Opponent { pose: f1.pose(), cues: cues[1] }, FPS);
-        let (p1, r1) = f1.propose(features[1].as_ref(), Opponent { pose: f0.pose(), cues: cues[0] }, FPS);
+        let (p0, r0) = match &self.body[0] {
+            Some(b) => b.propose(&f0.skeleton, &f0.state, &self.actions[0], FPS),
+            None => f0.propose(features[0].as_ref(), Opponent { pose: f1.pose(), cues: cues[1] }, FPS),
+        };
+        let (p1, r1) = match &self.body[1] {
+            Some(b) => b.propose(&f1.skeleton, &f1.state, &self.actions[1], FPS),
+            None => f1.propose(features[1].as_ref(), Opponent { pose: f0.pose(), cues: cues[0] }, FPS),
+        };
         let mut poses = [p0, p1];
         let physics = self.physics.as_mut().expect("set at reset");
         let report = physics.step(&mut poses, 1.0 / FPS)?;
@@ -500,6 +573,7 @@ impl Env {
             if facing_away {
                 terms[i].facing_away -= w.facing_away;
             }
+            shaping_terms(&w, &fighters[i], &fighters[1 - i], FPS, &mut terms[i]);
             let head_y = fighters[i].pose().positions[HEAD].y;
             self.down_frames[i] = if head_y < self.config.knockdown_head_height_m { self.down_frames[i] + 1 } else { 0 };
         }
@@ -507,12 +581,25 @@ impl Env {
         if self.record {
             self.recorded.push([*fighters[0].pose(), *fighters[1].pose()]);
         }
-        if self.down_frames.iter().any(|&d| d >= self.config.knockdown_frames) {
+        let down = self.down_frames.map(|d| d >= self.config.knockdown_frames);
+        let out = self.out_frames.map(|o| o >= self.config.out_of_ring_frames);
+        if down.contains(&true) {
             info.termination = "knockdown";
             *terminated = true;
-        } else if self.out_frames.iter().any(|&o| o >= self.config.out_of_ring_frames) {
+            for i in 0..2 {
+                if down[i] {
+                    terms[i].knockdown -= w.knockdown;
+                    terms[1 - i].knockdown += w.knockdown;
+                }
+            }
+        } else if out.contains(&true) {
             info.termination = "out_of_ring";
             *terminated = true;
+            for i in 0..2 {
+                if out[i] {
+                    terms[i].ring_out -= w.ring_out;
+                }
+            }
         }
         Ok(*terminated || self.frame >= self.config.max_frames)
     }

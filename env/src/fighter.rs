@@ -11,6 +11,7 @@ use std::sync::Arc;
 use glam::DVec3;
 use ringside_motion::features::AgentFeature;
 use ringside_motion::reconstruct::{reconstruct_frame, AgentState, ReconstructOptions};
+use ringside_motion::rigid::{lift_above_floor, project_onto_skeleton};
 use ringside_motion::root::{root_frame, RootFrame};
 use ringside_motion::skeleton::HIPS;
 use ringside_motion::{Clip, Pose, Skeleton};
@@ -51,6 +52,8 @@ pub struct Fighter {
     pub state: AgentState,
     /// The corrected frame before it (for velocities).
     pub previous: Pose,
+    /// Reconstructed poses are projected onto `skeleton` (see `EnvConfig::rigid_bodies`).
+    pub rigid: bool,
 }
 
 impl Fighter {
@@ -71,6 +74,7 @@ impl Fighter {
             skeleton: Skeleton::measure(&pose),
             state: AgentState { root: root_frame(&pose), pose },
             previous: pose,
+            rigid: true,
         }
     }
 
@@ -84,6 +88,7 @@ impl Fighter {
             skeleton: Skeleton::measure(&pose),
             state: AgentState { root: root_frame(&pose), pose },
             previous: pose,
+            rigid: true,
         }
     }
 
@@ -122,7 +127,11 @@ impl Fighter {
                 (pose, root_frame(&pose))
             }
             (Controller::External, Some(f)) => {
-                let (next, _) = reconstruct_frame(ReconstructOptions::default(), &self.skeleton, fps, &self.state, f);
+                let (mut next, _) = reconstruct_frame(ReconstructOptions::default(), &self.skeleton, fps, &self.state, f);
+                if self.rigid {
+                    next.pose = project_onto_skeleton(&self.skeleton, &next.pose);
+                    lift_above_floor(&mut next.pose);
+                }
                 (next.pose, next.root)
             }
             (Controller::External, None) => (self.state.pose, self.state.root),

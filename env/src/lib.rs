@@ -2,18 +2,20 @@
 //! `step`), its observations and rewards, a batched [`VecEnv`], and the scripted boxer and synthetic
 //! sparring generator ([`sparring`]).
 
+pub mod body;
 pub mod brain;
 pub mod config;
 pub mod env;
 pub mod fighter;
 pub mod observation;
 pub mod render;
+pub mod shaping;
 pub mod sparring;
 pub mod start;
 pub mod vec_env;
 
 pub use config::{ActionMode, ControllerKind, EnvConfig, RewardWeights};
 pub use fighter::{Fighter, Opponent};
-pub use env::{Env, EnvError, Step, StepInfo, FIGHTER_NAMES, FPS};
+pub use env::{Env, EnvError, RewardTerms, Step, StepInfo, FIGHTER_NAMES, FPS};
 pub use observation::OBS_DIM;
 pub use vec_env::{VecEnv, VecStep};

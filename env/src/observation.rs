@@ -8,8 +8,18 @@
 //! | 513 | 8 | contact and hit summary of the last step: penetrating pairs, max depth (m), hits landed, hits received, blocks made, impulse landed (N·s), impulse received (N·s), 1 if corrected |
 //! | 521 | 4 | ring: own root x and z over the ring's half side, distance to the nearest rope (m), 1 if outside |
 //! | 525 | 1 | time: frames elapsed over max_frames |
+//!
+//! By default (`EnvConfig::normalize_observations`) each element is then standardised with the bundled
+//! statistics, `(x − mean) / std`, and clipped to ±[`OBS_CLIP`]. The statistics
+//! (`assets/observation_stats.json`, compiled in) are the mean and standard deviation of every element over
+//! the bouts listed in that file's `fitted_on` (both fighters' raw observations), each standard deviation
+//! floored at [`STD_FLOOR`]; `cargo run --release -p ringside-env --example fit_observation_stats` fits them
+//! again. The raw values stay available (`Env::raw_observations`, or `normalize_observations` off).
+
+use std::sync::OnceLock;
 
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 use ringside_motion::features::{agent_feature, opponent_feature, root_info, velocities, AGENT_DIM, OPPONENT_DIM, ROOT_INFO_DIM};
 use ringside_motion::root::root_frame;
 
@@ -22,6 +32,56 @@ pub const RING_DIM: usize = 4;
 pub const TIME_OFFSET: usize = RING_OFFSET + RING_DIM;
 /// Length of one fighter's observation.
 pub const OBS_DIM: usize = TIME_OFFSET + 1;
+
+/// Normalised observations are clipped to ±this (a raw value this many standard deviations out is as
+/// informative clipped, and a policy's input stays bounded).
+pub const OBS_CLIP: f32 = 10.0;
+/// The smallest standard deviation an element is divided by.
+pub const STD_FLOOR: f32 = 1e-3;
+
+/// Per-element statistics of raw observations (length [`OBS_DIM`] each).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObservationStats {
+    /// What the statistics were measured on (bouts, controllers, frames).
+    pub fitted_on: String,
+    pub mean: Vec<f32>,
+    pub std: Vec<f32>,
+}
+
+impl ObservationStats {
+    /// Mean and floored standard deviation of `rows` (each of length [`OBS_DIM`]), in f64.
+    pub fn fit<'a>(rows: impl Iterator<Item = &'a [f32]>, fitted_on: String) -> ObservationStats {
+        let (mut n, mut sum, mut sq) = (0usize, vec![0f64; OBS_DIM], vec![0f64; OBS_DIM]);
+        for r in rows {
+            n += 1;
+            for k in 0..OBS_DIM {
+                sum[k] += r[k] as f64;
+                sq[k] += (r[k] as f64) * (r[k] as f64);
+            }
+        }
+        let n = n.max(1) as f64;
+        let mean: Vec<f32> = sum.iter().map(|s| (s / n) as f32).collect();
+        let std = sum.iter().zip(&sq).map(|(s, q)| (((q / n) - (s / n) * (s / n)).max(0.0).sqrt() as f32).max(STD_FLOOR)).collect();
+        ObservationStats { fitted_on, mean, std }
+    }
+
+    /// Standardises and clips one observation in place.
+    pub fn normalize(&self, obs: &mut [f32]) {
+        for ((x, m), s) in obs.iter_mut().zip(&self.mean).zip(&self.std) {
+            *x = ((*x - m) / s).clamp(-OBS_CLIP, OBS_CLIP);
+        }
+    }
+}
+
+/// The bundled statistics (compiled in, so they travel with the library).
+pub fn observation_stats() -> &'static ObservationStats {
+    static STATS: OnceLock<ObservationStats> = OnceLock::new();
+    STATS.get_or_init(|| {
+        let stats: ObservationStats =
+            serde_json::from_str(include_str!("../../assets/observation_stats.json")).expect("assets/observation_stats.json is valid (a unit test checks it)");
+        stats
+    })
+}
 
 /// The per-fighter figures of the last step that enter the observation and the reward.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -75,4 +135,31 @@ pub fn write_observation(
         (to_rope < 0.0) as u8 as f32,
     ]);
     out[TIME_OFFSET] = time_fraction as f32;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bundled_statistics_fit_the_layout() {
+        let s = observation_stats();
+        assert_eq!(s.mean.len(), OBS_DIM);
+        assert_eq!(s.std.len(), OBS_DIM);
+        assert!(s.mean.iter().all(|m| m.is_finite()));
+        assert!(s.std.iter().all(|d| d.is_finite() && *d >= STD_FLOOR));
+    }
+
+    #[test]
+    fn normalising_standardises_and_clips() {
+        let rows: Vec<Vec<f32>> = (0..4).map(|i| vec![i as f32; OBS_DIM]).collect();
+        let s = ObservationStats::fit(rows.iter().map(|r| r.as_slice()), "test".into());
+        assert!((s.mean[0] - 1.5).abs() < 1e-6);
+        let mut o = vec![1.5 + s.std[0]; OBS_DIM];
+        s.normalize(&mut o);
+        assert!((o[0] - 1.0).abs() < 1e-5);
+        let mut far = vec![1e6; OBS_DIM];
+        s.normalize(&mut far);
+        assert_eq!(far[0], OBS_CLIP);
+    }
 }

@@ -42,8 +42,6 @@ pub struct VecEnv {
     frames_per_step: usize,
     /// Batch the policy predictions across bouts (default); off, each bout predicts its own fighters.
     batched: bool,
-    /// Threads a step runs on: the caller's and the pool's `threads − 1` workers (no pool for one).
-    threads: usize,
     pool: Option<rayon::ThreadPool>,
     pub infos: Vec<StepInfo>,
     /// `step` before the first `reset` is an error, as in the single env.
@@ -89,6 +87,7 @@ impl VecEnv {
         let action_dim = slots[0].env.action_dim();
         let frames_per_step = config.frames_per_step;
         let threads = if threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { threads };
+        // A step runs on the caller's thread and the pool's `threads − 1` workers (no pool for one).
         let pool = if threads > 1 {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads - 1)
@@ -104,7 +103,6 @@ impl VecEnv {
             action_dim,
             frames_per_step,
             batched: true,
-            threads,
             pool,
             infos: vec![StepInfo::default(); num_envs],
             was_reset: false,
@@ -128,6 +126,29 @@ impl VecEnv {
     /// Indices of the external fighters (whose actions `step` takes), in order.
     pub fn externals(&self) -> &[usize] {
         &self.externals
+    }
+
+    /// Bout `i` (for rendering or its recorded state).
+    pub fn env(&self, i: usize) -> Option<&Env> {
+        self.slots.get(i).map(|s| &s.env)
+    }
+
+    /// Resets now, instead of on the next step, every bout that ended on the last step (Stable-Baselines3's
+    /// same-step autoreset), writing its first observations into its row of `out.obs`; returns their
+    /// indices. Each continues its own seed sequence, as the next-step autoreset would.
+    pub fn reset_ended(&mut self, out: &mut VecStep) -> Result<Vec<usize>, EnvError> {
+        if out.obs.len() != self.slots.len() * 2 * OBS_DIM {
+            *out = VecStep::sized(self.slots.len());
+        }
+        let mut done = Vec::new();
+        for (i, (slot, obs)) in self.slots.iter_mut().zip(out.obs.chunks_mut(2 * OBS_DIM)).enumerate() {
+            if slot.needs_reset {
+                slot.reset(slot.next_seed, obs)?;
+                self.infos[i] = StepInfo::default();
+                done.push(i);
+            }
+        }
+        Ok(done)
     }
 
     /// Resets every bout (bout i with seed + i) and returns the observations.
@@ -179,12 +200,12 @@ impl VecEnv {
             let mut round = vec![false; n];
             for (i, slot) in self.slots.iter_mut().enumerate() {
                 if progress[i].running {
-                    round[i] = slot.env.prepare_frame(split(i), k)?;
+                    round[i] = slot.env.prepare_frame(k)?;
                 }
             }
             let batched = self.batched;
             if batched && round.contains(&true) {
-                predict_batched(&mut self.slots, &round, self.threads)?;
+                predict_batched(&mut self.slots, &round)?;
             }
             let items = self.slots.iter_mut().zip(progress.iter_mut()).zip(out.obs.chunks_mut(2 * OBS_DIM)).enumerate();
             run_all(self.pool.as_ref(), items, |i, ((slot, pr), obs)| {
@@ -199,7 +220,7 @@ impl VecEnv {
                 if !batched && round[i] {
                     slot.env.brain_mut().expect("a round needs a brain").predict().map_err(EnvError::Assets)?;
                 }
-                if slot.env.run_frame(split(i), k)? || k == last {
+                if slot.env.run_frame(k)? || k == last {
                     let s = slot.env.finish_step();
                     slot.env.write_observations(obs);
                     slot.needs_reset = s.terminated || s.truncated;
@@ -275,7 +296,7 @@ enum Outcome {
 
 /// The policy predictions of every bout starting a round (`round[i]`), one batch per model, handed back to
 /// each bout's brain. The batch order (bout, then fighter) does not depend on the thread count.
-fn predict_batched(slots: &mut [Slot], round: &[bool], threads: usize) -> Result<(), EnvError> {
+fn predict_batched(slots: &mut [Slot], round: &[bool]) -> Result<(), EnvError> {
     let results = {
         let mut queries: Vec<((usize, usize), &SharedPolicy, Query)> = Vec::new();
         for (slot, s) in slots.iter().enumerate().filter(|(i, _)| round[*i]) {
@@ -283,7 +304,7 @@ fn predict_batched(slots: &mut [Slot], round: &[bool], threads: usize) -> Result
                 queries.extend(b.queries().into_iter().map(|(fighter, m, q)| ((slot, fighter), m, q)));
             }
         }
-        predict_by_model(&queries, threads).map_err(EnvError::Assets)?
+        predict_by_model(&queries).map_err(EnvError::Assets)?
     };
     for ((slot, fighter), p) in results {
         slots[slot].env.brain_mut().expect("a brain made the query").set_prediction(fighter, p);

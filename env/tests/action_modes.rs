@@ -43,7 +43,8 @@ fn a_latent_action_is_the_round_latent_and_steers_the_motion() {
             env.step([Some(a), None]).unwrap();
             let z = env.brain().unwrap().history(0).latents.back().unwrap().clone();
             for (k, v) in z.iter().enumerate() {
-                assert_eq!(*v, norm.mean[k] + a[k] * norm.std[k], "latent element {k}");
+                // Actions are in [-1, 1], in units of `ActionMode::scale` codebook spreads.
+                assert_eq!(*v, norm.mean[k] + a[k].clamp(-1.0, 1.0) * ActionMode::Latent.scale() * norm.std[k], "latent element {k}");
             }
             poses.push(*env.fighters().unwrap()[0].pose());
         }
@@ -51,7 +52,7 @@ fn a_latent_action_is_the_round_latent_and_steers_the_motion() {
     };
     let n = norm.dim();
     let a = run(&vec![0.0; n]);
-    let b = run(&(0..n).map(|k| if k % 2 == 0 { 1.5 } else { -1.5 }).collect::<Vec<_>>());
+    let b = run(&(0..n).map(|k| if k % 2 == 0 { 0.5 } else { -0.5 }).collect::<Vec<_>>());
     assert!(a.iter().chain(&b).all(|p| p.check_values("pose").is_ok()));
     let moved: f64 = a.iter().zip(&b).map(|(p, q)| (p.positions[RIGHT_HAND] - q.positions[RIGHT_HAND]).length()).sum::<f64>() / a.len() as f64;
     assert!(moved > 0.01, "two latents gave hands {moved} m apart on average");
@@ -100,7 +101,7 @@ fn latent_modes_need_four_frames_per_step_and_actions_of_their_size() {
     let e = env.step([Some(&[0.0; 27]), None]).unwrap_err().to_string();
     assert!(e.contains("expected 108 numbers, got 27"), "{e}");
     let e = ActionMode::parse("joystick").unwrap_err();
-    assert!(e.contains("pose, latent, residual, sparse"), "{e}");
+    assert!(e.contains("body, pose, latent, residual, sparse"), "{e}");
 }
 
 fn vec_obs(threads: usize, n: usize, steps: usize) -> Vec<u32> {

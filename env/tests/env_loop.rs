@@ -1,7 +1,7 @@
 //! The coupled bout loop: determinism, the physics coupling, modes, and bad input.
 
 use ringside_env::observation::OBS_DIM;
-use ringside_env::{ControllerKind, Env, EnvConfig, EnvError, Fighter};
+use ringside_env::{ActionMode, ControllerKind, Env, EnvConfig, EnvError, Fighter};
 use ringside_motion::features::{agent_feature, velocities, AGENT_DIM};
 use ringside_motion::root::root_frame;
 use ringside_motion::metrics;
@@ -10,7 +10,15 @@ use ringside_motion::Pose;
 use ringside_physics::correction::Mode;
 
 fn config(controllers: [ControllerKind; 2], mode: Mode, distance: f64) -> EnvConfig {
-    let mut c = EnvConfig { controllers, start_distance_m: distance, max_frames: 60, ..EnvConfig::default() };
+    // Pose actions and raw observations: these tests compare observations with features built by hand.
+    let mut c = EnvConfig {
+        controllers,
+        start_distance_m: distance,
+        max_frames: 60,
+        action_mode: ActionMode::Pose,
+        normalize_observations: false,
+        ..EnvConfig::default()
+    };
     c.physics.mode = mode;
     c
 }
@@ -141,7 +149,7 @@ fn bad_actions_and_stepping_after_the_end_are_errors() {
     let last = env.step([Some(&ok), None]).unwrap();
     assert!(last.truncated && !last.terminated);
     assert!(matches!(env.step([Some(&ok), None]), Err(EnvError::Ended)));
-    let bad = EnvConfig { frames_per_step: 3, ..EnvConfig::default() };
+    let bad = EnvConfig { frames_per_step: 3, action_mode: ActionMode::Pose, ..EnvConfig::default() };
     assert!(Env::new(bad).err().expect("rejected").to_string().contains("frames_per_step"));
 }
 
@@ -174,7 +182,7 @@ fn bout(env: &mut Env, seed: u64, frames: usize) -> (Vec<[Pose; 2]>, [usize; 2],
 }
 
 fn scripted_config(controllers: [ControllerKind; 2], frames: usize) -> EnvConfig {
-    EnvConfig { controllers, max_frames: frames, ..EnvConfig::default() }
+    EnvConfig { controllers, max_frames: frames, action_mode: ActionMode::Pose, normalize_observations: false, ..EnvConfig::default() }
 }
 
 #[test]

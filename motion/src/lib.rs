@@ -14,6 +14,7 @@ pub mod pose;
 pub mod reconstruct;
 pub mod resample;
 pub mod root;
+pub mod rigid;
 pub mod rotation;
 pub mod skeleton;
 #[cfg(test)]

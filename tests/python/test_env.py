@@ -105,7 +105,7 @@ def test_unavailable_action_modes_and_controllers_are_clear_errors():
         BoxingEnv(action_mode="sparse", models={"sparse": default})
     with pytest.raises(ValueError, match="models: unknown key"):
         BoxingEnv(models={"brain": "x"})
-    with pytest.raises(ValueError, match="rewards: unknown term"):
+    with pytest.raises(ValueError, match="rewards: unknown reward term .knockout. .hit_landed"):
         BoxingEnv(rewards={"knockout": 1.0})
 
 
@@ -135,7 +135,8 @@ def test_same_seed_same_trajectory_bit_for_bit():
 
 
 def test_vector_env_spaces_shapes_and_declared_autoreset():
-    envs = gym.make_vec("ringside/Boxing-v0", num_envs=3, vectorization_mode="vector_entry_point", max_frames=5)
+    envs = gym.make_vec("ringside/Boxing-v0", num_envs=3, vectorization_mode="vector_entry_point", max_frames=5,
+                        normalize_observations=False)
     assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert envs.num_envs == 3
     assert envs.single_observation_space.shape == (ringside.OBS_DIM,)
@@ -194,7 +195,7 @@ def test_render_and_save_bout(tmp_path):
 
 
 def test_bad_input_raises_clear_python_exceptions():
-    env = BoxingEnv(max_frames=2)
+    env = BoxingEnv(max_frames=2, action_mode="pose")
     env.reset(seed=0)
     with pytest.raises(ValueError, match="expected shape"):
         env.step(np.zeros(10, dtype=np.float32))
@@ -211,7 +212,7 @@ def test_bad_input_raises_clear_python_exceptions():
         env.step(ok)
     raw = ringside.Env()
     with pytest.raises(RuntimeError, match="before reset"):
-        raw.step(np.zeros(256, dtype=np.float32), None)
+        raw.step(np.zeros(raw.action_dim, dtype=np.float32), None)
     with pytest.raises(ValueError, match="physics"):
         BoxingEnv(physics="rigid")
 
@@ -226,7 +227,8 @@ def test_ppo_example_smoke_run():
                          check=True, capture_output=True, text=True, timeout=300)
     summary = json.loads(out.stdout.strip().splitlines()[-1])
     assert summary["updates"] == 2
-    assert np.isfinite(summary["random_policy_return"]) and np.isfinite(summary["trained_policy_return"])
+    for key in ("zero_action_return", "noise_return", "trained_policy_return"):
+        assert np.isfinite(summary[key]), (key, summary)
 
 
 def test_careless_use_is_a_clear_error_not_silently_ignored(tmp_path):

@@ -11,7 +11,7 @@
 import gymnasium
 import torch  # noqa: F401  (loads libtorch, which the native module links for the reaction policy)
 
-from ringside._ringside import OBS_DIM, Env, VecEnv, __version__
+from ringside._ringside import OBS_CLIP, OBS_DIM, Env, VecEnv, __version__
 
 gymnasium.register(
     id="ringside/Boxing-v0",
@@ -27,4 +27,4 @@ def parallel_env(**kwargs):
     return BoxingParallelEnv(**kwargs)
 
 
-__all__ = ["Env", "VecEnv", "OBS_DIM", "parallel_env", "__version__"]
+__all__ = ["Env", "VecEnv", "OBS_DIM", "OBS_CLIP", "parallel_env", "__version__"]

@@ -1,18 +1,22 @@
-"""What the Gymnasium, PettingZoo and vector layers share: spaces and argument checks."""
+"""What the Gymnasium, PettingZoo and vector layers share: spaces, argument checks and the pickling rule."""
 
+import dataclasses
+import math
 import warnings
 
 import numpy as np
 from gymnasium import spaces
 
-from ringside._ringside import OBS_DIM
+from ringside._ringside import OBS_CLIP, OBS_DIM
 
-# Pose actions are normalised agent features (Eq. 2): within a few standard deviations of the data.
-ACTION_BOUND = 5.0
+# Every action mode takes values in [-1, 1] (values beyond are clipped; see the README's action table).
+ACTION_BOUND = 1.0
 
 
-def observation_space():
-    return spaces.Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
+def observation_space(normalize_observations=True):
+    """Normalised observations are clipped to ±OBS_CLIP; raw ones are unbounded."""
+    bound = OBS_CLIP if normalize_observations else np.inf
+    return spaces.Box(-bound, bound, shape=(OBS_DIM,), dtype=np.float32)
 
 
 def action_space(action_dim):
@@ -52,3 +56,41 @@ def check_reset_options(options, strict=True):
 def seed_from(rng):
     """A 63-bit seed drawn from a numpy Generator (so unseeded resets follow the seeded sequence)."""
     return int(rng.integers(0, 2**63 - 1))
+
+
+def default_frames_per_step(action_mode, frames_per_step):
+    """Latent and residual actions cover one policy round (4 frames); the other modes default to 1."""
+    if frames_per_step is not None:
+        return frames_per_step
+    return 4 if action_mode in ("latent", "residual") else 1
+
+
+def episode_steps(max_frames, frames_per_step):
+    """Steps in a bout that runs to truncation."""
+    return math.ceil(max_frames / frames_per_step)
+
+
+class ReplayState:
+    """How a ringside env is pickled and deep-copied: a bout is fully determined by its seed and the actions
+    since its reset (the same seed and actions give the same bout, bit for bit), so the copy is rebuilt from
+    the constructor's arguments and replays them. Copies cost one replay of the bout so far; ``reset``
+    clears the log."""
+
+    def __init__(self):
+        self.seed = None
+        self.actions = []
+
+    def started(self, seed):
+        self.seed = seed
+        self.actions = []
+
+    def stepped(self, actions):
+        self.actions.append(actions)
+
+
+def with_max_episode_steps(spec, steps):
+    """The registered spec, with ``max_episode_steps`` the bout length this instance truncates at (the env
+    truncates itself: no TimeLimit wrapper is added)."""
+    if spec is None or spec.max_episode_steps == steps:
+        return spec
+    return dataclasses.replace(spec, max_episode_steps=steps)
