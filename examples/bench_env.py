@@ -76,8 +76,8 @@ def main():
     rust = json.loads(subprocess.run([str(binary), "bench", "env", "--json", "--steps", "200"], check=True,
                                      capture_output=True, text=True).stdout)
     raw_s, gym_s = step_times(64, 100, "replay")
-    rust_fps = rust["external_pose_vs_replay_fps"]
-    print(f"vector env, 64 bouts, external (pose) vs replay, 2 threads: Rust core {rust_fps:,.0f} frames/s "
+    rust_fps = rust["external_vs_replay_fps"]
+    print(f"vector env, 64 bouts, external (body actions) vs replay, 2 threads: Rust core {rust_fps:,.0f} frames/s "
           f"(`ringside bench env`); from Python, the native VecEnv {64 / raw_s:,.0f} frames/s "
           f"({raw_s * 1e3:.3f} ms per vector step), through Gymnasium's make_vec {64 / gym_s:,.0f} frames/s "
           f"({gym_s * 1e3:.3f} ms): the Python layer adds {(gym_s - raw_s) * 1e3:.3f} ms per vector step "

@@ -70,16 +70,21 @@ def evaluate(act, bouts, env_kwargs):
     hits taken per bout."""
     env = BoxingSB3VecEnv(n_envs=bouts, seed=EVAL_SEED, **env_kwargs)
     obs = env.reset()
-    ret, landed, taken = np.zeros(bouts), np.zeros(bouts), np.zeros(bouts)
+    ret, landed, taken, steps = np.zeros(bouts), np.zeros(bouts), np.zeros(bouts), np.zeros(bouts)
+    ends = [""] * bouts
     running = np.ones(bouts, dtype=bool)
     while running.any():
         obs, rew, done, infos = env.step(act(obs))
         ret += np.where(running, rew, 0.0)
         landed += np.where(running, [i["hits_landed"] for i in infos], 0)
         taken += np.where(running, [i["hits_received"] for i in infos], 0)
+        steps += running
+        for i in np.flatnonzero(running & done):
+            ends[i] = infos[i]["termination"] or "truncated"
         running &= ~done
     return {"return": float(ret.mean()), "return_std": float(ret.std()), "hits_landed": float(landed.mean()),
-            "hits_taken": float(taken.mean()), "bouts": bouts}
+            "hits_taken": float(taken.mean()), "frames": float(steps.mean() * env_kwargs["frames_per_step"]),
+            "ends": {e: ends.count(e) for e in sorted(set(ends))}, "bouts": bouts}
 
 
 def plot(rows, path, title):
@@ -145,7 +150,7 @@ def main():
         r = evaluate(act, args.eval_bouts, env_kwargs)
         results[name] = r
         print(f"  {name:<48} return {r['return']:8.2f} ± {r['return_std']:6.2f}   hits landed {r['hits_landed']:5.2f}"
-              f"   taken {r['hits_taken']:5.2f}", flush=True)
+              f"   taken {r['hits_taken']:5.2f}   frames {r['frames']:6.0f}   ends {r['ends']}", flush=True)
     trained = results["trained (mean action)"]["return"]
     best_baseline = max(v["return"] for k, v in results.items() if not k.startswith("trained"))
     print(f"\ntrained minus the best baseline: {trained - best_baseline:+.2f} per bout "

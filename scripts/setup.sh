@@ -15,6 +15,10 @@ if ! .venv/bin/python -c 'import sys, torch; sys.exit(torch.__version__.split("+
   .venv/bin/pip install -q --disable-pip-version-check torch==2.13.0
 fi
 .venv/bin/pip install -q --disable-pip-version-check -r requirements-dev.txt
+# Ray RLlib pins gymnasium 1.2.2: the tests run a second time against it (put first on PYTHONPATH).
+if [ ! -d .venv/gymnasium-1.2.2/gymnasium ]; then
+  .venv/bin/pip install -q --disable-pip-version-check --no-deps --target .venv/gymnasium-1.2.2 gymnasium==1.2.2
+fi
 
 # MuJoCo for the physics cross-check: mujoco-rs links the library shipped in the PyPI wheel.
 site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')

@@ -5,3 +5,6 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 cargo test --workspace --release -q --features ringside/mujoco,ringside-full/mujoco 2>&1
 .venv/bin/python -m pytest -q tests/python
+# The environments again on gymnasium 1.2.2 (Ray RLlib's pin); the project pins 1.4.0.
+RINGSIDE_EXPECT_GYMNASIUM=1.2.2 PYTHONPATH=.venv/gymnasium-1.2.2 .venv/bin/python -m pytest -q \
+  tests/python/test_env.py tests/python/test_rl_task.py -k "not smoke"

@@ -198,7 +198,7 @@ fn bench_env_times_only_the_pairings_asked_for() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v["scripted_vs_scripted_fps"].as_f64().unwrap() > 0.0);
     assert!(v["replay_vs_replay_fps"].as_f64().unwrap() > 0.0);
-    assert!(v["policy_vs_policy_fps"].is_null() && v["external_pose_vs_replay_fps"].is_null(), "{v}");
+    assert!(v["policy_vs_policy_fps"].is_null() && v["external_vs_replay_fps"].is_null(), "{v}");
     // A usage error: clap's exit code 2, naming the value and the choices.
     let o = ringside(&["bench", "env", "--only", "fastest"]);
     assert_eq!(o.status.code(), Some(2));

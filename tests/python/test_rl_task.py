@@ -3,6 +3,7 @@ infos and rendering, the episode length in the spec, and Stable-Baselines3 (its 
 env adapter, the PPO example)."""
 
 import copy
+import os
 import pathlib
 import pickle
 import subprocess
@@ -194,3 +195,9 @@ def test_sb3_ppo_example_smoke_run(tmp_path):
     figures = json.loads((tmp_path / "figures.json").read_text())
     assert len(figures["evaluation"]) == 3 and "trained (mean action)" in figures["evaluation"]
     assert all(np.isfinite(v["return"]) for v in figures["evaluation"].values())
+
+
+def test_the_gymnasium_under_test_is_the_one_asked_for():
+    # scripts/test.sh runs these tests a second time on gymnasium 1.2.2 (Ray RLlib's pin).
+    want = os.environ.get("RINGSIDE_EXPECT_GYMNASIUM", "1.4.0")
+    assert gym.__version__ == want, f"gymnasium {gym.__version__} imported, {want} expected"

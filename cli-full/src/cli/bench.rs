@@ -53,9 +53,9 @@ pub enum Pairing {
     Scripted,
     /// Replay vs replay.
     Replay,
-    /// External (pose actions) vs replay.
+    /// External (body actions, the default) vs replay.
     External,
-    /// External (pose actions) vs scripted.
+    /// External (body actions, the default) vs scripted.
     ExternalScripted,
     /// Policy vs policy, batched and bout by bout (target 2 000 frames/s).
     Policy,
@@ -203,8 +203,8 @@ fn env(args: EnvArgs) -> Result<()> {
     let report = json!({
         "policy_vs_policy_fps": policy, "policy_vs_policy_unbatched_fps": policy_unbatched, "policy_target_fps": 2_000,"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "rounds": args.rounds, "physics": "resolve",
         "scripted_vs_scripted_fps": scripted, "scripted_target_fps_on_2_cores": 100_000,
-        "replay_vs_replay_fps": replay, "external_pose_vs_replay_fps": external,
-        "external_pose_vs_scripted_fps": external_scripted});
+        "replay_vs_replay_fps": replay, "external_vs_replay_fps": external,
+        "external_vs_scripted_fps": external_scripted});
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
@@ -223,8 +223,8 @@ fn env(args: EnvArgs) -> Result<()> {
     };
     line("scripted vs scripted", scripted, " (target 100000 on 2 cores)");
     line("replay vs replay", replay, "");
-    line("external (pose actions) vs replay", external, "");
-    line("external (pose actions) vs scripted", external_scripted, "");
+    line("external (body actions) vs replay", external, "");
+    line("external (body actions) vs scripted", external_scripted, "");
     line("policy vs policy (default model)", policy, &format!(" (target 2000), inference batched across the {} bouts", args.num_envs));
     if let (Some(b), Some(u)) = (policy, policy_unbatched) {
         line("policy vs policy, bout by bout", Some(u), &format!(": batching gives {:.2}x", b / u));
