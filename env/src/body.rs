@@ -22,7 +22,7 @@ use ringside_motion::kinematics::{forward_kinematics, to_local};
 use ringside_motion::reconstruct::AgentState;
 use ringside_motion::rigid::lift_above_floor;
 use ringside_motion::root::RootFrame;
-use ringside_motion::skeleton::{FEET, HIPS, J};
+use ringside_motion::skeleton::{FEET, HANDS, HIPS, J};
 use ringside_motion::{Pose, Skeleton};
 
 pub const ROOT_ACTION_DIM: usize = 3;
@@ -32,11 +32,15 @@ pub const BODY_DIM: usize = ROOT_ACTION_DIM + 3 * J;
 pub const MAX_FORWARD_SPEED_M_S: f64 = 2.0;
 pub const MAX_SIDE_SPEED_M_S: f64 = 1.5;
 pub const MAX_TURN_RATE_RAD_S: f64 = PI;
+/// No glove moves faster than this (an elite punch's speed; the joints' own limits add up to more when the
+/// hips, spine, shoulder and elbow all turn the same way): a frame whose gloves would is slowed as a whole.
+pub const MAX_GLOVE_SPEED_M_S: f64 = 10.0;
 
 /// How far (per axis of the rotation vector, radians) a joint's target may leave its starting rotation, and
 /// how fast (radians per second) the joint may turn. The arms are a boxer's fastest joints (a punch
 /// straightens the elbow in about a tenth of a second); the trunk and legs are slow and narrow, so the
-/// body stays a body.
+/// body stays a body. On top of them [`MAX_GLOVE_SPEED_M_S`] bounds the gloves (with arm limits twice
+/// these and no glove bound, a trained agent struck at 15–20 m/s).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointLimit {
     pub range_rad: f64,
@@ -50,21 +54,21 @@ const fn limit(range_rad: f64, speed_rad_s: f64) -> JointLimit {
 /// Per joint, in the skeleton's order (Hips, Spine, Spine1, Neck, Head, left arm ×4, right arm ×4, left leg
 /// ×4, right leg ×4).
 pub const JOINT_LIMITS: [JointLimit; J] = {
-    let trunk = limit(0.3, 6.0);
-    let clavicle = limit(0.3, 8.0);
-    let upper_arm = limit(1.5, 25.0);
-    let forearm = limit(1.5, 30.0);
-    let hand = limit(0.5, 15.0);
-    let thigh = limit(0.7, 10.0);
-    let shin = limit(1.0, 12.0);
-    let foot = limit(0.4, 10.0);
-    let toe = limit(0.3, 10.0);
+    let trunk = limit(0.3, 4.0);
+    let clavicle = limit(0.3, 5.0);
+    let upper_arm = limit(1.5, 12.0);
+    let forearm = limit(1.5, 15.0);
+    let hand = limit(0.5, 10.0);
+    let thigh = limit(0.7, 8.0);
+    let shin = limit(1.0, 10.0);
+    let foot = limit(0.4, 8.0);
+    let toe = limit(0.3, 8.0);
     [
+        limit(0.4, 4.0),
+        trunk,
+        trunk,
+        limit(0.3, 6.0),
         limit(0.4, 6.0),
-        trunk,
-        trunk,
-        limit(0.3, 8.0),
-        limit(0.4, 8.0),
         clavicle,
         upper_arm,
         forearm,
@@ -126,12 +130,29 @@ impl BodyController {
     pub fn propose(&self, skeleton: &Skeleton, state: &AgentState, action: &[f32], fps: f64) -> (Pose, RootFrame) {
         debug_assert_eq!(action.len(), BODY_DIM);
         let dt = 1.0 / fps;
+        let mut pace = 1.0;
+        let mut next = self.advance(skeleton, state, action, dt, pace);
+        // A glove faster than the bound slows the whole frame (joints and root alike) in proportion; the
+        // move is close to linear in the pace, so this settles in a step or two.
+        for _ in 0..6 {
+            let fastest = HANDS.iter().map(|&h| (next.0.positions[h] - state.pose.positions[h]).length() / dt).fold(0.0, f64::max);
+            if fastest <= MAX_GLOVE_SPEED_M_S {
+                break;
+            }
+            pace *= 0.98 * MAX_GLOVE_SPEED_M_S / fastest;
+            next = self.advance(skeleton, state, action, dt, pace);
+        }
+        next
+    }
+
+    /// One frame at `pace` (0–1) of the joints' and the root's full speed.
+    fn advance(&self, skeleton: &Skeleton, state: &AgentState, action: &[f32], dt: f64, pace: f64) -> (Pose, RootFrame) {
         let a = |k: usize| action[k] as f64;
         let heading = state.root.rotation;
         let velocity = heading * DVec3::new(a(1) * MAX_SIDE_SPEED_M_S, 0.0, a(0) * MAX_FORWARD_SPEED_M_S);
         let root = RootFrame {
-            position: state.root.position + velocity * dt,
-            rotation: DMat3::from_rotation_y(a(2) * MAX_TURN_RATE_RAD_S * dt) * heading,
+            position: state.root.position + velocity * dt * pace,
+            rotation: DMat3::from_rotation_y(a(2) * MAX_TURN_RATE_RAD_S * dt * pace) * heading,
         };
         let current = heading_local(&state.pose, &heading);
         let mut local = [DMat3::IDENTITY; J];
@@ -142,7 +163,7 @@ impl BodyController {
             let target = self.reference[j] * DMat3::from_quat(DQuat::from_scaled_axis(turn));
             // Re-orthonormalised every frame: the rotations are read back from the last pose, and products
             // of rotations drift.
-            let turned = turn_toward(&current[j], &target, l.speed_rad_s * dt);
+            let turned = turn_toward(&current[j], &target, l.speed_rad_s * dt * pace);
             local[j] = DMat3::from_quat(DQuat::from_mat3(&turned).normalize());
         }
         local[0] = root.rotation * local[0];
@@ -224,6 +245,32 @@ mod tests {
             assert!(pose.positions[HIPS].y > 0.3, "frame {frame}: hips at {}", pose.positions[HIPS].y);
             state = AgentState { pose, root };
         }
+    }
+
+    #[test]
+    fn gloves_stay_under_an_elite_punch_speed() {
+        // Full-range actions switching every few frames, the fastest the limits allow.
+        let (skeleton, start) = standing();
+        let c = BodyController::new(&start);
+        let mut s = 3u64;
+        let mut state = start;
+        let mut fastest = 0.0f64;
+        let mut action = [0f32; BODY_DIM];
+        for frame in 0..900 {
+            if frame % 4 == 0 {
+                for a in action.iter_mut() {
+                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    *a = if (s >> 63) == 1 { 1.0 } else { -1.0 };
+                }
+            }
+            let (pose, root) = c.propose(&skeleton, &state, &action, 30.0);
+            for h in HANDS {
+                fastest = fastest.max((pose.positions[h] - state.pose.positions[h]).length() * 30.0);
+            }
+            state = AgentState { pose, root };
+        }
+        assert!(fastest <= MAX_GLOVE_SPEED_M_S + 1e-9, "a glove moved at {fastest} m/s");
+        assert!(fastest > 5.0, "the limits must still allow a punch: {fastest} m/s");
     }
 
     #[test]

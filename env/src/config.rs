@@ -69,7 +69,9 @@ pub enum ActionMode {
 }
 
 impl ActionMode {
-    pub const ALL: [ActionMode; 5] = [ActionMode::Body, ActionMode::Pose, ActionMode::Latent, ActionMode::Residual, ActionMode::Sparse];
+    /// Every mode; the order is the fuzz target's mode numbering (its saved cases keep their meaning), so a
+    /// new mode goes last.
+    pub const ALL: [ActionMode; 5] = [ActionMode::Pose, ActionMode::Latent, ActionMode::Residual, ActionMode::Sparse, ActionMode::Body];
 
     pub fn parse(s: &str) -> Result<ActionMode, String> {
         Self::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| format!("unknown action mode `{s}` (body, pose, latent, residual, sparse)"))

@@ -73,7 +73,7 @@ fn config(mode: u8, opponent: u8, physics: u8) -> EnvConfig {
 
 pub fn env_step(data: &[u8]) {
     let Some(input) = crate::structured::<Input>(data) else { return };
-    let key = (input.mode % 4, input.opponent % 4, input.physics % 3);
+    let key = (input.mode % ActionMode::ALL.len() as u8, input.opponent % 4, input.physics % 3);
     if std::env::var_os("RINGSIDE_FUZZ_DEBUG").is_some() {
         eprintln!("{key:?} {input:?}");
     }
