@@ -178,11 +178,13 @@ def test_stable_baselines3_checker_and_the_native_vector_env_adapter():
     assert all(i["TimeLimit.truncated"] for i in infos)
     assert all(i["terminal_observation"][-1] == 1.0 for i in infos), "the last observation: time 16/16"
     assert np.all(obs[:, -1] == 0.0), "same-step autoreset: the returned observation starts a new bout"
-    # The same bouts as the single env, bout by bout: seed s + i is bout i's.
+    # The same bouts as the single env, bout by bout: bout i of a reset with seed s is the bout seeded s + i.
     single = ringside.Env(red="external", blue="scripted", frames_per_step=4, max_frames=16,
                           normalize_observations=False)
-    assert single.reset(0)[0].tobytes() == BoxingSB3VecEnv(n_envs=1, opponent="scripted", frames_per_step=4,
-                                                           max_frames=16, normalize_observations=False).reset()[0].tobytes()
+    three = BoxingSB3VecEnv(n_envs=3, opponent="scripted", frames_per_step=4, max_frames=16,
+                            normalize_observations=False, seed=40).reset()
+    for i in range(3):
+        assert single.reset(40 + i)[0].tobytes() == three[i].tobytes(), f"bout {i}"
     DummyVecEnv([lambda: BoxingEnv(max_frames=8)]).reset()
 
 
