@@ -230,7 +230,7 @@ struct PyVecEnv {
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, models=None, normalize_observations=true, rigid=true))]
+    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, models=None, normalize_observations=true, rigid=true, policy_threads=1))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: usize,
@@ -247,9 +247,11 @@ impl PyVecEnv {
         models: Option<&Bound<'_, PyDict>>,
         normalize_observations: bool,
         rigid: bool,
+        policy_threads: usize,
     ) -> PyResult<Self> {
         let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid)?;
-        let env = VecEnv::new(config, num_envs, threads).map_err(err)?;
+        let mut env = VecEnv::new(config, num_envs, threads).map_err(err)?;
+        env.set_policy_threads(policy_threads).map_err(err)?;
         Ok(PyVecEnv { inner: Mutex::new((env, VecStep::default())) })
     }
 

@@ -71,8 +71,9 @@ pub fn sparse_policy() -> Result<SharedPolicy, String> {
 }
 
 /// Runs `queries` as one batch per model (models in the order they first appear, queries in their order),
-/// on one libtorch thread, and hands each prediction back with its key.
-pub fn predict_by_model<K: Copy>(queries: &[(K, &SharedPolicy, Query)]) -> Result<Vec<(K, Prediction)>, String> {
+/// on `threads` libtorch threads (1 again afterwards), and hands each prediction back with its key. With
+/// more than one thread the result may depend on the count (see [`crate::VecEnv::set_policy_threads`]).
+pub fn predict_by_model<K: Copy>(queries: &[(K, &SharedPolicy, Query)], threads: usize) -> Result<Vec<(K, Prediction)>, String> {
     let mut models: Vec<&SharedPolicy> = Vec::new();
     for (_, m, _) in queries {
         if !models.iter().any(|x| Arc::ptr_eq(x, m)) {
@@ -84,7 +85,13 @@ pub fn predict_by_model<K: Copy>(queries: &[(K, &SharedPolicy, Query)]) -> Resul
         let group: Vec<&(K, &SharedPolicy, Query)> = queries.iter().filter(|q| Arc::ptr_eq(q.1, m)).collect();
         let batch: Vec<Query> = group.iter().map(|q| q.2).collect();
         let policy = m.lock().expect("policy lock");
+        if threads != 1 {
+            ringside_policy::set_threads(threads);
+        }
         let preds = policy.predict(&batch);
+        if threads != 1 {
+            ringside_policy::set_threads(1);
+        }
         out.extend(group.into_iter().map(|q| q.0).zip(preds.map_err(|e| e.to_string())?));
     }
     Ok(out)
@@ -266,7 +273,7 @@ impl Brain {
 
     /// Runs this round's queries, one batch per model.
     pub fn predict(&mut self) -> Result<(), String> {
-        let results = predict_by_model(&self.queries())?;
+        let results = predict_by_model(&self.queries(), 1)?;
         for (i, p) in results {
             self.set_prediction(i, p);
         }

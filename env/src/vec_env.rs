@@ -42,6 +42,8 @@ pub struct VecEnv {
     frames_per_step: usize,
     /// Batch the policy predictions across bouts (default); off, each bout predicts its own fighters.
     batched: bool,
+    /// libtorch threads of a batched prediction (1 by default, see [`VecEnv::set_policy_threads`]).
+    policy_threads: usize,
     pool: Option<rayon::ThreadPool>,
     pub infos: Vec<StepInfo>,
     /// `step` before the first `reset` is an error, as in the single env.
@@ -103,6 +105,7 @@ impl VecEnv {
             action_dim,
             frames_per_step,
             batched: true,
+            policy_threads: 1,
             pool,
             infos: vec![StepInfo::default(); num_envs],
             was_reset: false,
@@ -113,6 +116,18 @@ impl VecEnv {
     /// (the comparison `ringside bench env` prints).
     pub fn set_batched_policy(&mut self, on: bool) {
         self.batched = on;
+    }
+
+    /// libtorch threads for the batched policy predictions (default 1, at most [`MAX_THREADS`]). More is
+    /// faster with many policy fighters (`ringside bench env` prints both), but a GEMM split over threads may
+    /// sum in another order (it does on an AMD EPYC), so bouts are then repeatable only for the same
+    /// `policy_threads` and thread count; with 1 they do not depend on either.
+    pub fn set_policy_threads(&mut self, n: usize) -> Result<(), EnvError> {
+        if n == 0 || n > MAX_THREADS {
+            return Err(EnvError::Config(format!("policy_threads = {n}: must be 1 to {MAX_THREADS}")));
+        }
+        self.policy_threads = n;
+        Ok(())
     }
 
     pub fn num_envs(&self) -> usize {
@@ -205,7 +220,7 @@ impl VecEnv {
             }
             let batched = self.batched;
             if batched && round.contains(&true) {
-                predict_batched(&mut self.slots, &round)?;
+                predict_batched(&mut self.slots, &round, self.policy_threads)?;
             }
             let items = self.slots.iter_mut().zip(progress.iter_mut()).zip(out.obs.chunks_mut(2 * OBS_DIM)).enumerate();
             run_all(self.pool.as_ref(), items, |i, ((slot, pr), obs)| {
@@ -296,7 +311,7 @@ enum Outcome {
 
 /// The policy predictions of every bout starting a round (`round[i]`), one batch per model, handed back to
 /// each bout's brain. The batch order (bout, then fighter) does not depend on the thread count.
-fn predict_batched(slots: &mut [Slot], round: &[bool]) -> Result<(), EnvError> {
+fn predict_batched(slots: &mut [Slot], round: &[bool], policy_threads: usize) -> Result<(), EnvError> {
     let results = {
         let mut queries: Vec<((usize, usize), &SharedPolicy, Query)> = Vec::new();
         for (slot, s) in slots.iter().enumerate().filter(|(i, _)| round[*i]) {
@@ -304,7 +319,7 @@ fn predict_batched(slots: &mut [Slot], round: &[bool]) -> Result<(), EnvError> {
                 queries.extend(b.queries().into_iter().map(|(fighter, m, q)| ((slot, fighter), m, q)));
             }
         }
-        predict_by_model(&queries).map_err(EnvError::Assets)?
+        predict_by_model(&queries, policy_threads).map_err(EnvError::Assets)?
     };
     for ((slot, fighter), p) in results {
         slots[slot].env.brain_mut().expect("a brain made the query").set_prediction(fighter, p);

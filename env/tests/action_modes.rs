@@ -105,7 +105,12 @@ fn latent_modes_need_four_frames_per_step_and_actions_of_their_size() {
 }
 
 fn vec_obs(threads: usize, n: usize, steps: usize) -> Vec<u32> {
+    vec_obs_with(threads, 1, n, steps)
+}
+
+fn vec_obs_with(threads: usize, policy_threads: usize, n: usize, steps: usize) -> Vec<u32> {
     let mut v = VecEnv::new(config([ControllerKind::Policy, ControllerKind::Policy], ActionMode::Pose, 4), n, threads).unwrap();
+    v.set_policy_threads(policy_threads).unwrap();
     v.reset(11).unwrap();
     let mut out = VecStep::default();
     let mut obs = Vec::new();
@@ -130,6 +135,10 @@ fn the_vector_env_batches_the_policy_deterministically() {
     // Bouts batched: the same whatever the thread count (libtorch runs on the vector env's threads).
     assert_eq!(vec_obs(1, 3, 6), vec_obs(2, 3, 6));
     assert_eq!(vec_obs(1, 32, 6), vec_obs(2, 32, 6), "64 policy fighters in one batch");
+    // More libtorch threads: repeatable for the same counts (not across them, on every CPU).
+    assert_eq!(vec_obs_with(2, 2, 8, 6), vec_obs_with(2, 2, 8, 6));
+    let mut v = VecEnv::new(config([ControllerKind::Policy, ControllerKind::Policy], ActionMode::Pose, 4), 1, 1).unwrap();
+    assert!(v.set_policy_threads(0).unwrap_err().to_string().contains("policy_threads = 0"));
 }
 
 #[test]

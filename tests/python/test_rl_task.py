@@ -203,3 +203,19 @@ def test_the_gymnasium_under_test_is_the_one_asked_for():
     # scripts/test.sh runs these tests a second time on gymnasium 1.2.2 (Ray RLlib's pin).
     want = os.environ.get("RINGSIDE_EXPECT_GYMNASIUM", "1.4.0")
     assert gym.__version__ == want, f"gymnasium {gym.__version__} imported, {want} expected"
+
+
+def test_policy_threads_is_an_opt_in_with_a_checked_range():
+    with pytest.raises(ValueError, match="policy_threads = 0"):
+        ringside.VecEnv(2, policy_threads=0)
+
+    def run():
+        envs = gym.make_vec("ringside/Boxing-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                            opponent="policy", max_frames=16, threads=2, policy_threads=2)
+        obs, _ = envs.reset(seed=3)
+        out = [obs]
+        for _ in range(6):
+            out.append(envs.step(np.zeros(envs.action_space.shape, dtype=np.float32))[0])
+        return np.concatenate(out)
+
+    assert run().tobytes() == run().tobytes(), "repeatable for the same thread counts"

@@ -160,13 +160,14 @@ fn physics(args: PhysicsArgs) -> Result<()> {
 
 /// Frames per second of one controller pairing through the vector env.
 fn env_fps(controllers: [ControllerKind; 2], args: &EnvArgs) -> Result<f64> {
-    env_fps_with(controllers, args, true)
+    env_fps_with(controllers, args, true, 1)
 }
 
-fn env_fps_with(controllers: [ControllerKind; 2], args: &EnvArgs, batched: bool) -> Result<f64> {
+fn env_fps_with(controllers: [ControllerKind; 2], args: &EnvArgs, batched: bool, policy_threads: usize) -> Result<f64> {
     let config = EnvConfig { controllers, max_frames: 1800, ..EnvConfig::default() };
     let mut venv = VecEnv::new(config, args.num_envs, args.threads)?;
     venv.set_batched_policy(batched);
+    venv.set_policy_threads(policy_threads)?;
     let actions = vec![0f32; args.num_envs * venv.externals().len() * venv.action_dim()];
     let mut out = venv.reset(0)?;
     for _ in 0..10 {
@@ -192,16 +193,17 @@ fn env(args: EnvArgs) -> Result<()> {
     let replay = time(Pairing::Replay, [ControllerKind::Replay, ControllerKind::Replay])?;
     let external = time(Pairing::External, [ControllerKind::External, ControllerKind::Replay])?;
     let external_scripted = time(Pairing::ExternalScripted, [ControllerKind::External, ControllerKind::Scripted])?;
-    let (policy, policy_unbatched) = if wanted(Pairing::Policy) {
+    let (policy, policy_unbatched, policy_torch_threads) = if wanted(Pairing::Policy) {
         // The policy is slower by orders of magnitude: a tenth of the steps (at least one policy round).
         let policy_args = EnvArgs { steps: (args.steps / 10).max(4), ..args.clone() };
         let pp = [ControllerKind::Policy, ControllerKind::Policy];
-        (Some(env_fps(pp, &policy_args)?), Some(env_fps_with(pp, &policy_args, false)?))
+        let torch_threads = (threads > 1).then(|| env_fps_with(pp, &policy_args, true, threads)).transpose()?;
+        (Some(env_fps(pp, &policy_args)?), Some(env_fps_with(pp, &policy_args, false, 1)?), torch_threads)
     } else {
-        (None, None)
+        (None, None, None)
     };
     let report = json!({
-        "policy_vs_policy_fps": policy, "policy_vs_policy_unbatched_fps": policy_unbatched, "policy_target_fps": 2_000,"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "rounds": args.rounds, "physics": "resolve",
+        "policy_vs_policy_fps": policy, "policy_vs_policy_unbatched_fps": policy_unbatched, "policy_vs_policy_torch_threads_fps": policy_torch_threads, "policy_target_fps": 2_000,"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "rounds": args.rounds, "physics": "resolve",
         "scripted_vs_scripted_fps": scripted, "scripted_target_fps_on_2_cores": 100_000,
         "replay_vs_replay_fps": replay, "external_vs_replay_fps": external,
         "external_vs_scripted_fps": external_scripted});
@@ -228,6 +230,13 @@ fn env(args: EnvArgs) -> Result<()> {
     line("policy vs policy (default model)", policy, &format!(" (target 2000), inference batched across the {} bouts", args.num_envs));
     if let (Some(b), Some(u)) = (policy, policy_unbatched) {
         line("policy vs policy, bout by bout", Some(u), &format!(": batching gives {:.2}x", b / u));
+    }
+    if let (Some(b), Some(t)) = (policy, policy_torch_threads) {
+        line(
+            &format!("policy vs policy, {threads} libtorch threads"),
+            Some(t),
+            &format!(": {:.2}x one thread (set_policy_threads; bouts then depend on the thread count)", t / b),
+        );
     }
     Ok(())
 }
