@@ -108,13 +108,8 @@ pub fn open(path: &Path, opts: &BvhOptions) -> Result<Opened> {
     }
 }
 
-/// A bundled asset: relative to the working directory when it is there (a checkout), else to the
-/// checkout this binary was built from.
-pub fn asset(relative: &str) -> PathBuf {
-    let here = PathBuf::from(relative);
-    if here.exists() {
-        here
-    } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join(relative)
-    }
+/// A bundled asset, `relative` to the assets folder that [`ringside_motion::assets`] finds
+/// (`RINGSIDE_ASSETS`, the Python package's data, the checkout this binary was built from).
+pub fn asset(relative: &str) -> Result<PathBuf> {
+    ringside_motion::assets::path(relative).map_err(anyhow::Error::msg)
 }

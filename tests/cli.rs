@@ -192,6 +192,40 @@ fn bout_defaults_to_the_policy_on_both_fighters_and_other_controllers_stay_selec
 }
 
 #[test]
+fn assets_are_found_from_any_directory_and_ringside_assets_overrides_the_lookup() {
+    let dir = tempfile::tempdir().unwrap();
+    // A decoy `assets/` in the working directory must not be read: the lookup never looks there.
+    std::fs::create_dir_all(dir.path().join("assets/mocap")).unwrap();
+    std::fs::write(dir.path().join("assets/mocap/Boxing_Toes.bvh"), "not a capture").unwrap();
+    let out = dir.path().join("bout.npz");
+    let bout = |env: Option<&Path>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_ringside"));
+        c.current_dir(dir.path()).args(["bout", "--red", "scripted", "--blue", "replay", "--frames", "30", "--json", "--out"]).arg(&out);
+        c.env_remove("RINGSIDE_ASSETS");
+        if let Some(p) = env {
+            c.env("RINGSIDE_ASSETS", p);
+        }
+        c.output().unwrap()
+    };
+    let o = bout(None);
+    assert!(o.status.success(), "from another directory: {}", stderr(&o));
+
+    // An explicit folder without the assets is an error that names the variable, not a silent fallback.
+    let empty = dir.path().join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    assert_clean_error(&bout(Some(&empty)), &["RINGSIDE_ASSETS=", "not an assets folder"]);
+
+    // A copy of the capture elsewhere is used when named.
+    let copy = dir.path().join("copy");
+    std::fs::create_dir_all(copy.join("mocap")).unwrap();
+    for f in ["Boxing_Toes.bvh", "Boxing_Toes.labels.json"] {
+        std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mocap").join(f), copy.join("mocap").join(f)).unwrap();
+    }
+    let o = bout(Some(&copy));
+    assert!(o.status.success(), "RINGSIDE_ASSETS=copy: {}", stderr(&o));
+}
+
+#[test]
 fn bench_env_times_only_the_pairings_asked_for() {
     let o = ringside(&["bench", "env", "--only", "scripted", "--only", "replay", "--num-envs", "2", "--steps", "3", "--threads", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));

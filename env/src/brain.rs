@@ -24,19 +24,18 @@ use ringside_motion::root::RootFrame;
 use ringside_motion::Pose;
 use ringside_policy::{Control, History, LatentChoice, Policy, Prediction, Query, SignalSource};
 
-/// The bundled default model (the reactive policy), relative to the repository root.
-pub const DEFAULT_MODEL: &str = "assets/models/default";
-/// The bundled sparse-control model (head and hands signals), relative to the repository root.
-pub const SPARSE_MODEL: &str = "assets/models/sparse";
+/// The bundled default model (the reactive policy), relative to the assets folder.
+pub const DEFAULT_MODEL: &str = "models/default";
+/// The bundled sparse-control model (head and hands signals), relative to the assets folder.
+pub const SPARSE_MODEL: &str = "models/sparse";
 
-/// A bundled model's directory: relative to the working directory when it is there (a checkout), else to
-/// the source tree this crate was built from.
+/// A bundled model's directory, in the assets folder that [`ringside_motion::assets`] finds. Where none is
+/// found the path stays relative (`assets/<rel>`), so loading it fails with an error that names it; the
+/// bundled capture, loaded first, says why none was found.
 pub fn bundled_model_dir(rel: &str) -> PathBuf {
-    let here = PathBuf::from(rel);
-    if here.exists() {
-        here
-    } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel)
+    match ringside_motion::assets::dir() {
+        Ok(d) => d.join(rel),
+        Err(_) => Path::new("assets").join(rel),
     }
 }
 

@@ -13,8 +13,8 @@ use ringside_motion::resample::resample;
 use ringside_motion::root::root_frame;
 use ringside_motion::{Clip, Pose};
 
-/// The bundled capture, relative to the repository root.
-pub const CAPTURE: &str = "assets/mocap/Boxing_Toes.bvh";
+/// The bundled capture, relative to the assets folder (found by [`ringside_motion::assets`]).
+pub const CAPTURE: &str = ringside_motion::assets::CAPTURE;
 
 /// The capture's boxing before the knockdown (assets/mocap/Boxing_Toes.labels.json: "down" starts at
 /// frame 2262 of 100 fps), in 30 fps frames: replays start and loop inside it, so a replayed fighter does not
@@ -30,13 +30,8 @@ pub struct Assets {
     pub action_stats: Normalizer,
 }
 
-fn capture_path() -> PathBuf {
-    let here = PathBuf::from(CAPTURE);
-    if here.exists() {
-        here
-    } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(CAPTURE)
-    }
+fn capture_path() -> Result<PathBuf, String> {
+    ringside_motion::assets::path(CAPTURE)
 }
 
 impl Assets {
@@ -53,7 +48,7 @@ impl Assets {
     /// The bundled assets, loaded once per process.
     pub fn bundled() -> Result<Arc<Assets>, String> {
         static CELL: OnceLock<Result<Arc<Assets>, String>> = OnceLock::new();
-        CELL.get_or_init(|| Assets::load(&capture_path()).map(Arc::new)).clone()
+        CELL.get_or_init(|| Assets::load(&capture_path()?).map(Arc::new)).clone()
     }
 }
 

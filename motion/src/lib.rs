@@ -4,6 +4,7 @@
 //!
 //! Units: metres, seconds, radians; Y-up, right-handed, ground at y = 0. Characters face +Z in their root frame.
 
+pub mod assets;
 pub mod error;
 pub mod features;
 pub mod formats;

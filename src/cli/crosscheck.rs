@@ -6,7 +6,7 @@ use std::sync::Arc;
 use anyhow::Result;
 use ringside_motion::formats::atomic_write::write_file_atomically;
 use ringside_motion::Pose;
-use ringside_physics::bench::{capture_bout, CAPTURE};
+use ringside_physics::bench::capture_bout;
 use ringside_physics::crosscheck::{pairs_of_contacts, Agreement, DEFAULT_MIN_DEPTH_M};
 use ringside_physics::{BodyModel, ContactWorld};
 use serde_json::json;
@@ -37,7 +37,7 @@ pub struct Args {
 
 /// The default cross-check set: shifts of 0..27 s and distances of 0.55..1.0 m between the roots.
 pub fn capture_bouts() -> Result<Vec<(String, Arc<BodyModel>, Arc<BodyModel>, Vec<[Pose; 2]>)>> {
-    let path = asset(CAPTURE);
+    let path = asset(ringside_motion::assets::CAPTURE)?;
     (0..10)
         .map(|k| {
             let shift = 3.0 * k as f64 + 1.0;

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use ringside_motion::Pose;
-use ringside_physics::bench::{bench, capture_bout, BenchResult, CAPTURE};
+use ringside_physics::bench::{bench, capture_bout, BenchResult};
 use ringside_physics::body::{Segment, N_CAPSULES};
 use ringside_env::{ControllerKind, EnvConfig, VecEnv};
 use ringside_physics::{BodyModel, ContactWorld, PhysicsConfig};
@@ -103,7 +103,7 @@ fn mujoco_us(_: [&Arc<BodyModel>; 2], _: &[[[Segment; N_CAPSULES]; 2]], _: usize
 }
 
 fn physics(args: PhysicsArgs) -> Result<()> {
-    let bout = capture_bout(&asset(CAPTURE), 30.0, 7.0, 0.8)?;
+    let bout = capture_bout(&asset(ringside_motion::assets::CAPTURE)?, 30.0, 7.0, 0.8)?;
     let result: BenchResult = bench(&bout, &PhysicsConfig::default(), args.repeats)?;
     let [m0, m1] = &bout.models;
     let frames: &[[Pose; 2]] = &bout.frames;

@@ -40,8 +40,9 @@ pub struct Args {
     #[arg(long, default_value = "random", value_parser = ["random", "orthodox", "southpaw"])]
     pub stance: String,
     /// The capture the motion library is cut from; its labels are `<capture>.labels.json` beside it.
-    #[arg(long, default_value = "assets/mocap/Boxing_Toes.bvh")]
-    pub capture: PathBuf,
+    /// Default: the bundled capture (`mocap/Boxing_Toes.bvh` in the assets folder).
+    #[arg(long)]
+    pub capture: Option<PathBuf>,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -51,7 +52,11 @@ pub fn run(a: Args) -> Result<()> {
     if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 3600.0) {
         bail!("--seconds must be in (0, 3600], got {}", a.seconds);
     }
-    let lib = Library::load(&a.capture, &labels_path(&a.capture))?;
+    let capture = match a.capture {
+        Some(p) => p,
+        None => ringside_cli::input::asset(ringside_motion::assets::CAPTURE)?,
+    };
+    let lib = Library::load(&capture, &labels_path(&capture))?;
     let stance = match a.stance.as_str() {
         "orthodox" => Some(Stance::Orthodox),
         "southpaw" => Some(Stance::Southpaw),

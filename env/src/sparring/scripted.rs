@@ -239,14 +239,7 @@ pub const HEAVY_IMPULSE_NS: f64 = 5.0;
 pub fn bundled_library() -> Result<Arc<Library>, String> {
     static CELL: OnceLock<Result<Arc<Library>, String>> = OnceLock::new();
     CELL.get_or_init(|| {
-        let rel = std::path::PathBuf::from(crate::start::CAPTURE);
-        let bvh = if rel.exists() {
-            rel
-        } else {
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("..")
-                .join(crate::start::CAPTURE)
-        };
+        let bvh = ringside_motion::assets::path(crate::start::CAPTURE)?;
         Library::load(&bvh, &labels_path(&bvh))
             .map(Arc::new)
             .map_err(|e| format!("{e:#}"))
