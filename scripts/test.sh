@@ -7,4 +7,4 @@ cargo test --workspace --release -q --features ringside/mujoco,ringside-full/muj
 .venv/bin/python -m pytest -q tests/python
 # The environments again on gymnasium 1.2.2 (Ray RLlib's pin); the project pins 1.4.0.
 RINGSIDE_EXPECT_GYMNASIUM=1.2.2 PYTHONPATH=.venv/gymnasium-1.2.2 .venv/bin/python -m pytest -q \
-  tests/python/test_env.py tests/python/test_rl_task.py -k "not smoke"
+  tests/python/test_env.py tests/python/test_rl_task.py tests/python/test_package.py -k "not smoke"

@@ -176,7 +176,7 @@ impl PyEnv {
         Ok(PyArray2::from_vec2(py, &[obs[0].clone(), obs[1].clone()])?)
     }
 
-    /// `actions`: a sequence of two entries (an array for an external fighter, None otherwise). Returns
+    /// `red`, `blue`: each fighter's action (an array for an external fighter, None otherwise). Returns
     /// (obs (2, OBS_DIM), rewards (2,), terminated, truncated, [info_red, info_blue]).
     #[allow(clippy::type_complexity)]
     fn step<'py>(
@@ -357,8 +357,24 @@ impl PyVecEnv {
     }
 }
 
+/// Registers the package's data folder as the bundled assets (`ringside/__init__.py` calls it on import;
+/// `RINGSIDE_ASSETS`, when set, still wins). ValueError if the folder does not hold the assets.
+#[pyfunction]
+fn set_assets_dir(path: std::path::PathBuf) -> PyResult<()> {
+    ringside_motion::assets::set_package_dir(&path).map_err(PyValueError::new_err)
+}
+
+/// The assets folder that bouts load from (see `set_assets_dir`); RuntimeError naming the places looked at
+/// when none is found.
+#[pyfunction]
+fn assets_dir() -> PyResult<std::path::PathBuf> {
+    ringside_motion::assets::dir().map_err(PyRuntimeError::new_err)
+}
+
 #[pymodule]
 fn _ringside(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(set_assets_dir, m)?)?;
+    m.add_function(wrap_pyfunction!(assets_dir, m)?)?;
     m.add_class::<PyEnv>()?;
     m.add_class::<PyVecEnv>()?;
     m.add("OBS_DIM", OBS_DIM)?;

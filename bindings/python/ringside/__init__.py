@@ -8,16 +8,36 @@
 - ``ringside.parallel_env(...)``: PettingZoo parallel env with agents ``red`` and ``blue``.
 """
 
+import os
+
 import gymnasium
 import torch  # noqa: F401  (loads libtorch, which the native module links for the reaction policy)
 
-from ringside._ringside import OBS_CLIP, OBS_DIM, Env, VecEnv, __version__
+from ringside import _ringside
+from ringside._ringside import OBS_CLIP, OBS_DIM, Env, VecEnv, __version__, assets_dir
 
-gymnasium.register(
-    id="ringside/Boxing-v0",
-    entry_point="ringside.gym_env:BoxingEnv",
-    vector_entry_point="ringside.vector:BoxingVectorEnv",
-)
+# The bundled capture and models ship inside the package (ringside/assets); RINGSIDE_ASSETS, when set, wins.
+_PACKAGE_ASSETS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "assets")
+if os.path.isfile(os.path.join(_PACKAGE_ASSETS, "mocap", "Boxing_Toes.bvh")):
+    _ringside.set_assets_dir(_PACKAGE_ASSETS)
+
+#: The id to give ``gymnasium.make``/``make_vec`` in a process that may not have imported ringside (Ray
+#: RLlib's env runners, SB3's subprocesses): Gymnasium imports the module before the ``:`` first.
+ENV_ID = "ringside:ringside/Boxing-v0"
+
+
+def register():
+    """Registers ``ringside/Boxing-v0`` with Gymnasium (done on import; call again after clearing the
+    registry). Idempotent."""
+    if "ringside/Boxing-v0" not in gymnasium.registry:
+        gymnasium.register(
+            id="ringside/Boxing-v0",
+            entry_point="ringside.gym_env:BoxingEnv",
+            vector_entry_point="ringside.vector:BoxingVectorEnv",
+        )
+
+
+register()
 
 
 def parallel_env(**kwargs):
@@ -27,4 +47,4 @@ def parallel_env(**kwargs):
     return BoxingParallelEnv(**kwargs)
 
 
-__all__ = ["Env", "VecEnv", "OBS_DIM", "OBS_CLIP", "parallel_env", "__version__"]
+__all__ = ["Env", "VecEnv", "OBS_DIM", "OBS_CLIP", "ENV_ID", "assets_dir", "parallel_env", "register", "__version__"]
