@@ -29,6 +29,8 @@ enum Command {
     Physics(cli::physics::Args),
     /// Compare Rapier's contacts with MuJoCo's on the same capsules.
     Crosscheck(cli::crosscheck::Args),
+    /// Physical-plausibility figures of sets of bouts (files or folders), per bout and pooled, side by side with --against.
+    Study(cli::study::Args),
     /// Generate the synthetic sparring set: N bouts of two scripted boxers on the real capture, with labels.
     #[command(disable_help_flag = true)]
     Synth(Forwarded),
@@ -58,6 +60,7 @@ fn main() -> ExitCode {
         Command::Report(a) => cli::report::run(a),
         Command::Physics(a) => cli::physics::run(a),
         Command::Crosscheck(a) => cli::crosscheck::run(a),
+        Command::Study(a) => cli::study::run(a),
         Command::Synth(f) => forward("synth", f),
         Command::Train(f) => forward("train", f),
         Command::Bout(f) => forward("bout", f),

@@ -226,6 +226,73 @@ fn assets_are_found_from_any_directory_and_ringside_assets_overrides_the_lookup(
 }
 
 #[test]
+fn study_pools_a_folder_of_bouts_and_sets_two_sets_side_by_side() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::create_dir_all(&b).unwrap();
+    for seed in ["0", "1"] {
+        let out = a.join(format!("scripted_{seed}.npz"));
+        let o = ringside(&["bout", "--red", "scripted", "--blue", "scripted", "--frames", "150", "--seed", seed, "--out", out.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    // An uncorrected bout from a close start penetrates and touches, so the Table 12/13 counts are not zero.
+    let off = b.join("off.npz");
+    let o = ringside(&["bout", "--physics", "off", "--frames", "150", "--seed", "0", "--start-distance", "0.6", "--out", off.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let o = ringside(&["study", a.to_str().unwrap(), "--against", b.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let sets: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(sets.as_array().unwrap().len(), 2);
+    let bouts = sets[0]["bouts"].as_array().unwrap();
+    assert_eq!(bouts.len(), 2);
+    // Each bout's figures are those `ringside physics --mode detect --volume` gives the same file; the
+    // pooled counts are their sums.
+    for (k, name) in ["scripted_0.npz", "scripted_1.npz"].iter().enumerate() {
+        let file = a.join(name);
+        let o = ringside(&["physics", file.to_str().unwrap(), "--mode", "detect", "--volume", "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let f = &bouts[k];
+        assert_eq!(f["of"], p["impact_after"]["pooled"]["of"], "{name}");
+        assert_eq!(f["of_ab"], p["impact_after"]["pooled"]["of_ab"], "{name}");
+        assert_eq!(f["penetration_frames"], p["penetrating_frames_before"], "{name}");
+        assert_eq!(f["volume_frames"], p["volume_before"]["penetrating_frames"], "{name}");
+        let hits = p["hits"].as_array().unwrap().iter().map(|h| h.as_u64().unwrap()).sum::<u64>();
+        assert_eq!(f["hits"].as_u64().unwrap(), hits, "{name}");
+    }
+    let pooled = &sets[0]["pooled"];
+    for key in ["frames", "of", "of_ab", "contact_frames", "penetration_frames", "hits"] {
+        let sum: u64 = bouts.iter().map(|f| f[key].as_u64().unwrap()).sum();
+        assert_eq!(pooled[key].as_u64().unwrap(), sum, "{key}");
+    }
+    let b_pooled = &sets[1]["pooled"];
+    assert!(b_pooled["penetration_frames"].as_u64().unwrap() > 0 && b_pooled["of"].as_u64().unwrap() > 0, "{b_pooled}");
+    // Bodies read from a bout are rigid: no bone strays from its frame-0 length.
+    assert!(b_pooled["max_bone_deviation_cm"].as_f64().unwrap() < 0.1, "{b_pooled}");
+
+    let o = ringside(&["study", a.to_str().unwrap(), "--against", b.to_str().unwrap(), "--csv"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 1 + 3 + 2, "header, 2 + 1 bouts, 2 pooled rows: {csv}");
+    assert!(lines.iter().all(|l| l.split(',').count() == lines[0].split(',').count()), "{csv}");
+    let o = ringside(&["study", a.to_str().unwrap(), "--against", off.to_str().unwrap(), "--markdown"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8(o.stdout).unwrap().contains("| pooled | A | B |"));
+
+    // Bad input: an empty folder, a one-fighter file, a missing path.
+    let empty = dir.path().join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    assert_clean_error(&ringside(&["study", empty.to_str().unwrap()]), &["empty", "holds no bout"]);
+    let single = dir.path().join("single.npz");
+    assert!(ringside(&["convert", &capture(), single.to_str().unwrap()]).status.success());
+    assert_clean_error(&ringside(&["study", single.to_str().unwrap()]), &["single.npz", "two-fighter"]);
+    assert_clean_error(&ringside(&["study", "no/such/folder"]), &["no/such/folder"]);
+}
+
+#[test]
 fn bench_env_times_only_the_pairings_asked_for() {
     let o = ringside(&["bench", "env", "--only", "scripted", "--only", "replay", "--num-envs", "2", "--steps", "3", "--threads", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));

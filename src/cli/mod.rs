@@ -7,3 +7,4 @@ pub mod crosscheck;
 pub mod inspect;
 pub mod physics;
 pub mod report;
+pub mod study;

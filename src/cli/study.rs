@@ -1,0 +1,347 @@
+//! `ringside study PATH... [--against PATH...]`: the physical-plausibility figures of a set of bouts, per bout
+//! and pooled, measured afresh on the stored motion (so bouts made anywhere compare): penetration frames and
+//! mean volume (the paper's Table 12), the contact-impact counts #OF, #OF-AB and their ratio (Table 13),
+//! jitter, foot sliding, RO, bone-length deviation, the largest joint step, hits, blocks, and the ground
+//! figures of physics-aware motion papers (ground penetration, floating). With `--against`, a second set
+//! beside the first.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use ringside_motion::metrics;
+use ringside_motion::resample::resample;
+use ringside_motion::rigid::max_bone_error_m;
+use ringside_motion::{Pose, Skeleton};
+use ringside_physics::correction::Mode;
+use ringside_physics::PhysicsConfig;
+use serde::Serialize;
+
+use crate::cli::physics::run_bout;
+use crate::input::{open, BvhOptions, Format};
+use crate::progress::bar;
+
+/// Height of the lowest joint centre above which a fighter counts as floating, metres: a foot flat on the
+/// floor keeps its toe joint centre a few centimetres up (the bundled capture: 1.5-4 cm), so only more than
+/// this is off the ground.
+pub const FLOAT_TOLERANCE_M: f64 = 0.05;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Bouts (.npz, DuoBox .npy) or folders of them (their .npz and .npy files, sorted by name).
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+    /// A second set of bouts or folders (e.g. the reference data), shown beside the first.
+    #[arg(long, num_args = 1..)]
+    pub against: Vec<PathBuf>,
+    /// The rate the motion metrics (jitter, foot sliding) are computed at; physics runs on the stored frames.
+    #[arg(long, default_value_t = 30.0)]
+    pub fps: f64,
+    /// Print JSON (every bout and the pooled figures of each set).
+    #[arg(long, conflicts_with_all = ["csv", "markdown"])]
+    pub json: bool,
+    /// Print CSV: one row per bout and one pooled row per set.
+    #[arg(long, conflicts_with = "markdown")]
+    pub csv: bool,
+    /// Print Markdown tables.
+    #[arg(long)]
+    pub markdown: bool,
+    #[command(flatten)]
+    pub bvh: BvhOptions,
+}
+
+/// The figures of one bout, or of a set pooled (counts summed, means weighted by frames, the ratio of the
+/// summed counts, maxima over bouts).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Figures {
+    pub name: String,
+    pub bouts: usize,
+    pub frames: usize,
+    /// Frames where the capsule bodies interpenetrate (any depth).
+    pub penetration_frames: usize,
+    pub max_depth_cm: f64,
+    /// Table 12: frames whose penetration volume (prisms of 5 cm) is above zero, and the mean volume over
+    /// those frames, cm³.
+    pub volume_frames: usize,
+    pub mean_volume_cm3: Option<f64>,
+    /// Table 13: hand-contact frames, #OF, #OF-AB (both directions pooled) and #OF-AB / #OF.
+    pub contact_frames: usize,
+    pub of: usize,
+    pub of_ab: usize,
+    pub of_ab_ratio: Option<f64>,
+    /// Hits and blocks landed, red + blue.
+    pub hits: usize,
+    pub blocks: usize,
+    /// Mean jitter, 10 m/s³, and foot sliding, cm per contact frame, at `--fps`.
+    pub jitter: f64,
+    pub foot_slide_cm: f64,
+    /// Fraction of frames whose headings are more than 45° from facing each other.
+    pub root_orient: f64,
+    /// The largest difference of a bone's length from its frame-0 length, cm.
+    pub max_bone_deviation_cm: f64,
+    /// The largest distance a joint moves in one stored frame, cm.
+    pub max_joint_step_cm: f64,
+    /// Mean over frames and fighters of how far the lowest joint is below the floor, cm.
+    pub ground_penetration_cm: f64,
+    /// Mean over frames and fighters of how far the lowest joint is above FLOAT_TOLERANCE_M, cm.
+    pub floating_cm: f64,
+}
+
+/// Measures one two-fighter bout.
+pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
+    let bout = open(path, bvh)?.bout;
+    let name = path.display().to_string();
+    if bout.fighters.len() != 2 {
+        bail!("{name}: a study needs two-fighter bouts; this one has {} fighter(s)", bout.fighters.len());
+    }
+    let config = PhysicsConfig { mode: Mode::Detect, ..PhysicsConfig::default() };
+    let (_, _, s) = run_bout(&bout, config, true).with_context(|| name.clone())?;
+    let volume = s.volume_before.as_ref().expect("run_bout measures the volume when asked");
+    let impact = s.impact_after.as_ref().expect("run_bout measures the contact impact when asked");
+    let n = s.frames;
+
+    let clips = bout
+        .fighters
+        .iter()
+        .map(|c| if (c.fps - fps).abs() < 1e-9 { Ok(c.clone()) } else { resample(c, fps, 0.0) })
+        .collect::<ringside_motion::Result<Vec<_>>>()
+        .with_context(|| format!("{name}: resampling to {fps} fps"))?;
+    let m = clips.iter().map(|c| c.len()).min().unwrap_or(0);
+    if m < 4 || n < 2 {
+        bail!("{name}: {m} frames at {fps} fps is too short for the metrics");
+    }
+    let (mut jitter, mut slide) = (Vec::new(), Vec::new());
+    for c in &clips {
+        let pos = c.positions();
+        jitter.extend(metrics::jitter(&pos, fps));
+        slide.extend(metrics::foot_slide(&pos));
+    }
+    let root_orient = metrics::root_orient(&clips[0].poses[..m], &clips[1].poses[..m])?;
+
+    let (mut bone, mut step, mut below, mut above) = (0.0f64, 0.0f64, 0.0, 0.0);
+    for c in &bout.fighters {
+        let poses: &[Pose] = &c.poses[..n];
+        let skeleton = Skeleton::measure(&poses[0]);
+        for (t, p) in poses.iter().enumerate() {
+            bone = bone.max(max_bone_error_m(&skeleton, p));
+            if t > 0 {
+                let d = p.positions.iter().zip(&poses[t - 1].positions).map(|(a, b)| (*a - *b).length());
+                step = step.max(d.fold(0.0, f64::max));
+            }
+            let low = p.positions.iter().map(|q| q.y).fold(f64::INFINITY, f64::min);
+            below += (-low).max(0.0);
+            above += (low - FLOAT_TOLERANCE_M).max(0.0);
+        }
+    }
+    Ok(Figures {
+        name,
+        bouts: 1,
+        frames: n,
+        penetration_frames: s.penetrating_frames_before,
+        max_depth_cm: 100.0 * s.max_depth_before_m,
+        volume_frames: volume.penetrating_frames,
+        mean_volume_cm3: volume.mean_volume_cm3_penetrating_frames,
+        contact_frames: impact.pooled.contact_frames,
+        of: impact.pooled.of,
+        of_ab: impact.pooled.of_ab,
+        of_ab_ratio: impact.pooled.ratio,
+        hits: s.hits.iter().sum(),
+        blocks: s.blocks.iter().sum(),
+        jitter: metrics::mean(&jitter),
+        foot_slide_cm: metrics::mean(&slide),
+        root_orient,
+        max_bone_deviation_cm: 100.0 * bone,
+        max_joint_step_cm: 100.0 * step,
+        ground_penetration_cm: 100.0 * below / (2 * n) as f64,
+        floating_cm: 100.0 * above / (2 * n) as f64,
+    })
+}
+
+/// A set's figures pooled: counts summed, per-frame means weighted by frames, ratios of summed counts.
+pub fn pool(name: &str, bouts: &[Figures]) -> Figures {
+    let frames: usize = bouts.iter().map(|b| b.frames).sum();
+    let weighted = |f: &dyn Fn(&Figures) -> f64| bouts.iter().map(|b| f(b) * b.frames as f64).sum::<f64>() / frames.max(1) as f64;
+    let max = |f: &dyn Fn(&Figures) -> f64| bouts.iter().map(f).fold(0.0, f64::max);
+    let sum = |f: &dyn Fn(&Figures) -> usize| bouts.iter().map(f).sum::<usize>();
+    let volume_frames = sum(&|b| b.volume_frames);
+    let volume_total: f64 = bouts.iter().map(|b| b.mean_volume_cm3.unwrap_or(0.0) * b.volume_frames as f64).sum();
+    let (of, of_ab) = (sum(&|b| b.of), sum(&|b| b.of_ab));
+    Figures {
+        name: name.to_string(),
+        bouts: bouts.len(),
+        frames,
+        penetration_frames: sum(&|b| b.penetration_frames),
+        max_depth_cm: max(&|b| b.max_depth_cm),
+        volume_frames,
+        mean_volume_cm3: (volume_frames > 0).then(|| volume_total / volume_frames as f64),
+        contact_frames: sum(&|b| b.contact_frames),
+        of,
+        of_ab,
+        of_ab_ratio: (of > 0).then(|| of_ab as f64 / of as f64),
+        hits: sum(&|b| b.hits),
+        blocks: sum(&|b| b.blocks),
+        jitter: weighted(&|b| b.jitter),
+        foot_slide_cm: weighted(&|b| b.foot_slide_cm),
+        root_orient: weighted(&|b| b.root_orient),
+        max_bone_deviation_cm: max(&|b| b.max_bone_deviation_cm),
+        max_joint_step_cm: max(&|b| b.max_joint_step_cm),
+        ground_penetration_cm: weighted(&|b| b.ground_penetration_cm),
+        floating_cm: weighted(&|b| b.floating_cm),
+    }
+}
+
+/// The bout files named by `paths`: files as given, folders as their .npz and .npy files sorted by name.
+pub fn collect(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .with_context(|| format!("{}", p.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| f.is_file() && matches!(Format::of(f), Ok(Format::BoutNpz | Format::DuoBoxNpy)))
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                bail!("{}: the folder holds no bout (.npz or .npy)", p.display());
+            }
+            out.extend(found);
+        } else if p.exists() {
+            out.push(p.clone());
+        } else {
+            bail!("{}: no such file or folder", p.display());
+        }
+    }
+    Ok(out)
+}
+
+#[derive(Serialize)]
+struct Set {
+    name: String,
+    bouts: Vec<Figures>,
+    pooled: Figures,
+}
+
+fn measure_set(name: &str, paths: &[PathBuf], args: &Args) -> Result<Set> {
+    let files = collect(paths)?;
+    let progress = bar(files.len() as u64, name);
+    let mut bouts = Vec::with_capacity(files.len());
+    for f in &files {
+        bouts.push(measure(f, args.fps, &args.bvh)?);
+        progress.inc(1);
+    }
+    progress.finish_and_clear();
+    let pooled = pool(&format!("{name} (pooled)"), &bouts);
+    Ok(Set { name: name.to_string(), bouts, pooled })
+}
+
+/// Column name, and the cell of one bout or pooled row.
+type Column = (&'static str, fn(&Figures) -> String);
+
+fn opt(x: Option<f64>, digits: usize) -> String {
+    x.map_or_else(|| "-".into(), |v| format!("{v:.digits$}"))
+}
+
+const COLUMNS: &[Column] = &[
+    ("bouts", |f| f.bouts.to_string()),
+    ("frames", |f| f.frames.to_string()),
+    ("pen frames", |f| f.penetration_frames.to_string()),
+    ("max depth cm", |f| format!("{:.2}", f.max_depth_cm)),
+    ("vol frames", |f| f.volume_frames.to_string()),
+    ("mean vol cm3", |f| opt(f.mean_volume_cm3, 1)),
+    ("contacts", |f| f.contact_frames.to_string()),
+    ("#OF", |f| f.of.to_string()),
+    ("#OF-AB", |f| f.of_ab.to_string()),
+    ("ratio", |f| opt(f.of_ab_ratio, 3)),
+    ("hits", |f| f.hits.to_string()),
+    ("blocks", |f| f.blocks.to_string()),
+    ("jitter", |f| format!("{:.2}", f.jitter)),
+    ("FS cm", |f| format!("{:.3}", f.foot_slide_cm)),
+    ("RO %", |f| format!("{:.1}", 100.0 * f.root_orient)),
+    ("bone dev cm", |f| format!("{:.2}", f.max_bone_deviation_cm)),
+    ("max step cm", |f| format!("{:.1}", f.max_joint_step_cm)),
+    ("ground pen cm", |f| format!("{:.3}", f.ground_penetration_cm)),
+    ("float cm", |f| format!("{:.3}", f.floating_cm)),
+];
+
+fn rows(set: &Set) -> Vec<&Figures> {
+    set.bouts.iter().chain(std::iter::once(&set.pooled)).collect()
+}
+
+fn print_table(sets: &[Set], markdown: bool) {
+    for set in sets {
+        let mut header = vec!["bout".to_string()];
+        header.extend(COLUMNS.iter().map(|c| c.0.to_string()));
+        let body: Vec<Vec<String>> = rows(set)
+            .into_iter()
+            .map(|f| std::iter::once(f.name.clone()).chain(COLUMNS.iter().map(|c| (c.1)(f))).collect())
+            .collect();
+        print_grid(&format!("set {}", set.name), &header, &body, markdown);
+    }
+    if let [a, b] = sets {
+        // The paper's layout: one row per figure, the sets side by side.
+        let header = vec!["pooled".to_string(), a.name.clone(), b.name.clone()];
+        let body: Vec<Vec<String>> =
+            COLUMNS.iter().map(|c| vec![c.0.to_string(), (c.1)(&a.pooled), (c.1)(&b.pooled)]).collect();
+        print_grid("side by side", &header, &body, markdown);
+    }
+}
+
+fn print_grid(title: &str, header: &[String], body: &[Vec<String>], markdown: bool) {
+    if markdown {
+        println!("**{title}**\n");
+        println!("| {} |", header.join(" | "));
+        println!("|{}|", header.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
+        for r in body {
+            println!("| {} |", r.join(" | "));
+        }
+        println!();
+        return;
+    }
+    let widths: Vec<usize> =
+        (0..header.len()).map(|i| std::iter::once(&header[i]).chain(body.iter().map(|r| &r[i])).map(|s| s.len()).max().unwrap_or(0)).collect();
+    println!("{title}");
+    let line = |cells: &[String]| cells.iter().zip(&widths).map(|(c, w)| format!("{c:>w$}")).collect::<Vec<_>>().join("  ");
+    println!("{}", line(header));
+    for r in body {
+        println!("{}", line(r));
+    }
+    println!();
+}
+
+fn csv_cell(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn print_csv(sets: &[Set]) {
+    let mut header = vec!["set".to_string(), "bout".to_string()];
+    header.extend(COLUMNS.iter().map(|c| c.0.to_string()));
+    println!("{}", header.iter().map(|h| csv_cell(h)).collect::<Vec<_>>().join(","));
+    for set in sets {
+        for f in rows(set) {
+            let mut cells = vec![csv_cell(&set.name), csv_cell(&f.name)];
+            cells.extend(COLUMNS.iter().map(|c| csv_cell(&(c.1)(f))));
+            println!("{}", cells.join(","));
+        }
+    }
+}
+
+pub fn run(args: Args) -> Result<()> {
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
+        bail!("--fps must be in (0, 1000], got {}", args.fps);
+    }
+    let mut sets = vec![measure_set("A", &args.paths, &args)?];
+    if !args.against.is_empty() {
+        sets.push(measure_set("B", &args.against, &args)?);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&sets)?);
+    } else if args.csv {
+        print_csv(&sets);
+    } else {
+        print_table(&sets, args.markdown);
+    }
+    Ok(())
+}
