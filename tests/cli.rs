@@ -272,6 +272,14 @@ fn study_pools_a_folder_of_bouts_and_sets_two_sets_side_by_side() {
     // Bodies read from a bout are rigid: no bone strays from its frame-0 length.
     assert!(b_pooled["max_bone_deviation_cm"].as_f64().unwrap() < 0.1, "{b_pooled}");
 
+    let plots = dir.path().join("plots");
+    let o = ringside(&["study", a.to_str().unwrap(), "--against", b.to_str().unwrap(), "--plots", plots.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in ["A_scripted_0.png", "A_scripted_1.png", "B_off.png", "pooled.png"] {
+        let png = std::fs::read(plots.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000, "{name}: {} bytes", png.len());
+    }
+
     let o = ringside(&["study", a.to_str().unwrap(), "--against", b.to_str().unwrap(), "--csv"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = String::from_utf8(o.stdout).unwrap();

@@ -8,3 +8,4 @@ pub mod inspect;
 pub mod physics;
 pub mod report;
 pub mod study;
+pub mod study_plots;

@@ -64,6 +64,24 @@ pub struct Summary {
     pub volume_before: Option<PenetrationVolumeSummary>,
     pub volume_after: Option<PenetrationVolumeSummary>,
     pub impact_after: Option<ImpactReport>,
+    /// Per-frame series of the input motion, for plots.
+    #[serde(skip)]
+    pub timeline: Timeline,
+}
+
+/// Per-frame series of a bout as it was read (before any correction).
+#[derive(Clone, Debug, Default)]
+pub struct Timeline {
+    /// Deepest capsule penetration, metres.
+    pub depth_m: Vec<f64>,
+    /// Capsule pairs in contact.
+    pub contacts: Vec<usize>,
+    /// Hits landed this frame, per fighter.
+    pub hits: Vec<[usize; 2]>,
+    /// Distance between the two roots on the ground, metres.
+    pub root_distance_m: Vec<f64>,
+    /// Penetration volume (prisms of 5 cm), cm³, when the volume was asked for.
+    pub volume_cm3: Vec<f64>,
 }
 
 /// Runs the physics over every frame of a two-fighter bout: the corrected frames, the annotations, a summary.
@@ -97,11 +115,21 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
         volume_before: None,
         volume_after: None,
         impact_after: None,
+        timeline: Timeline::default(),
     };
     let progress = bar(n as u64, "physics");
     for t in 0..n {
         let mut poses = [a.poses[t], b.poses[t]];
+        let (ra, rb) = (poses[0].positions[0], poses[1].positions[0]);
+        s.timeline.root_distance_m.push(((ra.x - rb.x).powi(2) + (ra.z - rb.z).powi(2)).sqrt());
         let r = physics.step(&mut poses, dt)?;
+        s.timeline.depth_m.push(r.penetration_before.max_depth_m);
+        s.timeline.contacts.push(r.contacts.len());
+        let mut landed = [0; 2];
+        for h in &r.hits {
+            landed[h.attacker] += 1;
+        }
+        s.timeline.hits.push(landed);
         ann.push(t, r);
         s.penetrating_frames_before += (r.penetration_before.count > 0) as usize;
         s.penetrating_frames_after += (r.penetration_after.count > 0) as usize;
@@ -126,7 +154,8 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
     if volume {
         let (b0, b1): (Vec<Pose>, Vec<Pose>) = (a.poses[..n].to_vec(), b.poses[..n].to_vec());
         let (c0, c1): (Vec<Pose>, Vec<Pose>) = out.iter().map(|p| (p[0], p[1])).unzip();
-        s.volume_before = Some(summarize_penetration(&penetration_volumes_cm3(&b0, &b1)?, 0.0));
+        s.timeline.volume_cm3 = penetration_volumes_cm3(&b0, &b1)?;
+        s.volume_before = Some(summarize_penetration(&s.timeline.volume_cm3, 0.0));
         s.volume_after = Some(summarize_penetration(&penetration_volumes_cm3(&c0, &c1)?, 0.0));
         s.impact_after = Some(contact_impact(&c0, &c1, &ImpactConfig::default())?);
     }

@@ -16,7 +16,8 @@ use ringside_physics::correction::Mode;
 use ringside_physics::PhysicsConfig;
 use serde::Serialize;
 
-use crate::cli::physics::run_bout;
+use crate::cli::physics::{run_bout, Timeline};
+use crate::cli::study_plots::{bout_chart, bout_chart_path, pooled_chart};
 use crate::input::{open, BvhOptions, Format};
 use crate::progress::bar;
 
@@ -45,6 +46,10 @@ pub struct Args {
     /// Print Markdown tables.
     #[arg(long)]
     pub markdown: bool,
+    /// Write PNG charts here: one per bout (`A_<name>.png`: penetration, contacts, hits, root distance over
+    /// time) and `pooled.png` (each set's distributions).
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
     #[command(flatten)]
     pub bvh: BvhOptions,
 }
@@ -56,6 +61,8 @@ pub struct Figures {
     pub name: String,
     pub bouts: usize,
     pub frames: usize,
+    /// Stored frames per second (of the first bout, for a pooled row).
+    pub fps: f64,
     /// Frames where the capsule bodies interpenetrate (any depth).
     pub penetration_frames: usize,
     pub max_depth_cm: f64,
@@ -84,6 +91,9 @@ pub struct Figures {
     pub ground_penetration_cm: f64,
     /// Mean over frames and fighters of how far the lowest joint is above FLOAT_TOLERANCE_M, cm.
     pub floating_cm: f64,
+    /// The bout's per-frame series (empty for a pooled row), for the plots.
+    #[serde(skip)]
+    pub timeline: Timeline,
 }
 
 /// Measures one two-fighter bout.
@@ -136,6 +146,7 @@ pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
         name,
         bouts: 1,
         frames: n,
+        fps: bout.fps,
         penetration_frames: s.penetrating_frames_before,
         max_depth_cm: 100.0 * s.max_depth_before_m,
         volume_frames: volume.penetrating_frames,
@@ -153,6 +164,7 @@ pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
         max_joint_step_cm: 100.0 * step,
         ground_penetration_cm: 100.0 * below / (2 * n) as f64,
         floating_cm: 100.0 * above / (2 * n) as f64,
+        timeline: s.timeline,
     })
 }
 
@@ -169,6 +181,7 @@ pub fn pool(name: &str, bouts: &[Figures]) -> Figures {
         name: name.to_string(),
         bouts: bouts.len(),
         frames,
+        fps: bouts.first().map_or(0.0, |b| b.fps),
         penetration_frames: sum(&|b| b.penetration_frames),
         max_depth_cm: max(&|b| b.max_depth_cm),
         volume_frames,
@@ -186,6 +199,7 @@ pub fn pool(name: &str, bouts: &[Figures]) -> Figures {
         max_joint_step_cm: max(&|b| b.max_joint_step_cm),
         ground_penetration_cm: weighted(&|b| b.ground_penetration_cm),
         floating_cm: weighted(&|b| b.floating_cm),
+        timeline: Timeline::default(),
     }
 }
 
@@ -328,6 +342,20 @@ fn print_csv(sets: &[Set]) {
     }
 }
 
+fn write_plots(dir: &Path, sets: &[Set]) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("--plots {}", dir.display()))?;
+    for set in sets {
+        for b in &set.bouts {
+            let path = bout_chart_path(dir, &set.name, Path::new(&b.name));
+            bout_chart(&path, &format!("set {}: {}", set.name, b.name), b.fps, &b.timeline)?;
+        }
+    }
+    let pooled: Vec<(String, Vec<&Timeline>)> = sets.iter().map(|s| (s.name.clone(), s.bouts.iter().map(|b| &b.timeline).collect())).collect();
+    pooled_chart(&dir.join("pooled.png"), &pooled)?;
+    eprintln!("plots: {} charts in {}", sets.iter().map(|s| s.bouts.len()).sum::<usize>() + 1, dir.display());
+    Ok(())
+}
+
 pub fn run(args: Args) -> Result<()> {
     if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
         bail!("--fps must be in (0, 1000], got {}", args.fps);
@@ -335,6 +363,9 @@ pub fn run(args: Args) -> Result<()> {
     let mut sets = vec![measure_set("A", &args.paths, &args)?];
     if !args.against.is_empty() {
         sets.push(measure_set("B", &args.against, &args)?);
+    }
+    if let Some(dir) = &args.plots {
+        write_plots(dir, &sets)?;
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&sets)?);
