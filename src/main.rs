@@ -31,6 +31,8 @@ enum Command {
     Crosscheck(cli::crosscheck::Args),
     /// Physical-plausibility figures of sets of bouts (files or folders), per bout and pooled, side by side with --against.
     Study(cli::study::Args),
+    /// Write a bout as one self-contained HTML page: the capsule bodies moving, contacts and hits marked, the series beside.
+    View(cli::view::Args),
     /// Generate the synthetic sparring set: N bouts of two scripted boxers on the real capture, with labels.
     #[command(disable_help_flag = true)]
     Synth(Forwarded),
@@ -61,6 +63,7 @@ fn main() -> ExitCode {
         Command::Physics(a) => cli::physics::run(a),
         Command::Crosscheck(a) => cli::crosscheck::run(a),
         Command::Study(a) => cli::study::run(a),
+        Command::View(a) => cli::view::run(a),
         Command::Synth(f) => forward("synth", f),
         Command::Train(f) => forward("train", f),
         Command::Bout(f) => forward("bout", f),

@@ -301,6 +301,36 @@ fn study_pools_a_folder_of_bouts_and_sets_two_sets_side_by_side() {
 }
 
 #[test]
+fn view_writes_a_self_contained_page_with_every_frame_capsule_and_hit() {
+    let dir = tempfile::tempdir().unwrap();
+    let bout = dir.path().join("bout.npz");
+    let o = ringside(&["bout", "--red", "scripted", "--blue", "scripted", "--frames", "200", "--seed", "2", "--out", bout.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ringside(&["view", bout.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = std::fs::read_to_string(dir.path().join("bout.html")).unwrap();
+    // Nothing fetched from the network: no external script, style or image.
+    assert!(!html.contains("src=\"http") && !html.contains("href=\"http"), "the page loads something from the network");
+    let json = html.split("const BOUT = ").nth(1).and_then(|r| r.split(";\n").next()).expect("the bout data in the page");
+    let v: serde_json::Value = serde_json::from_str(json).unwrap();
+    assert_eq!(v["frames"], 201);
+    let caps = v["capsules_mm"].as_array().unwrap();
+    assert_eq!(caps.len(), 201);
+    assert!(caps.iter().all(|r| r.as_array().unwrap().len() == 2 * 23 * 6));
+    // The hits it marks are the ones `ringside physics --mode detect` finds in the same file.
+    let o = ringside(&["physics", bout.to_str().unwrap(), "--mode", "detect", "--json"]);
+    let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let hits = p["hits"].as_array().unwrap().iter().map(|h| h.as_u64().unwrap()).sum::<u64>();
+    assert_eq!(v["hits"].as_array().unwrap().len() as u64, hits);
+    assert_eq!(v["depth_cm"].as_array().unwrap().len(), 201);
+
+    let single = dir.path().join("single.npz");
+    assert!(ringside(&["convert", &capture(), single.to_str().unwrap()]).status.success());
+    assert_clean_error(&ringside(&["view", single.to_str().unwrap()]), &["single.npz", "two-fighter"]);
+    assert_clean_error(&ringside(&["view", bout.to_str().unwrap(), "--out", bout.to_str().unwrap()]), &["overwrite the bout"]);
+}
+
+#[test]
 fn bench_env_times_only_the_pairings_asked_for() {
     let o = ringside(&["bench", "env", "--only", "scripted", "--only", "replay", "--num-envs", "2", "--steps", "3", "--threads", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -9,3 +9,4 @@ pub mod physics;
 pub mod report;
 pub mod study;
 pub mod study_plots;
+pub mod view;

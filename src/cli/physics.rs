@@ -82,6 +82,10 @@ pub struct Timeline {
     pub root_distance_m: Vec<f64>,
     /// Penetration volume (prisms of 5 cm), cm³, when the volume was asked for.
     pub volume_cm3: Vec<f64>,
+    /// The contacts of each frame: world point and depth (metres; > 0 penetrating, <= 0 within the margin).
+    pub contact_points: Vec<Vec<([f64; 3], f64)>>,
+    /// The hits of each frame: attacker and world point.
+    pub hit_points: Vec<Vec<(usize, [f64; 3])>>,
 }
 
 /// Runs the physics over every frame of a two-fighter bout: the corrected frames, the annotations, a summary.
@@ -125,6 +129,8 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
         let r = physics.step(&mut poses, dt)?;
         s.timeline.depth_m.push(r.penetration_before.max_depth_m);
         s.timeline.contacts.push(r.contacts.len());
+        s.timeline.contact_points.push(r.contacts.iter().map(|c| (c.point.to_array(), c.depth_m)).collect());
+        s.timeline.hit_points.push(r.hits.iter().map(|h| (h.attacker, h.point.to_array())).collect());
         let mut landed = [0; 2];
         for h in &r.hits {
             landed[h.attacker] += 1;
