@@ -22,8 +22,8 @@ use crate::input::{open, BvhOptions, Format};
 use crate::progress::bar;
 
 /// Height of the lowest joint centre above which a fighter counts as floating, metres: a foot flat on the
-/// floor keeps its toe joint centre a few centimetres up (the bundled capture: 1.5-4 cm), so only more than
-/// this is off the ground.
+/// floor keeps its toe joint centre a few centimetres up (the README gives the bundled capture's heights),
+/// so only more than this is off the ground.
 pub const FLOAT_TOLERANCE_M: f64 = 0.05;
 
 #[derive(clap::Args)]
