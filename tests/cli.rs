@@ -331,6 +331,36 @@ fn view_writes_a_self_contained_page_with_every_frame_capsule_and_hit() {
 }
 
 #[test]
+fn physics_metadata_describes_the_rows_written_and_off_marks_physics_as_not_computed() {
+    use ringside_motion::formats::bout::Bout;
+    let dir = tempfile::tempdir().unwrap();
+    let off = dir.path().join("off.npz");
+    let o = ringside(&["bout", "--physics", "off", "--frames", "60", "--seed", "0", "--start-distance", "0.6", "--out", off.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let b = Bout::read(&off).unwrap();
+    assert!(!b.arrays.contains_key("contacts") && !b.int_arrays.contains_key("ring_violation"), "{:?}", b.arrays.keys());
+    assert_eq!(b.metadata["physics_computed"], false);
+
+    let resolved = dir.path().join("resolved.npz");
+    let o = ringside(&["physics", off.to_str().unwrap(), "--mode", "resolve", "--out", resolved.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = Bout::read(&resolved).unwrap();
+    assert_eq!(r.metadata["physics_mode"], "resolve");
+    assert_eq!(r.metadata["physics_computed"], true);
+    // Rows from frame 0 of the written file, one per frame.
+    assert_eq!(r.metadata["annotations_first_frame"], 0);
+    assert_eq!(r.arrays["penetration_before"].shape()[0], r.frames());
+
+    let passed = dir.path().join("passed.npz");
+    let o = ringside(&["physics", resolved.to_str().unwrap(), "--mode", "off", "--out", passed.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let q = Bout::read(&passed).unwrap();
+    assert!(!q.arrays.contains_key("penetration_before"), "the input's annotations are not carried over as if measured");
+    assert_eq!(q.metadata["physics_computed"], false);
+    assert_eq!(q.metadata["physics_mode"], "off");
+}
+
+#[test]
 fn bench_env_times_only_the_pairings_asked_for() {
     let o = ringside(&["bench", "env", "--only", "scripted", "--only", "replay", "--num-envs", "2", "--steps", "3", "--threads", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -633,13 +633,19 @@ impl Env {
         let mut bout = Bout::single(red);
         bout.fighters.push(blue);
         bout.fighter_names = FIGHTER_NAMES.iter().map(|s| s.to_string()).collect();
-        let (floats, ints) = self.annotations.clone().into_arrays();
-        bout.arrays = floats;
-        bout.int_arrays = ints;
+        // With physics off nothing was measured: the file carries no physics arrays (all-zero ones would read
+        // as "no contact"), and says so.
+        let computed = self.config.physics.mode != Mode::Off;
+        if computed {
+            let (floats, ints) = self.annotations.clone().into_arrays();
+            bout.arrays = floats;
+            bout.int_arrays = ints;
+        }
         bout.metadata = serde_json::json!({
             "seed": self.seed,
             "controllers": [self.config.controllers[0].name(), self.config.controllers[1].name()],
             "physics_mode": self.config.physics.mode.name(),
+            "physics_computed": computed,
             "frames_per_step": self.config.frames_per_step,
             "ringside_version": env!("CARGO_PKG_VERSION"),
             "annotations_first_frame": 1,

@@ -177,11 +177,28 @@ pub fn run(args: Args) -> Result<()> {
         for (f, clip) in written.fighters.iter_mut().enumerate() {
             clip.poses = frames.iter().map(|p| p[f]).collect();
         }
+        // The input's physics annotations described its own poses; the new ones describe these rows, from
+        // frame 0. With `off` nothing is measured, so none are written and the metadata says so.
         let (floats, ints) = ann.into_arrays();
-        written.arrays.extend(floats);
-        written.int_arrays.extend(ints);
+        for k in floats.keys() {
+            written.arrays.remove(k);
+        }
+        for k in ints.keys() {
+            written.int_arrays.remove(k);
+        }
+        let computed = args.mode != Mode::Off;
+        if computed {
+            written.arrays.extend(floats);
+            written.int_arrays.extend(ints);
+        }
+        if !written.metadata.is_object() {
+            written.metadata = json!({});
+        }
         if let serde_json::Value::Object(m) = &mut written.metadata {
             m.insert("physics".into(), json!({"mode": summary.mode, "tolerance_m": args.tolerance, "source": args.bout.display().to_string()}));
+            m.insert("physics_mode".into(), json!(summary.mode));
+            m.insert("physics_computed".into(), json!(computed));
+            m.insert("annotations_first_frame".into(), json!(0));
         }
         written.write(out)?;
     }
