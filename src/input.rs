@@ -4,9 +4,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use ringside_motion::formats::bout::Bout;
-use ringside_motion::formats::bvh::{Bvh, Unit, UpAxis};
+use ringside_motion::formats::bvh::{Bvh, Scale, Unit, UpAxis};
 use ringside_motion::formats::duobox::{read_duobox, DUOBOX_FPS};
-use ringside_motion::formats::retarget::{bvh_to_clip, mapping_report, JointMap};
+use ringside_motion::formats::retarget::{bvh_to_clip_scaled, detect_up, mapping_report, JointMap};
 
 /// How a BVH is read onto the policy skeleton.
 #[derive(clap::Args, Clone, Debug, Default)]
@@ -15,14 +15,42 @@ pub struct BvhOptions {
     #[arg(long)]
     pub map: Option<PathBuf>,
     /// Length unit of the BVH: cm, m, mm or in (default: guessed from the skeleton's size).
-    #[arg(long, value_parser = parse_unit)]
+    #[arg(long, value_parser = parse_unit, conflicts_with = "scale")]
     pub unit: Option<Unit>,
-    /// Up axis of the BVH: y or z.
-    #[arg(long, default_value = "y", value_parser = parse_up)]
-    pub up: UpAxis,
+    /// Metres per BVH unit, for a file in no standard unit (e.g. 0.056444 for the CMU database's common
+    /// BVH conversion).
+    #[arg(long, value_parser = parse_scale)]
+    pub scale: Option<f64>,
+    /// Up axis of the BVH: y, z or auto (the axis its skeleton stands along on frame 0).
+    #[arg(long, default_value = "auto", value_parser = parse_up)]
+    pub up: UpChoice,
 }
 
-fn parse_unit(s: &str) -> Result<Unit, String> {
+/// `--up`: a given axis, or the one the skeleton stands along.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum UpChoice {
+    #[default]
+    Auto,
+    Given(UpAxis),
+}
+
+impl UpChoice {
+    pub fn axis(self) -> Option<UpAxis> {
+        match self {
+            UpChoice::Auto => None,
+            UpChoice::Given(u) => Some(u),
+        }
+    }
+}
+
+fn parse_scale(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 1000.0 => Ok(v),
+        _ => Err(format!("--scale {s}: expected metres per file unit, a number in (0, 1000]")),
+    }
+}
+
+pub fn parse_unit(s: &str) -> Result<Unit, String> {
     match s {
         "cm" => Ok(Unit::Centimetre),
         "m" => Ok(Unit::Metre),
@@ -32,11 +60,12 @@ fn parse_unit(s: &str) -> Result<Unit, String> {
     }
 }
 
-fn parse_up(s: &str) -> Result<UpAxis, String> {
+pub fn parse_up(s: &str) -> Result<UpChoice, String> {
     match s {
-        "y" | "Y" => Ok(UpAxis::Y),
-        "z" | "Z" => Ok(UpAxis::Z),
-        _ => Err(format!("unknown up axis `{s}` (y or z)")),
+        "y" | "Y" => Ok(UpChoice::Given(UpAxis::Y)),
+        "z" | "Z" => Ok(UpChoice::Given(UpAxis::Z)),
+        "auto" => Ok(UpChoice::Auto),
+        _ => Err(format!("unknown up axis `{s}` (y, z or auto)")),
     }
 }
 
@@ -75,7 +104,9 @@ pub struct Opened {
     pub source_joints: usize,
     /// Name of the joint map used, and target <- source pairs (BVH only).
     pub mapping: Option<(String, Vec<(String, String)>)>,
-    pub unit: Option<Unit>,
+    /// How lengths became metres, and the up axis read (BVH only).
+    pub scale: Option<Scale>,
+    pub up: Option<UpAxis>,
 }
 
 pub fn open(path: &Path, opts: &BvhOptions) -> Result<Opened> {
@@ -89,21 +120,50 @@ pub fn open(path: &Path, opts: &BvhOptions) -> Result<Opened> {
                     format!("{}: no built-in joint map fits this hierarchy; pass --map FILE", path.display())
                 })?,
             };
-            let unit = opts.unit.unwrap_or_else(|| Unit::guess(&bvh));
-            let clip = bvh_to_clip(&bvh, &map, unit, opts.up).with_context(|| format!("{}", path.display()))?;
+            let name = path.display();
+            let detected = detect_up(&bvh, &map)?;
+            let up = match (opts.up.axis(), detected) {
+                (Some(u), Some(d)) if u != d => {
+                    eprintln!("ringside: warning: {name}: read {u:?}-up, the skeleton lies down; it stands along +{d:?} (pass --up {})", format!("{d:?}").to_lowercase());
+                    u
+                }
+                (Some(u), _) => u,
+                (None, Some(d)) => d,
+                (None, None) => {
+                    eprintln!("ringside: warning: {name}: the skeleton stands along neither +Y nor +Z on frame 0; read Y-up (pass --up to choose)");
+                    UpAxis::Y
+                }
+            };
+            let scale = match (opts.scale, opts.unit) {
+                (Some(m), _) => Scale::MetresPerUnit(m),
+                (None, Some(u)) => Scale::Unit(u),
+                (None, None) => {
+                    let guess = Scale::guess(&bvh).unwrap_or(Scale::Unit(Unit::Centimetre));
+                    if let Scale::MetresPerUnit(m) = guess {
+                        eprintln!(
+                            "ringside: note: {name}: no standard unit gives the skeleton an adult height ({:.1} file units tall); \
+                             read at {m:.6} m per unit, which makes it 1.7 m (pass --unit or --scale)",
+                            bvh.rest_extent()
+                        );
+                    }
+                    guess
+                }
+            };
+            let clip = bvh_to_clip_scaled(&bvh, &map, scale.metres(), up).with_context(|| format!("{name}"))?;
             let mapping = mapping_report(&bvh, &map);
             Ok(Opened {
                 format,
                 source_joints: bvh.joints.len(),
                 mapping: Some((map.name.clone(), mapping)),
-                unit: Some(unit),
+                scale: Some(scale),
+                up: Some(up),
                 bout: Bout::single(clip),
             })
         }
-        Format::BoutNpz => Ok(Opened { format, bout: Bout::read(path)?, source_joints: 21, mapping: None, unit: None }),
+        Format::BoutNpz => Ok(Opened { format, bout: Bout::read(path)?, source_joints: 21, mapping: None, scale: None, up: None }),
         Format::DuoBoxNpy => {
             let file = read_duobox(path, DUOBOX_FPS)?;
-            Ok(Opened { format, bout: file.into_bout()?, source_joints: 21, mapping: None, unit: None })
+            Ok(Opened { format, bout: file.into_bout()?, source_joints: 21, mapping: None, scale: None, up: None })
         }
     }
 }

@@ -361,6 +361,58 @@ fn physics_metadata_describes_the_rows_written_and_off_marks_physics_as_not_comp
 }
 
 #[test]
+fn z_up_and_odd_unit_bvh_files_read_as_the_original_and_the_written_convention_follows_the_options() {
+    use ringside_motion::formats::bout::Bout;
+    use ringside_motion::formats::bvh::{Bvh, UpAxis};
+    use ringside_motion::formats::retarget::{bvh_to_clip, clip_to_bvh_as, JointMap};
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    // Written Z-up in metres (Blender's export convention: the same motion in Z-up axes).
+    assert!(ringside(&["convert", &capture(), &p("y.bvh")]).status.success());
+    assert!(ringside(&["convert", &capture(), &p("z.bvh"), "--out-unit", "m", "--out-up", "z"]).status.success());
+    assert_ne!(std::fs::read(p("y.bvh")).unwrap(), std::fs::read(p("z.bvh")).unwrap(), "--out-unit/--out-up change the file");
+    let o = ringside(&["inspect", &p("z.bvh"), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!((v["unit"].as_str(), v["up"].as_str()), (Some("metre"), Some("z")), "the unit guessed, the up axis detected");
+    // From a bout .npz, --unit and --up name the written convention (no BVH input for them to describe).
+    assert!(ringside(&["convert", &capture(), &p("c.npz")]).status.success());
+    assert!(ringside(&["convert", &p("c.npz"), &p("z2.bvh"), "--unit", "m", "--up", "z"]).status.success());
+    let v: serde_json::Value = serde_json::from_slice(&ringside(&["inspect", &p("z2.bvh"), "--json"]).stdout).unwrap();
+    assert_eq!((v["unit"].as_str(), v["up"].as_str()), (Some("metre"), Some("z")));
+
+    // Read back (up detected), the Z-up file gives the original's positions and rotations.
+    assert!(ringside(&["convert", &p("z.bvh"), &p("z.npz")]).status.success());
+    let (a, b) = (Bout::read(Path::new(&p("c.npz"))).unwrap(), Bout::read(Path::new(&p("z.npz"))).unwrap());
+    let (mut dp, mut dr) = (0.0f64, 0.0f64);
+    for (x, y) in a.fighters[0].poses.iter().zip(&b.fighters[0].poses) {
+        for j in 0..21 {
+            dp = dp.max((x.positions[j] - y.positions[j]).length());
+            dr = dr.max((x.rotations[j] - y.rotations[j]).to_cols_array().iter().fold(0.0, |m, v| m.max(v.abs())));
+        }
+    }
+    assert!(dp < 1e-3 && dr < 1e-3, "Z-up read back: positions {dp} m, rotations {dr}");
+    // Read as Y-up, it lies down: said, not silent.
+    let o = ringside(&["convert", &p("z.bvh"), &p("lying.npz"), "--up", "y"]);
+    assert!(o.status.success() && stderr(&o).contains("lies down") && stderr(&o).contains("--up z"), "{}", stderr(&o));
+
+    // A file in no standard unit (the CMU database's common conversion: 1 unit = 0.056444 m).
+    let bvh = Bvh::read(Path::new(&capture())).unwrap();
+    let clip = bvh_to_clip(&bvh, &JointMap::detect(&bvh).unwrap(), ringside_motion::formats::bvh::Unit::Centimetre, UpAxis::Y).unwrap();
+    clip_to_bvh_as(&clip, 0.056444, UpAxis::Y).write(Path::new(&p("cmu.bvh"))).unwrap();
+    let o = ringside(&["inspect", &p("cmu.bvh"), "--json"]);
+    assert!(stderr(&o).contains("no standard unit"), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let m = v["metres_per_unit"].as_f64().unwrap();
+    assert!(v["unit"].is_null() && (m / 0.056444 - 1.0).abs() < 0.15, "guessed {m} m per unit");
+    assert!(ringside(&["convert", &p("cmu.bvh"), &p("cmu.npz"), "--scale", "0.056444"]).status.success());
+    let c = Bout::read(Path::new(&p("cmu.npz"))).unwrap();
+    let d = c.fighters[0].poses.iter().zip(&a.fighters[0].poses).map(|(x, y)| (x.positions[4] - y.positions[4]).length()).fold(0.0, f64::max);
+    assert!(d < 1e-3, "--scale reads it at its size: head off by {d} m");
+    let o = ringside(&["inspect", &p("cmu.bvh"), "--scale=0"]);
+    assert!(!o.status.success() && stderr(&o).contains("metres per file unit"), "{}", stderr(&o));
+}
+
+#[test]
 fn bench_env_times_only_the_pairings_asked_for() {
     let o = ringside(&["bench", "env", "--only", "scripted", "--only", "replay", "--num-envs", "2", "--steps", "3", "--threads", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -4,10 +4,11 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use ringside_motion::formats::bout::Bout;
-use ringside_motion::formats::retarget::clip_to_bvh;
+use ringside_motion::formats::bvh::{Unit, UpAxis};
+use ringside_motion::formats::retarget::clip_to_bvh_as;
 use ringside_motion::resample::resample;
 
-use crate::input::{open, BvhOptions, Format};
+use crate::input::{open, BvhOptions, Format, UpChoice};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -23,6 +24,12 @@ pub struct Args {
     /// Which fighter (0 or 1) to write when the output is a BVH and the input holds two.
     #[arg(long)]
     pub fighter: Option<usize>,
+    /// Length unit of a BVH output: cm (the default), m, mm or in.
+    #[arg(long, value_parser = crate::input::parse_unit)]
+    pub out_unit: Option<Unit>,
+    /// Up axis of a BVH output: y (the default) or z (Blender's convention).
+    #[arg(long, value_parser = crate::input::parse_up)]
+    pub out_up: Option<UpChoice>,
     #[command(flatten)]
     pub bvh: BvhOptions,
 }
@@ -58,7 +65,13 @@ pub fn run(args: Args) -> Result<()> {
                 (n, Some(k)) => bail!("--fighter {k}: the input has {n} fighter(s)"),
                 (_, None) => bail!("the input holds two fighters: choose one for the BVH with --fighter 0|1"),
             };
-            clip_to_bvh(&bout.fighters[k]).write(out)?;
+            // The written convention: --out-unit/--out-up; with no BVH among the inputs, --unit/--scale and
+            // --up have nothing else to describe and name it too. Defaults: cm, Y-up.
+            let inputs_bvh = inputs.iter().any(|p| matches!(Format::of(p), Ok(Format::Bvh)));
+            let (unit, scale, up) = if inputs_bvh { (None, None, None) } else { (args.bvh.unit, args.bvh.scale, args.bvh.up.axis()) };
+            let metres = args.out_unit.or(unit).map(Unit::metres).or(scale).unwrap_or(Unit::Centimetre.metres());
+            let up = args.out_up.and_then(UpChoice::axis).or(up).unwrap_or(UpAxis::Y);
+            clip_to_bvh_as(&bout.fighters[k], metres, up).write(out)?;
         }
         Format::DuoBoxNpy => unreachable!("rejected above"),
     }

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
+use ringside_motion::formats::bvh::Scale;
 use serde_json::json;
 
 use crate::input::{open, BvhOptions};
@@ -37,7 +38,12 @@ pub fn run(args: Args) -> Result<()> {
         "source_joints": o.source_joints,
         "fighters": o.bout.fighters.len(),
         "fighter_names": o.bout.fighter_names,
-        "unit": o.unit.map(|u| format!("{u:?}").to_lowercase()),
+        "unit": o.scale.and_then(|s| match s {
+            Scale::Unit(u) => Some(format!("{u:?}").to_lowercase()),
+            Scale::MetresPerUnit(_) => None,
+        }),
+        "metres_per_unit": o.scale.map(|s| s.metres()),
+        "up": o.up.map(|u| format!("{u:?}").to_lowercase()),
         "joint_map": o.mapping.as_ref().map(|(n, _)| n.clone()),
         "mapping": mapping,
         "extra_arrays": o.bout.arrays.keys().chain(o.bout.int_arrays.keys()).collect::<Vec<_>>(),
@@ -51,8 +57,13 @@ pub fn run(args: Args) -> Result<()> {
     println!("  frames     {frames} at {fps} fps ({:.2} s)", frames as f64 / fps);
     println!("  fighters   {} ({})", o.bout.fighters.len(), o.bout.fighter_names.join(", "));
     println!("  joints     {} on the policy skeleton, {} in the source", ringside_motion::J, o.source_joints);
-    if let Some(u) = o.unit {
-        println!("  unit       {u:?}");
+    match o.scale {
+        Some(Scale::Unit(u)) => println!("  unit       {u:?}"),
+        Some(Scale::MetresPerUnit(m)) => println!("  scale      {m} m per file unit"),
+        None => {}
+    }
+    if let Some(u) = o.up {
+        println!("  up axis    {u:?}");
     }
     if let Some((name, pairs)) = &o.mapping {
         println!("  joint map  {name}");

@@ -125,8 +125,11 @@ pub struct Bvh {
 }
 
 /// The up axis of a file. Z-up files are turned Y-up with T = [[1,0,0],[0,0,1],[0,-1,0]], the proper
-/// rotation mapping (x, y, z) to (x, z, −y) that the reference uses for its Z-up data (spec §1.3).
-/// Y-up, the BVH convention and the project's, is the default.
+/// rotation mapping (x, y, z) to (x, z, −y) that the reference uses for its Z-up data (spec §1.3):
+/// positions p -> T p and global rotations R -> T R Tᵀ. The rotations are conjugated, not only turned
+/// (T R): a Z-up file is the same motion written in other axes (Blender's Z-up export re-expresses the rest
+/// offsets and every local rotation that way), so reading it back must give the Y-up original's rotations,
+/// not ones off by a constant 90° about X. Y-up, the BVH convention and the project's, is the default.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum UpAxis {
     #[default]
@@ -180,6 +183,45 @@ impl Unit {
         let extent = bvh.rest_extent();
         let cost = |u: &Unit| (extent * u.metres() / TYPICAL_HEIGHT_M).ln().abs();
         Unit::ALL.into_iter().min_by(|a, b| cost(a).total_cmp(&cost(b))).unwrap_or(Unit::Centimetre)
+    }
+}
+
+/// Rest heights (largest side of the rest pose) that a standard unit must give to be believed, metres: an
+/// adult or a tall teenager, not a doll or a giant.
+pub const PLAUSIBLE_HEIGHT_M: (f64, f64) = (1.2, 2.3);
+
+/// How a file's lengths become metres, and why.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Scale {
+    /// A standard unit, given or guessed.
+    Unit(Unit),
+    /// Metres per file unit, given (`--scale`) or guessed because no standard unit gives a plausible height.
+    MetresPerUnit(f64),
+}
+
+impl Scale {
+    pub fn metres(self) -> f64 {
+        match self {
+            Scale::Unit(u) => u.metres(),
+            Scale::MetresPerUnit(m) => m,
+        }
+    }
+
+    /// The standard unit that gives the rest pose the height closest to 1.7 m, when that height is plausible
+    /// ([`PLAUSIBLE_HEIGHT_M`]); else the scale that makes it 1.7 m (some conversions use odd units: the CMU
+    /// database's common BVH conversion has 1 unit = 0.056444 m). `None` for a rest pose with no extent.
+    pub fn guess(bvh: &Bvh) -> Option<Scale> {
+        let extent = bvh.rest_extent();
+        if !(extent.is_finite() && extent > 0.0) {
+            return None;
+        }
+        let unit = Unit::guess(bvh);
+        let height = extent * unit.metres();
+        Some(if (PLAUSIBLE_HEIGHT_M.0..=PLAUSIBLE_HEIGHT_M.1).contains(&height) {
+            Scale::Unit(unit)
+        } else {
+            Scale::MetresPerUnit(TYPICAL_HEIGHT_M / extent)
+        })
     }
 }
 
@@ -306,11 +348,11 @@ impl Bvh {
             out.push(global);
         }
         let basis = up.to_y_up();
-        out.into_iter().map(|(p, r)| (basis * (p * scale), basis * r)).collect()
+        out.into_iter().map(|(p, r)| (basis * (p * scale), basis * r * basis.transpose())).collect()
     }
 
     /// Largest side of the rest pose's bounding box, in file units.
-    fn rest_extent(&self) -> f64 {
+    pub fn rest_extent(&self) -> f64 {
         let mut points: Vec<DVec3> = Vec::with_capacity(2 * self.joints.len());
         let mut rest: Vec<DVec3> = Vec::with_capacity(self.joints.len());
         for joint in &self.joints {
@@ -821,7 +863,9 @@ mod tests {
         assert!((g[0].0 - DVec3::new(1.0, 3.0, -2.0) * 0.0254).length() < 1e-12);
         let t = UpAxis::Z.to_y_up();
         assert!((t.determinant() - 1.0).abs() < 1e-12);
-        assert!(g[0].1.abs_diff_eq(t * DMat3::from_rotation_y(FRAC_PI_2), 1e-12));
+        // Rotations are conjugated: Ry(90°) about the file's Y is, in Y-up axes, a rotation about T·Y = −Z.
+        assert!(g[0].1.abs_diff_eq(t * DMat3::from_rotation_y(FRAC_PI_2) * t.transpose(), 1e-12));
+        assert!(g[0].1.abs_diff_eq(DMat3::from_rotation_z(-FRAC_PI_2), 1e-12));
         // Child: root Ry(90)·(1,0,0) = (0,0,−1), down in the Z-up file and so (0,−1,0) once Y-up.
         assert!((g[1].0 - g[0].0 - DVec3::NEG_Y * 0.0254).length() < 1e-12);
         assert_eq!(Unit::Inch.metres(), 0.0254);

@@ -29,7 +29,7 @@ use crate::error::{MotionError, Result};
 use crate::formats::bvh::{Bvh, BvhJoint, Channel, Unit, UpAxis};
 use crate::pose::{Clip, Pose};
 use crate::rotation::{mat_to_euler, Axis};
-use crate::skeleton::{joint_index, parent, Skeleton, J, JOINT_NAMES};
+use crate::skeleton::{joint_index, parent, Skeleton, HEAD, J, JOINT_NAMES, TOES};
 
 /// Source joint names of the bundled capture `Boxing_Toes.bvh`, in target order.
 const BOXING_TOES: [&str; J] = [
@@ -198,11 +198,16 @@ pub fn mapping_report(bvh: &Bvh, map: &JointMap) -> Vec<(String, String)> {
 /// The clip of the mapped joints: global positions in metres (`unit` gives the file's length unit) and
 /// global rotations, both turned Y-up if `up` is Z; at the file's frame rate.
 pub fn bvh_to_clip(bvh: &Bvh, map: &JointMap, unit: Unit, up: UpAxis) -> Result<Clip> {
+    bvh_to_clip_scaled(bvh, map, unit.metres(), up)
+}
+
+/// [`bvh_to_clip`] with any length scale, metres per file unit (a file in no standard unit).
+pub fn bvh_to_clip_scaled(bvh: &Bvh, map: &JointMap, metres_per_unit: f64, up: UpAxis) -> Result<Clip> {
     bvh.validate()?;
     let index = map.resolve(bvh)?;
     let poses = (0..bvh.frames.len())
         .map(|t| {
-            let global = bvh.global_transforms(t, unit.metres(), up);
+            let global = bvh.global_transforms(t, metres_per_unit, up);
             let mut pose = Pose::default();
             for (j, &src) in index.iter().enumerate() {
                 (pose.positions[j], pose.rotations[j]) = global[src];
@@ -215,6 +220,31 @@ pub fn bvh_to_clip(bvh: &Bvh, map: &JointMap, unit: Unit, up: UpAxis) -> Result<
     Ok(clip)
 }
 
+/// The axis the mapped skeleton stands along on its first frame: the direction from its toes to its head,
+/// read Y-up, is within 45° of +Y (a Y-up file) or of +Z (a Z-up file); `None` when it is neither (a figure
+/// lying down, upside down, or a file with no frames).
+pub fn detect_up(bvh: &Bvh, map: &JointMap) -> Result<Option<UpAxis>> {
+    let index = map.resolve(bvh)?;
+    if bvh.frames.is_empty() {
+        return Ok(None);
+    }
+    let g = bvh.global_transforms(0, 1.0, UpAxis::Y);
+    let toes = (g[index[TOES[0]]].0 + g[index[TOES[1]]].0) * 0.5;
+    let up = g[index[HEAD]].0 - toes;
+    let len = up.length();
+    if !(len.is_finite() && len > 0.0) {
+        return Ok(None);
+    }
+    let cos45 = std::f64::consts::FRAC_1_SQRT_2;
+    Ok(if up.y / len > cos45 {
+        Some(UpAxis::Y)
+    } else if up.z / len > cos45 {
+        Some(UpAxis::Z)
+    } else {
+        None
+    })
+}
+
 /// A BVH of the policy skeleton: names [`JOINT_NAMES`], centimetres, Y-up, the root with
 /// `Xposition Yposition Zposition Zrotation Xrotation Yrotation` and the others with `Zrotation Xrotation
 /// Yrotation`, End Sites on the head, hands and toes.
@@ -224,7 +254,25 @@ pub fn bvh_to_clip(bvh: &Bvh, map: &JointMap, unit: Unit, up: UpAxis) -> Result<
 /// [`bvh_to_clip`] with [`JointMap::optical_mocap`]. A BVH cannot change bone lengths over time: for a
 /// non-rigid clip the joint rotations are kept and the frame-0 offsets are used on every frame.
 pub fn clip_to_bvh(clip: &Clip) -> Bvh {
-    const CM: f64 = 100.0;
+    clip_to_bvh_as(clip, Unit::Centimetre.metres(), UpAxis::Y)
+}
+
+/// [`clip_to_bvh`] in another length unit (metres per file unit) and up axis: the motion is written in the
+/// file's axes (positions Tᵀ p, rotations Tᵀ R T with [`UpAxis::to_y_up`]'s T), as Blender's Z-up export
+/// writes a Y-up motion, so [`bvh_to_clip`] with the same unit and axis reads it back.
+pub fn clip_to_bvh_as(clip: &Clip, metres_per_unit: f64, up: UpAxis) -> Bvh {
+    let t = up.to_y_up();
+    let to_file = |p: &Pose| {
+        let mut q = *p;
+        for j in 0..J {
+            q.positions[j] = t.transpose() * p.positions[j];
+            q.rotations[j] = t.transpose() * p.rotations[j] * t;
+        }
+        q
+    };
+    let poses: Vec<Pose> = clip.poses.iter().map(to_file).collect();
+    let clip = &Clip::new(clip.fps, poses);
+    let units_per_metre = 1.0 / metres_per_unit;
     let rest = clip.poses.first().copied().unwrap_or_default();
     let skeleton = Skeleton::measure(&rest);
     let rotations = [Channel::Zrotation, Channel::Xrotation, Channel::Yrotation];
@@ -235,13 +283,13 @@ pub fn clip_to_bvh(clip: &Clip) -> Bvh {
             BvhJoint {
                 name: JOINT_NAMES[j].to_string(),
                 parent: parent(j),
-                offset: skeleton.offsets[j] * CM,
+                offset: skeleton.offsets[j] * units_per_metre,
                 channels,
-                end_site: END_SITES.contains(&j).then(|| end_site(&rest, j) * CM),
+                end_site: END_SITES.contains(&j).then(|| end_site(&rest, j) * units_per_metre),
             }
         })
         .collect();
-    let frames = clip.poses.iter().map(|pose| frame_values(pose, CM)).collect();
+    let frames = clip.poses.iter().map(|pose| frame_values(pose, units_per_metre)).collect();
     Bvh { joints, frame_time_s: 1.0 / clip.fps, frames }
 }
 
