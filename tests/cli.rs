@@ -413,6 +413,29 @@ fn z_up_and_odd_unit_bvh_files_read_as_the_original_and_the_written_convention_f
 }
 
 #[test]
+fn offline_resolve_of_a_fixed_bout_stays_as_smooth_as_its_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let (off, fixed) = (dir.path().join("off.npz"), dir.path().join("fixed.npz"));
+    // A policy bout made without physics, from a close start: it penetrates (14 cm deep).
+    let o = ringside(&["bout", "--physics", "off", "--frames", "400", "--seed", "0", "--start-distance", "0.6", "--out", off.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ringside(&["physics", off.to_str().unwrap(), "--mode", "resolve", "--out", fixed.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(p["max_depth_before_m"].as_f64().unwrap() > 0.05, "the input must penetrate: {p}");
+    assert_eq!(p["frames_over_tolerance_after"], 0);
+    let o = ringside(&["study", off.to_str().unwrap(), fixed.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (a, b) = (&v[0]["bouts"][0], &v[0]["bouts"][1]);
+    let f = |x: &serde_json::Value, k: &str| x[k].as_f64().unwrap();
+    assert!(f(b, "max_depth_cm") <= 1.0 + 1e-6, "depth {}", f(b, "max_depth_cm"));
+    assert!(f(b, "jitter") <= 1.1 * f(a, "jitter"), "jitter {} vs input {}", f(b, "jitter"), f(a, "jitter"));
+    assert!(f(b, "foot_slide_cm") <= 1.1 * f(a, "foot_slide_cm"), "FS {} vs {}", f(b, "foot_slide_cm"), f(a, "foot_slide_cm"));
+    assert!(f(b, "max_root_step_cm") <= f(a, "max_root_step_cm") + 2.0, "root step {} vs {}", f(b, "max_root_step_cm"), f(a, "max_root_step_cm"));
+}
+
+#[test]
 fn bench_env_times_only_the_pairings_asked_for() {
     let o = ringside(&["bench", "env", "--only", "scripted", "--only", "replay", "--num-envs", "2", "--steps", "3", "--threads", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -5,7 +5,10 @@ use std::sync::Arc;
 
 use anyhow::{bail, Result};
 use ringside_motion::formats::bout::Bout;
-use ringside_motion::Pose;
+use glam::DVec3;
+use ringside_motion::rigid::project_onto_skeleton;
+use ringside_motion::{Pose, Skeleton};
+use ringside_physics::body::{ELBOW_JOINTS, WRIST_JOINTS};
 use ringside_physics::annotations::Annotations;
 use ringside_physics::correction::Mode;
 use ringside_physics::impact::{contact_impact, ImpactConfig, ImpactReport};
@@ -40,6 +43,14 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
 }
+
+/// How fast the offline correction gives back a root separation it no longer needs, metres per frame (slow,
+/// so that it does not read as sliding feet).
+pub const EASE_OUT_M_PER_FRAME: f64 = 0.002;
+/// The share of an arm's correction carried into the next frame (the rest is given back each frame).
+pub const ARM_CARRY_KEPT: f64 = 0.6;
+/// The arm joints whose correction is carried: elbows and wrists.
+const CARRIED_ARM_JOINTS: [usize; 4] = [ELBOW_JOINTS[0], WRIST_JOINTS[0], ELBOW_JOINTS[1], WRIST_JOINTS[1]];
 
 /// Physics mode from the command line (the physics crate's own parser).
 pub fn parse_mode(s: &str) -> Result<Mode, String> {
@@ -122,12 +133,64 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
         timeline: Timeline::default(),
     };
     let progress = bar(n as u64, "physics");
+    // A fixed bout does not react to its corrections, so each frame would be corrected alone and snap back
+    // the next (roots jumping tens of centimetres, arms flicking in and out). The correction's state is
+    // carried instead: the roots' separation and the arms' moves of a frame are applied to the next frame's
+    // poses before it is corrected, and given back slowly (see the constants) once no longer needed.
+    let coherent = mode == Mode::Resolve;
+    let mut input_physics = if coherent {
+        Some(Physics::new(models[0].clone(), models[1].clone(), PhysicsConfig { mode: Mode::Detect, ..config })?)
+    } else {
+        None
+    };
+    let mut carried = [DVec3::ZERO; 2];
+    let mut arm_carry = [[DVec3::ZERO; CARRIED_ARM_JOINTS.len()]; 2];
+    let skeletons = [Skeleton::measure(&a.poses[0]), Skeleton::measure(&b.poses[0])];
     for t in 0..n {
         let mut poses = [a.poses[t], b.poses[t]];
         let (ra, rb) = (poses[0].positions[0], poses[1].positions[0]);
         s.timeline.root_distance_m.push(((ra.x - rb.x).powi(2) + (ra.z - rb.z).powi(2)).sqrt());
+        if coherent {
+            for k in 0..2 {
+                let len = carried[k].length();
+                if len > 0.0 {
+                    carried[k] *= (len - EASE_OUT_M_PER_FRAME.min(len)) / len;
+                }
+                for q in poses[k].positions.iter_mut() {
+                    *q += carried[k];
+                }
+                let mut moved = false;
+                for (i, &j) in CARRIED_ARM_JOINTS.iter().enumerate() {
+                    arm_carry[k][i] *= ARM_CARRY_KEPT;
+                    if arm_carry[k][i].length() > 1e-4 {
+                        poses[k].positions[j] += arm_carry[k][i];
+                        moved = true;
+                    }
+                }
+                if moved {
+                    // Moved joints are put back on the fighter's own bones.
+                    poses[k] = project_onto_skeleton(&skeletons[k], &poses[k]);
+                }
+            }
+        }
+        let proposed = poses;
+        // What the input itself penetrates, whatever the carried state moved.
+        let input_before = match input_physics.as_mut() {
+            Some(p) => Some(p.step(&mut [a.poses[t], b.poses[t]], dt)?.penetration_before),
+            None => None,
+        };
         let r = physics.step(&mut poses, dt)?;
-        s.timeline.depth_m.push(r.penetration_before.max_depth_m);
+        let before = input_before.unwrap_or(r.penetration_before);
+        if coherent {
+            for k in 0..2 {
+                let d = poses[k].positions[0] - proposed[k].positions[0];
+                carried[k] += DVec3::new(d.x, 0.0, d.z);
+                for (i, &j) in CARRIED_ARM_JOINTS.iter().enumerate() {
+                    arm_carry[k][i] += poses[k].positions[j] - proposed[k].positions[j] - d;
+                }
+            }
+        }
+        s.timeline.depth_m.push(before.max_depth_m);
         s.timeline.contacts.push(r.contacts.len());
         s.timeline.contact_points.push(r.contacts.iter().map(|c| (c.point.to_array(), c.depth_m)).collect());
         s.timeline.hit_points.push(r.hits.iter().map(|h| (h.attacker, h.point.to_array())).collect());
@@ -137,9 +200,9 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
         }
         s.timeline.hits.push(landed);
         ann.push(t, r);
-        s.penetrating_frames_before += (r.penetration_before.count > 0) as usize;
+        s.penetrating_frames_before += (before.count > 0) as usize;
         s.penetrating_frames_after += (r.penetration_after.count > 0) as usize;
-        s.max_depth_before_m = s.max_depth_before_m.max(r.penetration_before.max_depth_m);
+        s.max_depth_before_m = s.max_depth_before_m.max(before.max_depth_m);
         s.max_depth_after_m = s.max_depth_after_m.max(r.penetration_after.max_depth_m);
         s.frames_over_tolerance_after += (r.penetration_after.max_depth_m > tolerance + 1e-9) as usize;
         for h in &r.hits {

@@ -85,8 +85,9 @@ pub struct Figures {
     pub root_orient: f64,
     /// The largest difference of a bone's length from its frame-0 length, cm.
     pub max_bone_deviation_cm: f64,
-    /// The largest distance a joint moves in one stored frame, cm.
+    /// The largest distance a joint moves in one stored frame, and the root (Hips) alone, cm.
     pub max_joint_step_cm: f64,
+    pub max_root_step_cm: f64,
     /// Mean over frames and fighters of how far the lowest joint is below the floor, cm.
     pub ground_penetration_cm: f64,
     /// Mean over frames and fighters of how far the lowest joint is above FLOAT_TOLERANCE_M, cm.
@@ -127,7 +128,7 @@ pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
     }
     let root_orient = metrics::root_orient(&clips[0].poses[..m], &clips[1].poses[..m])?;
 
-    let (mut bone, mut step, mut below, mut above) = (0.0f64, 0.0f64, 0.0, 0.0);
+    let (mut bone, mut step, mut root_step, mut below, mut above) = (0.0f64, 0.0f64, 0.0f64, 0.0, 0.0);
     for c in &bout.fighters {
         let poses: &[Pose] = &c.poses[..n];
         let skeleton = Skeleton::measure(&poses[0]);
@@ -136,6 +137,7 @@ pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
             if t > 0 {
                 let d = p.positions.iter().zip(&poses[t - 1].positions).map(|(a, b)| (*a - *b).length());
                 step = step.max(d.fold(0.0, f64::max));
+                root_step = root_step.max((p.positions[0] - poses[t - 1].positions[0]).length());
             }
             let low = p.positions.iter().map(|q| q.y).fold(f64::INFINITY, f64::min);
             below += (-low).max(0.0);
@@ -162,6 +164,7 @@ pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
         root_orient,
         max_bone_deviation_cm: 100.0 * bone,
         max_joint_step_cm: 100.0 * step,
+        max_root_step_cm: 100.0 * root_step,
         ground_penetration_cm: 100.0 * below / (2 * n) as f64,
         floating_cm: 100.0 * above / (2 * n) as f64,
         timeline: s.timeline,
@@ -197,6 +200,7 @@ pub fn pool(name: &str, bouts: &[Figures]) -> Figures {
         root_orient: weighted(&|b| b.root_orient),
         max_bone_deviation_cm: max(&|b| b.max_bone_deviation_cm),
         max_joint_step_cm: max(&|b| b.max_joint_step_cm),
+        max_root_step_cm: max(&|b| b.max_root_step_cm),
         ground_penetration_cm: weighted(&|b| b.ground_penetration_cm),
         floating_cm: weighted(&|b| b.floating_cm),
         timeline: Timeline::default(),
@@ -272,6 +276,7 @@ const COLUMNS: &[Column] = &[
     ("RO %", |f| format!("{:.1}", 100.0 * f.root_orient)),
     ("bone dev cm", |f| format!("{:.2}", f.max_bone_deviation_cm)),
     ("max step cm", |f| format!("{:.1}", f.max_joint_step_cm)),
+    ("root step cm", |f| format!("{:.1}", f.max_root_step_cm)),
     ("ground pen cm", |f| format!("{:.3}", f.ground_penetration_cm)),
     ("float cm", |f| format!("{:.3}", f.floating_cm)),
 ];
