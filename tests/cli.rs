@@ -436,6 +436,34 @@ fn offline_resolve_of_a_fixed_bout_stays_as_smooth_as_its_input() {
 }
 
 #[test]
+fn re_detecting_a_saved_resolve_bout_reproduces_its_stored_hits_blocks_and_contacts_exactly() {
+    use ringside_motion::formats::bout::Bout;
+    let dir = tempfile::tempdir().unwrap();
+    let saved = dir.path().join("saved.npz");
+    let o = ringside(&["bout", "--red", "scripted", "--blue", "scripted", "--frames", "600", "--seed", "2", "--out", saved.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The same file corrected offline, whose rows moved too.
+    let fixed = dir.path().join("fixed.npz");
+    let off = dir.path().join("off.npz");
+    let o = ringside(&["bout", "--physics", "off", "--frames", "300", "--seed", "0", "--start-distance", "0.6", "--out", off.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(ringside(&["physics", off.to_str().unwrap(), "--mode", "resolve", "--out", fixed.to_str().unwrap()]).status.success());
+    let mut events = 0;
+    for file in [&saved, &fixed] {
+        let again = dir.path().join("again.npz");
+        let o = ringside(&["physics", file.to_str().unwrap(), "--mode", "detect", "--out", again.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let (a, b) = (Bout::read(file).unwrap(), Bout::read(&again).unwrap());
+        for key in ["hits", "blocks", "contacts", "penetration_before"] {
+            let stored = &a.arrays[&format!("stored_{key}")];
+            assert_eq!(stored, &b.arrays[key], "{}: stored_{key} vs re-detected {key}", file.display());
+        }
+        events += a.arrays["stored_hits"].shape()[0] + a.arrays["stored_blocks"].shape()[0];
+    }
+    assert!(events > 0, "the bouts must hold hits or blocks for the check to mean something");
+}
+
+#[test]
 fn bench_env_times_only_the_pairings_asked_for() {
     let o = ringside(&["bench", "env", "--only", "scripted", "--only", "replay", "--num-envs", "2", "--steps", "3", "--threads", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));

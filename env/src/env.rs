@@ -17,6 +17,7 @@ use ringside_motion::metrics;
 use ringside_motion::skeleton::HEAD;
 use ringside_motion::{Clip, Pose};
 use ringside_physics::annotations::Annotations;
+use ringside_physics::stored::StoredDetector;
 use ringside_physics::correction::Mode;
 use ringside_physics::{BodyModel, Physics};
 use serde::Serialize;
@@ -175,6 +176,8 @@ pub struct Env {
     record: bool,
     recorded: Vec<[Pose; 2]>,
     annotations: Annotations,
+    /// Detection on the recorded (stored) poses, when recording with physics on.
+    stored: Option<StoredDetector>,
 }
 
 impl Env {
@@ -245,6 +248,7 @@ impl Env {
             record: false,
             recorded: Vec::new(),
             annotations: Annotations::default(),
+            stored: None,
         })
     }
 
@@ -362,8 +366,12 @@ impl Env {
         self.last_contact = [StepContact::default(); 2];
         self.recorded.clear();
         self.annotations = Annotations::default();
+        self.stored = None;
         if self.record {
             self.recorded.push([*red.pose(), *blue.pose()]);
+            if self.config.physics.mode != Mode::Off {
+                self.stored = Some(StoredDetector::new(&[*red.pose(), *blue.pose()], FPS)?);
+            }
         }
         self.fighters = Some([red, blue]);
         Ok(())
@@ -579,7 +587,11 @@ impl Env {
         }
         self.frame += 1;
         if self.record {
-            self.recorded.push([*fighters[0].pose(), *fighters[1].pose()]);
+            let stored = [*fighters[0].pose(), *fighters[1].pose()];
+            if let Some(d) = &mut self.stored {
+                d.push(&stored)?;
+            }
+            self.recorded.push(stored);
         }
         let down = self.down_frames.map(|d| d >= self.config.knockdown_frames);
         let out = self.out_frames.map(|o| o >= self.config.out_of_ring_frames);
@@ -640,6 +652,9 @@ impl Env {
             let (floats, ints) = self.annotations.clone().into_arrays();
             bout.arrays = floats;
             bout.int_arrays = ints;
+            if let Some(d) = &self.stored {
+                bout.arrays.extend(d.arrays());
+            }
         }
         bout.metadata = serde_json::json!({
             "seed": self.seed,

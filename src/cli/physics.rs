@@ -9,6 +9,7 @@ use glam::DVec3;
 use ringside_motion::rigid::project_onto_skeleton;
 use ringside_motion::{Pose, Skeleton};
 use ringside_physics::body::{ELBOW_JOINTS, WRIST_JOINTS};
+use ringside_physics::stored::{StoredDetector, STORED_KEYS};
 use ringside_physics::annotations::Annotations;
 use ringside_physics::correction::Mode;
 use ringside_physics::impact::{contact_impact, ImpactConfig, ImpactReport};
@@ -249,10 +250,21 @@ pub fn run(args: Args) -> Result<()> {
         for k in ints.keys() {
             written.int_arrays.remove(k);
         }
+        for k in STORED_KEYS {
+            written.arrays.remove(&format!("stored_{k}"));
+        }
         let computed = args.mode != Mode::Off;
         if computed {
             written.arrays.extend(floats);
             written.int_arrays.extend(ints);
+        }
+        if args.mode == Mode::Resolve && !frames.is_empty() {
+            // The corrected rows moved: their own detection, as a re-read of this file finds it.
+            let mut d = StoredDetector::new(&frames[0], bout.fps)?;
+            for f in &frames[1..] {
+                d.push(f)?;
+            }
+            written.arrays.extend(d.arrays());
         }
         if !written.metadata.is_object() {
             written.metadata = json!({});
