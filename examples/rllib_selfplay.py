@@ -157,8 +157,9 @@ def main():
         "bare_env": bare,
         "rows": rows,
     }
+    which = "iterations 2+" if len(rows) > 1 else "iteration 1, with the warm-up"
     print(f"{args.env_runners} env runner(s): {_fmt(summary['steady_env_steps_per_s_training'], 0)} env steps/s "
-          f"training (iterations 2+), {sampling['env_steps_per_s']:.0f} env steps/s sampling only "
+          f"training ({which}), {sampling['env_steps_per_s']:.0f} env steps/s sampling only "
           f"({sampling['env_steps']} steps in {sampling['seconds']:.1f} s; "
           f"{sampling['env_steps_per_s'] / bare['env_steps_per_s']:.2f}x the bare env)")
     if args.json:
