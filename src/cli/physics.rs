@@ -12,7 +12,7 @@ use ringside_physics::body::{ELBOW_JOINTS, WRIST_JOINTS};
 use ringside_physics::stored::{StoredDetector, STORED_KEYS};
 use ringside_physics::annotations::Annotations;
 use ringside_physics::correction::Mode;
-use ringside_physics::impact::{contact_impact, ImpactConfig, ImpactReport};
+use ringside_physics::impact::{contact_impact, ground_root, ImpactConfig, ImpactReport};
 use ringside_physics::volume::{penetration_volumes_cm3, summarize_penetration, PenetrationVolumeSummary};
 use ringside_physics::{BodyModel, Physics, PhysicsConfig};
 use serde::Serialize;
@@ -149,8 +149,7 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
     let skeletons = [Skeleton::measure(&a.poses[0]), Skeleton::measure(&b.poses[0])];
     for t in 0..n {
         let mut poses = [a.poses[t], b.poses[t]];
-        let (ra, rb) = (poses[0].positions[0], poses[1].positions[0]);
-        s.timeline.root_distance_m.push(((ra.x - rb.x).powi(2) + (ra.z - rb.z).powi(2)).sqrt());
+        s.timeline.root_distance_m.push((ground_root(&poses[0]) - ground_root(&poses[1])).length());
         if coherent {
             for k in 0..2 {
                 let len = carried[k].length();

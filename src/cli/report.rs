@@ -72,32 +72,51 @@ fn round_trip(clip: &Clip) -> RoundTrip {
     }
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let opened = open(&args.file, &args.bvh)?;
-    let mut clips = Vec::new();
-    for c in &opened.bout.fighters {
-        clips.push(if (c.fps - args.fps).abs() < 1e-9 { c.clone() } else { resample(c, args.fps, 0.0)? });
+/// The motion-quality figures of a bout's fighters resampled to `fps` (spec §6), over the frames all of them
+/// have.
+pub struct Quality {
+    pub frames: usize,
+    /// Mean jitter over frames and fighters, 10 m/s³.
+    pub jitter: f64,
+    /// Mean toe slide over contact frames, cm per frame.
+    pub foot_slide_cm: f64,
+    /// Two fighters only.
+    pub root_orient: Option<f64>,
+}
+
+/// The fighters at `fps` and their [`Quality`]; `name` names the source in errors.
+pub fn quality(fighters: &[Clip], fps: f64, name: &str) -> Result<(Vec<Clip>, Quality)> {
+    let mut clips = Vec::with_capacity(fighters.len());
+    for c in fighters {
+        clips.push(if (c.fps - fps).abs() < 1e-9 { c.clone() } else { resample(c, fps, 0.0)? });
     }
     let frames = clips.iter().map(|c| c.len()).min().unwrap_or(0);
-    anyhow::ensure!(frames >= 4, "{}: {frames} frames at {} fps is too short for the metrics", args.file.display(), args.fps);
+    anyhow::ensure!(frames >= 4, "{name}: {frames} frames at {fps} fps is too short for the metrics");
     let mut jitter = Vec::new();
     let mut slide = Vec::new();
     for c in &clips {
         let pos = c.positions();
-        jitter.extend(metrics::jitter(&pos, args.fps));
+        jitter.extend(metrics::jitter(&pos, fps));
         slide.extend(metrics::foot_slide(&pos));
     }
     let root_orient = match clips.as_slice() {
         [a, b] => Some(metrics::root_orient(&a.poses[..frames], &b.poses[..frames])?),
         _ => None,
     };
+    let q = Quality { frames, jitter: metrics::mean(&jitter), foot_slide_cm: metrics::mean(&slide), root_orient };
+    Ok((clips, q))
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let opened = open(&args.file, &args.bvh)?;
+    let (clips, q) = quality(&opened.bout.fighters, args.fps, &args.file.display().to_string())?;
     let report = Report {
         file: args.file.display().to_string(),
         fps: args.fps,
-        frames,
-        jitter: metrics::mean(&jitter),
-        foot_slide_cm: metrics::mean(&slide),
-        root_orient,
+        frames: q.frames,
+        jitter: q.jitter,
+        foot_slide_cm: q.foot_slide_cm,
+        root_orient: q.root_orient,
         feature_round_trip: clips.iter().map(round_trip).collect(),
     };
     if args.json {

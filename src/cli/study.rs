@@ -8,8 +8,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use ringside_motion::metrics;
-use ringside_motion::resample::resample;
 use ringside_motion::rigid::max_bone_error_m;
 use ringside_motion::{Pose, Skeleton};
 use ringside_physics::correction::Mode;
@@ -17,6 +15,7 @@ use ringside_physics::PhysicsConfig;
 use serde::Serialize;
 
 use crate::cli::physics::{run_bout, Timeline};
+use crate::cli::report::quality;
 use crate::cli::study_plots::{bout_chart, bout_chart_path, pooled_chart};
 use crate::input::{open, BvhOptions, Format};
 use crate::progress::bar;
@@ -110,24 +109,10 @@ pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
     let impact = s.impact_after.as_ref().expect("run_bout measures the contact impact when asked");
     let n = s.frames;
 
-    let clips = bout
-        .fighters
-        .iter()
-        .map(|c| if (c.fps - fps).abs() < 1e-9 { Ok(c.clone()) } else { resample(c, fps, 0.0) })
-        .collect::<ringside_motion::Result<Vec<_>>>()
-        .with_context(|| format!("{name}: resampling to {fps} fps"))?;
-    let m = clips.iter().map(|c| c.len()).min().unwrap_or(0);
-    if m < 4 || n < 2 {
-        bail!("{name}: {m} frames at {fps} fps is too short for the metrics");
+    if n < 2 {
+        bail!("{name}: {n} frame(s) is too short for the metrics");
     }
-    let (mut jitter, mut slide) = (Vec::new(), Vec::new());
-    for c in &clips {
-        let pos = c.positions();
-        jitter.extend(metrics::jitter(&pos, fps));
-        slide.extend(metrics::foot_slide(&pos));
-    }
-    let root_orient = metrics::root_orient(&clips[0].poses[..m], &clips[1].poses[..m])?;
-
+    let (_, quality) = quality(&bout.fighters, fps, &name)?;
     let (mut bone, mut step, mut root_step, mut below, mut above) = (0.0f64, 0.0f64, 0.0f64, 0.0, 0.0);
     for c in &bout.fighters {
         let poses: &[Pose] = &c.poses[..n];
@@ -159,9 +144,9 @@ pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
         of_ab_ratio: impact.pooled.ratio,
         hits: s.hits.iter().sum(),
         blocks: s.blocks.iter().sum(),
-        jitter: metrics::mean(&jitter),
-        foot_slide_cm: metrics::mean(&slide),
-        root_orient,
+        jitter: quality.jitter,
+        foot_slide_cm: quality.foot_slide_cm,
+        root_orient: quality.root_orient.expect("a study bout has two fighters"),
         max_bone_deviation_cm: 100.0 * bone,
         max_joint_step_cm: 100.0 * step,
         max_root_step_cm: 100.0 * root_step,
