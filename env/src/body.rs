@@ -226,6 +226,12 @@ mod tests {
         }
     }
 
+    /// A 64-bit LCG step (Knuth's MMIX constants): reproducible actions without an RNG crate in the test.
+    fn next_random(s: &mut u64) -> u64 {
+        *s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *s
+    }
+
     #[test]
     fn any_action_keeps_the_body_whole_and_on_its_feet() {
         let (skeleton, start) = standing();
@@ -234,10 +240,7 @@ mod tests {
         let mut state = start;
         for frame in 0..600 {
             let action: Vec<f32> = (0..BODY_DIM)
-                .map(|_| {
-                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                    ((s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-                })
+                .map(|_| ((next_random(&mut s) >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0)
                 .collect();
             let (pose, root) = c.propose(&skeleton, &state, &action, 30.0);
             assert!(max_bone_error_m(&skeleton, &pose) < 1e-9, "frame {frame}: a bone changed length by {}", max_bone_error_m(&skeleton, &pose));
@@ -259,8 +262,7 @@ mod tests {
         for frame in 0..900 {
             if frame % 4 == 0 {
                 for a in action.iter_mut() {
-                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                    *a = if (s >> 63) == 1 { 1.0 } else { -1.0 };
+                    *a = if (next_random(&mut s) >> 63) == 1 { 1.0 } else { -1.0 };
                 }
             }
             let (pose, root) = c.propose(&skeleton, &state, &action, 30.0);
