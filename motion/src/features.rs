@@ -162,11 +162,49 @@ pub fn pair_series(agent: &[Pose], opponent: &[Pose], fps: f64) -> PairFeatures 
     out
 }
 
+/// Half side of the project's ring (m): the physics crate's default ring and the sparring set's.
+pub const RING_HALF_SIDE_M: f64 = 2.45;
+
+/// Length of the ring condition (beyond the paper; see [`ring_feature`]).
+pub const RING_DIM: usize = 5;
+pub type RingFeature = [f32; RING_DIM];
+
+/// Where the ropes are, seen from the agent (beyond the paper, whose inputs are all relative to the
+/// fighters and so cannot say where the ring ends): the ring centre in the agent's root frame (x, z), the
+/// distance to the nearest rope, and that rope's outward normal in the root frame (x, z). Lengths are in
+/// units of the half side, so the numbers are O(1) without fitted statistics. The ring is the project's:
+/// a square of half side `half_side_m` centred on the world origin, axis-aligned in x and z.
+pub fn ring_feature(agent_root: &RootFrame, half_side_m: f64) -> RingFeature {
+    let p = agent_root.position;
+    let c = agent_root.to_local_point(DVec3::new(0.0, p.y, 0.0));
+    let normal = if p.x.abs() >= p.z.abs() { DVec3::new(p.x.signum(), 0.0, 0.0) } else { DVec3::new(0.0, 0.0, p.z.signum()) };
+    let n = agent_root.to_local_vector(normal);
+    let to_rope = half_side_m - p.x.abs().max(p.z.abs());
+    let s = 1.0 / half_side_m;
+    [(c.x * s) as f32, (c.z * s) as f32, (to_rope * s) as f32, n.x as f32, n.z as f32]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::rotation::yaw_from_xz;
     use glam::DMat3;
+
+    #[test]
+    fn ring_feature_points_at_the_centre_and_the_nearest_rope() {
+        // Facing +Z (identity frame) 0.45 m from the +x rope: the centre is at local -x, the rope at +x.
+        let at = |x: f64, z: f64, yaw_dir: (f64, f64)| RootFrame { position: DVec3::new(x, 0.0, z), rotation: yaw_from_xz(yaw_dir.0, yaw_dir.1) };
+        let f = ring_feature(&at(2.0, 0.5, (0.0, 1.0)), 2.5);
+        let close = |a: f32, b: f64| (f64::from(a) - b).abs() < 1e-6;
+        assert!(close(f[0], -0.8) && close(f[1], -0.2), "{f:?}");
+        assert!(close(f[2], 0.2) && close(f[3], 1.0) && close(f[4], 0.0), "{f:?}");
+        // Turned to face +x (the rope): the rope is straight ahead, the centre behind.
+        let g = ring_feature(&at(2.0, 0.5, (1.0, 0.0)), 2.5);
+        assert!(close(g[4], 1.0) && g[3].abs() < 1e-6 && g[1] < 0.0, "{g:?}");
+        // Outside the ring the distance goes negative; the nearest rope is the one of the larger coordinate.
+        let h = ring_feature(&at(-0.5, -2.7, (0.0, 1.0)), 2.5);
+        assert!(close(h[2], -0.08) && close(h[4], -1.0), "{h:?}");
+    }
 
     #[test]
     fn layout_sizes() {
@@ -211,3 +249,4 @@ mod tests {
         }
     }
 }
+

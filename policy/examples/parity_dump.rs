@@ -101,12 +101,12 @@ fn main() {
         if let Some(c) = &ctrl {
             put("s2.ctrl", c);
         }
-        let p = s2.network.condition(&lat, &oppo, ctrl.as_ref(), None, false);
+        let p = s2.network.condition(&lat, &oppo, ctrl.as_ref(), None, None, false);
         put("s2.cond", &p);
         let valid = Tensor::ones([b, l], (Kind::Float, dev));
         let _ = valid.narrow(1, l - 3, 3).get(1).fill_(0.0);
         put("s2.valid", &valid);
-        put("s2.cond_masked", &s2.network.condition(&lat, &oppo, ctrl.as_ref(), Some(&valid), false));
+        put("s2.cond_masked", &s2.network.condition(&lat, &oppo, ctrl.as_ref(), None, Some(&valid), false));
 
         let x_t = Tensor::randn([b, l, code], (Kind::Float, dev));
         let t = Tensor::from_slice(&[37i64, 999, 0]);
@@ -164,6 +164,8 @@ fn main() {
             oppo: Tensor::randn([2, f, 252], (Kind::Float, dev)) * &pmask.unsqueeze(-1),
             root: Tensor::randn([2, f, 5], (Kind::Float, dev)) * &pmask.unsqueeze(-1),
             ctrl: cfg.stage2.ctrl_dim.map(|c| Tensor::randn([2, f, c as i64], (Kind::Float, dev)) * &pmask.unsqueeze(-1)),
+            // The paper's network has no ring condition; zeros draw nothing from the generator.
+            ring: Tensor::zeros([2, f, ringside_motion::features::RING_DIM as i64], (Kind::Float, dev)),
             mask,
             pose_mask: pmask,
         };

@@ -8,6 +8,8 @@
 use tch::nn::{self, Module};
 use tch::{Kind, Tensor};
 
+use ringside_motion::features::RING_DIM;
+
 use crate::config::Stage2Config;
 use crate::transformer::{causal_mask, causal_padding_mask, linear, sinusoidal_table, Encoder};
 
@@ -16,6 +18,8 @@ pub struct ConditionNet {
     pub embed_latent: nn::Linear,
     pub embed_oppo: nn::Linear,
     pub embed_ctrl: Option<nn::Linear>,
+    /// The ring condition's embedding (beyond the paper), when configured.
+    pub embed_ring: Option<nn::Linear>,
     pub time_embed_0: nn::Linear,
     pub time_embed_2: nn::Linear,
     pub mlp: nn::Linear,
@@ -37,6 +41,7 @@ impl ConditionNet {
             embed_latent: linear(&p / "embed_latent", code_dim, d),
             embed_oppo: linear(&p / "embed_oppo", c.opponent_dim, d),
             embed_ctrl: c.ctrl_dim.map(|k| linear(&p / "embed_ctrl", k, d)),
+            embed_ring: c.ring_condition.then(|| linear(&p / "embed_ring", RING_DIM, d)),
             time_embed_0: linear(&te / 0, d, d),
             time_embed_2: linear(&te / 2, d, d),
             mlp: linear(&p / "mlps" / 0, code_dim + d, d),
@@ -50,12 +55,16 @@ impl ConditionNet {
     }
 
     /// P (B, L, d) from past latents (B, L, code), opponent features (B, L, 252) at frames 4k, optional
-    /// sparse control (B, L, 27) and optional validity mask (B, L) (1 = real, 0 = padding).
-    pub fn condition(&self, latents: &Tensor, oppo: &Tensor, ctrl: Option<&Tensor>, valid: Option<&Tensor>, train: bool) -> Tensor {
+    /// sparse control (B, L, 27), optional ring features (B, L, RING_DIM) and optional validity mask (B, L)
+    /// (1 = real, 0 = padding).
+    pub fn condition(&self, latents: &Tensor, oppo: &Tensor, ctrl: Option<&Tensor>, ring: Option<&Tensor>, valid: Option<&Tensor>, train: bool) -> Tensor {
         let l = latents.size()[1];
         let mut tok = self.embed_latent.forward(latents) + self.embed_oppo.forward(oppo);
         if let (Some(e), Some(c)) = (&self.embed_ctrl, ctrl) {
             tok += e.forward(c);
+        }
+        if let (Some(e), Some(r)) = (&self.embed_ring, ring) {
+            tok += e.forward(r);
         }
         let tok = (tok + self.pe.narrow(0, 0, l).unsqueeze(0)).dropout(self.dropout, train);
         let mask = match valid {

@@ -65,6 +65,10 @@ pub struct Stage2Config {
     /// `true`: the head is a deterministic regression head (the baseline): x_t is zero and t is 0.
     #[serde(default)]
     pub regression_head: bool,
+    /// Beyond the paper: the ring condition (`RING_DIM` numbers saying where the ropes are, in the agent's
+    /// root frame) added to every condition token; `false` is the paper's network.
+    #[serde(default)]
+    pub ring_condition: bool,
 }
 
 /// Optimiser and batch settings of both stages (spec §4).
@@ -80,6 +84,12 @@ pub struct TrainConfig {
     pub eval_every: usize,
     /// Model frame rate.
     pub fps: f64,
+    /// Standard deviation of the Gaussian noise added during stage-2 training to the history the networks
+    /// condition on (past latents, in units of the codebook's spread, and the decoder's past frames, in
+    /// normalised units), so that the policy has seen histories that are not exactly the data's, as its own
+    /// generated or physics-corrected ones are. 0 is the paper's training.
+    #[serde(default)]
+    pub history_noise: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -121,6 +131,7 @@ impl PolicyConfig {
                 diffusion_steps: 1000,
                 sample_steps: 50,
                 regression_head: false,
+                ring_condition: false,
             },
             train: TrainConfig {
                 vq_batch: 128,
@@ -130,6 +141,7 @@ impl PolicyConfig {
                 policy_clip: 0.5,
                 eval_every: 1000,
                 fps: 30.0,
+                history_noise: 0.0,
             },
         }
     }
@@ -219,6 +231,9 @@ impl PolicyConfig {
             if t.d_model % 2 != 0 {
                 return bad(format!("stage2.{name}: d_model {} must be even (sinusoidal encoding)", t.d_model));
             }
+        }
+        if !(self.train.history_noise.is_finite() && self.train.history_noise >= 0.0) {
+            return bad(format!("train.history_noise {} must be finite and at least 0", self.train.history_noise));
         }
         if self.stage2.block_size < 2 {
             return bad("stage2.block_size must be at least 2".into());

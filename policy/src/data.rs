@@ -10,8 +10,9 @@ use std::path::{Path, PathBuf};
 
 use rand::Rng;
 use ringside_motion::features::{
-    opponent_feature, root_info, sparse_control, velocities, agent_feature, centre_between, AgentFeature,
-    OpponentFeature, RootInfo, SparseFeature, AGENT_DIM, OPPONENT_DIM, ROOT_INFO_DIM, SPARSE_DIM,
+    opponent_feature, ring_feature, root_info, sparse_control, velocities, agent_feature, centre_between, AgentFeature,
+    OpponentFeature, RingFeature, RootInfo, SparseFeature, AGENT_DIM, OPPONENT_DIM, RING_DIM, RING_HALF_SIDE_M, ROOT_INFO_DIM,
+    SPARSE_DIM,
 };
 use ringside_motion::formats::bout::Bout;
 use ringside_motion::normalize::Normalizer;
@@ -33,6 +34,8 @@ pub struct Sequence {
     pub opponent: Vec<OpponentFeature>,
     pub root: Vec<RootInfo>,
     pub ctrl: Vec<SparseFeature>,
+    /// Where the ropes are (the project's ring), for the ring-conditioned variant.
+    pub ring: Vec<RingFeature>,
 }
 
 impl Sequence {
@@ -59,6 +62,7 @@ pub fn sequence_features(name: String, agent: &[Pose], opponent: &[Pose], fps: f
         s.opponent.push(opponent_feature(&ra[i], &opponent[i], &velocities(&opponent[i - 1], &opponent[i], fps)));
         s.root.push(root_info(&ra[i], &ro[i - 1], centre));
         s.ctrl.push(sparse_control(&ra[i], &agent[(i + CTRL_LEAD).min(n - 1)]));
+        s.ring.push(ring_feature(&ra[i], RING_HALF_SIDE_M));
     }
     s
 }
@@ -197,6 +201,8 @@ pub struct NormSequence {
     pub opponent: Vec<f32>,
     pub root: Vec<f32>,
     pub ctrl: Vec<f32>,
+    /// Ring features (not normalised: they are O(1) by construction).
+    pub ring: Vec<f32>,
     /// Codebook vectors (L, code) of the whole sequence (stage 2), filled by [`attach_latents`].
     pub latents: Vec<f32>,
 }
@@ -209,6 +215,7 @@ pub fn normalise(seqs: &[Sequence], norms: &Norms) -> Vec<NormSequence> {
             opponent: norm_rows(&s.opponent, &norms.oppo),
             root: norm_rows(&s.root, &norms.root),
             ctrl: norm_rows(&s.ctrl, &norms.ctrl),
+            ring: s.ring.iter().flatten().copied().collect(),
             latents: Vec::new(),
         })
         .collect()
@@ -271,6 +278,7 @@ fn push_window(s: &NormSequence, sid: usize, lw: usize, code: usize, sparse: boo
             if sparse {
                 out.ctrl.extend_from_slice(&s.ctrl[fi * SPARSE_DIM..(fi + 1) * SPARSE_DIM]);
             }
+            out.ring.extend_from_slice(&s.ring[fi * RING_DIM..(fi + 1) * RING_DIM]);
             out.pose_mask.push(1.0);
         } else {
             out.pose.extend(std::iter::repeat_n(0.0, AGENT_DIM));
@@ -279,6 +287,7 @@ fn push_window(s: &NormSequence, sid: usize, lw: usize, code: usize, sparse: boo
             if sparse {
                 out.ctrl.extend(std::iter::repeat_n(0.0, SPARSE_DIM));
             }
+            out.ring.extend(std::iter::repeat_n(0.0, RING_DIM));
             out.pose_mask.push(0.0);
         }
     }
@@ -291,6 +300,7 @@ struct WindowBuffers {
     oppo: Vec<f32>,
     root: Vec<f32>,
     ctrl: Vec<f32>,
+    ring: Vec<f32>,
     mask: Vec<f32>,
     pose_mask: Vec<f32>,
 }
@@ -305,6 +315,7 @@ impl WindowBuffers {
             oppo: t(&self.oppo, &[b, f, OPPONENT_DIM as i64]),
             root: t(&self.root, &[b, f, ROOT_INFO_DIM as i64]),
             ctrl: sparse.then(|| t(&self.ctrl, &[b, f, SPARSE_DIM as i64])),
+            ring: t(&self.ring, &[b, f, RING_DIM as i64]),
             mask: t(&self.mask, &[b, lw]),
             pose_mask: t(&self.pose_mask, &[b, f]),
         }

@@ -58,7 +58,7 @@ pub struct EvalReport {
 }
 
 /// Half the side of the sparring set's ring (m), centred on the world origin: the physics crate's default.
-pub const RING_HALF_SIDE_M: f64 = 2.45;
+pub use ringside_motion::features::RING_HALF_SIDE_M;
 
 fn root_speed(p: &[Pose], fps: f64) -> Vec<f64> {
     let r = root_frames(p);

@@ -44,6 +44,9 @@ pub struct Stage2Model {
     pub decoder: OnlineDecoder,
     pub schedule: Schedule,
     pub regression_head: bool,
+    pub ring_condition: bool,
+    /// Training-time history noise (std), see `TrainConfig::history_noise`.
+    pub history_noise: f64,
 }
 
 /// A stage-2 training batch, normalised (spec §4.2): latents (B, Lw, code) GT codebook vectors, pose
@@ -55,6 +58,8 @@ pub struct Stage2Batch {
     pub oppo: Tensor,
     pub root: Tensor,
     pub ctrl: Option<Tensor>,
+    /// Ring features (B, 4·Lw, RING_DIM), used by the ring-conditioned variant.
+    pub ring: Tensor,
     pub mask: Tensor,
     pub pose_mask: Tensor,
 }
@@ -79,6 +84,8 @@ impl Stage2Model {
             decoder,
             schedule: Schedule::cosine(cfg.stage2.diffusion_steps),
             regression_head: cfg.stage2.regression_head,
+            ring_condition: cfg.stage2.ring_condition,
+            history_noise: cfg.train.history_noise,
         }
     }
 
@@ -88,11 +95,18 @@ impl Stage2Model {
         let (bs, lw, _) = b.latents.size3().expect("latents (B, Lw, code)");
         let l = lw - 1; // condition positions 0..Lw−2
         let dev = b.latents.device();
-        let cond_lat = b.latents.narrow(1, 0, l);
+        let noisy = train && self.history_noise > 0.0;
+        let mut cond_lat = b.latents.narrow(1, 0, l);
+        if noisy {
+            // In units of the latents' own spread, so one setting fits every codebook.
+            let spread = tch::no_grad(|| cond_lat.std(false));
+            cond_lat = &cond_lat + cond_lat.randn_like() * spread * self.history_noise;
+        }
         let oppo4 = b.oppo.slice(1, 0, 4 * l, 4);
         let ctrl4 = b.ctrl.as_ref().map(|c| c.slice(1, 0, 4 * l, 4));
+        let ring4 = self.ring_condition.then(|| b.ring.slice(1, 0, 4 * l, 4));
         let cond_valid = b.mask.narrow(1, 0, l);
-        let p = self.network.condition(&cond_lat, &oppo4, ctrl4.as_ref(), Some(&cond_valid), train);
+        let p = self.network.condition(&cond_lat, &oppo4, ctrl4.as_ref(), ring4.as_ref(), Some(&cond_valid), train);
         let target = b.latents.narrow(1, 1, l);
         let (x_t, t) = if self.regression_head {
             (target.zeros_like(), Tensor::zeros([bs], (Kind::Int64, dev)))
@@ -112,7 +126,11 @@ impl Stage2Model {
             let c = x.size()[2];
             x.narrow(1, start, 4 * l).reshape([n, 4, c])
         };
-        let (pose_in, root_in) = (frames(&b.pose, 0), frames(&b.root, 0));
+        let (mut pose_in, mut root_in) = (frames(&b.pose, 0), frames(&b.root, 0));
+        if noisy {
+            pose_in = &pose_in + pose_in.randn_like() * self.history_noise;
+            root_in = &root_in + root_in.randn_like() * self.history_noise;
+        }
         let ctrl_in = b.ctrl.as_ref().map(|c| frames(c, 0));
         let z_prev = cond_lat.reshape([n, code]);
         let z_new = x0.reshape([n, code]);

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use ringside_motion::features::{AgentFeature, AGENT_DIM, OPPONENT_DIM, ROOT_INFO_DIM, SPARSE_DIM};
+use ringside_motion::features::{ring_feature, AgentFeature, AGENT_DIM, OPPONENT_DIM, RING_DIM, RING_HALF_SIDE_M, ROOT_INFO_DIM, SPARSE_DIM};
 use ringside_motion::normalize::Normalizer;
 use ringside_motion::root::root_frame;
 use ringside_motion::skeleton::Skeleton;
@@ -318,6 +318,8 @@ impl Policy {
         let mut root = Vec::with_capacity(b * 4 * ROOT_INFO_DIM);
         let mut ctrl_c = Vec::new();
         let mut ctrl_d = Vec::new();
+        let ringed = self.cfg.stage2.ring_condition;
+        let mut ring = Vec::with_capacity(if ringed { b * l * RING_DIM } else { 0 });
         let any_noise = idx.iter().any(|&i| queries[i].noise.is_some());
         let all_noise = idx.iter().all(|&i| queries[i].noise.is_some());
         if any_noise && !all_noise {
@@ -346,6 +348,9 @@ impl Policy {
             for k in 0..l {
                 let f = (ts + 4 * k).saturating_sub(4 * l);
                 Self::norm_into(&self.norms.oppo, &own.opponent_at(other, f), &mut opp);
+                if ringed {
+                    ring.extend_from_slice(&ring_feature(&own.frame(f).root, RING_HALF_SIDE_M));
+                }
             }
             for f in ts - 4..ts {
                 Self::norm_into(&self.norms.pose, &own.frame(f).agent, &mut pose);
@@ -371,7 +376,8 @@ impl Policy {
         }
         let ctrl = (self.cfg.stage2.ctrl_dim.is_some()).then_some((ctrl_c.as_slice(), ctrl_d.as_slice()));
         let adjust = adjusted.then_some((keep.as_slice(), add.as_slice()));
-        self.predict_raw_inner(b, l, &lat, &opp, &pose, &root, ctrl, all_noise.then_some(noise.as_slice()), adjust)
+        let ring = ringed.then_some(ring.as_slice());
+        self.predict_raw_inner(b, l, &lat, &opp, &pose, &root, ctrl, ring, all_noise.then_some(noise.as_slice()), adjust)
     }
 
     /// The network part of one step on normalised inputs: `latents` (B·L·code), `oppo` (B·L·252),
@@ -392,7 +398,23 @@ impl Policy {
         root: &[f32],
         ctrl: Option<(&[f32], &[f32])>,
     ) -> Result<Vec<Prediction>> {
-        self.predict_raw_inner(b, l, latents, oppo, pose, root, ctrl, None, None)
+        self.predict_raw_inner(b, l, latents, oppo, pose, root, ctrl, None, None, None)
+    }
+
+    /// [`Policy::predict_raw_ctrl`] with the ring condition (B·L·RING_DIM) of a ring-conditioned model.
+    #[allow(clippy::too_many_arguments)]
+    pub fn predict_raw_ring(
+        &self,
+        b: usize,
+        l: usize,
+        latents: &[f32],
+        oppo: &[f32],
+        pose: &[f32],
+        root: &[f32],
+        ctrl: Option<(&[f32], &[f32])>,
+        ring: Option<&[f32]>,
+    ) -> Result<Vec<Prediction>> {
+        self.predict_raw_inner(b, l, latents, oppo, pose, root, ctrl, ring, None, None)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -405,6 +427,7 @@ impl Policy {
         pose: &[f32],
         root: &[f32],
         ctrl: Option<(&[f32], &[f32])>,
+        ring: Option<&[f32]>,
         noise: Option<&[f32]>,
         adjust: Option<(&[f32], &[f32])>,
     ) -> Result<Vec<Prediction>> {
@@ -423,6 +446,12 @@ impl Policy {
             check("control signals (condition)", c.len(), SPARSE_DIM, b * l)?;
             check("control signals (decoder)", d.len(), SPARSE_DIM, b * 4)?;
         }
+        if let Some(r) = ring {
+            check("ring features", r.len(), RING_DIM, b * l)?;
+        }
+        if ring.is_some() != self.cfg.stage2.ring_condition {
+            return Err(PolicyError::Input("ring features must be given exactly for the ring-conditioned model".into()));
+        }
         if ctrl.is_some() != self.cfg.stage2.ctrl_dim.is_some() {
             return Err(PolicyError::Input("control signals must be given exactly for the sparse-control model".into()));
         }
@@ -436,7 +465,8 @@ impl Policy {
             let opp = Tensor::from_slice(oppo).view([bi, li, OPPONENT_DIM as i64]).to_device(dev);
             let cc = ctrl.map(|(c, _)| Tensor::from_slice(c).view([bi, li, SPARSE_DIM as i64]).to_device(dev));
             let cd = ctrl.map(|(_, d)| Tensor::from_slice(d).view([bi, 4, SPARSE_DIM as i64]).to_device(dev));
-            let p = self.stage2.network.condition(&lat, &opp, cc.as_ref(), None, false);
+            let rg = ring.map(|r| Tensor::from_slice(r).view([bi, li, RING_DIM as i64]).to_device(dev));
+            let p = self.stage2.network.condition(&lat, &opp, cc.as_ref(), rg.as_ref(), None, false);
             let p_last = p.narrow(1, li - 1, 1); // (B,1,d)
             let noise = noise.map(|n| Tensor::from_slice(n).view([bi, 1, ci]).to_device(dev));
             let mut z_new = self.sample_latent(&p_last, bi, ci, noise).squeeze_dim(1); // (B, code)

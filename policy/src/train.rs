@@ -431,3 +431,52 @@ mod sparse_tests {
         assert!(e.contains("control signals"), "{e}");
     }
 }
+
+#[cfg(test)]
+mod ring_tests {
+    use super::*;
+    use crate::policy::Policy;
+    use crate::testutil::synthetic_bout;
+    use ringside_motion::features::{AGENT_DIM, OPPONENT_DIM, RING_DIM, ROOT_INFO_DIM};
+
+    #[test]
+    fn ring_conditioned_model_with_history_noise_trains_and_uses_the_ring() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        crate::set_threads(2);
+        let mut ds = Dataset::default();
+        let bout = synthetic_bout(240, 30.0);
+        ds.add_bout("synthetic", &bout, 30.0).unwrap();
+        assert!(ds.train.iter().all(|s| s.ring.len() == s.len()));
+        let dir = tempfile::tempdir().unwrap();
+        let mut cfg = PolicyConfig::tiny();
+        cfg.stage2.ring_condition = true;
+        cfg.train.history_noise = 0.05;
+        let mut o = TrainOptions::new(dir.path(), 30);
+        o.device = Device::Cpu;
+        train_vqvae(&cfg, &ds, &o).unwrap();
+        let s = train_policy(&cfg, &ds, &o).unwrap();
+        assert!(s.last_loss.is_finite() && s.last_loss < s.first_loss, "{} -> {}", s.first_loss, s.last_loss);
+        let p = Policy::load(dir.path(), Device::Cpu).unwrap();
+        assert!(p.cfg.stage2.ring_condition && p.cfg.train.history_noise == 0.05);
+        let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
+        let (ga, _) = p.two_agent(&a[..4], &b[..4], 40).unwrap();
+        assert_eq!(ga.len(), 44);
+
+        // The ring input reaches the network: other ropes, other latents (same noise, same everything else).
+        let code = p.cfg.vq.code_dim;
+        let lat: Vec<f32> = (0..code).map(|i| (i as f32 * 0.37).sin()).collect();
+        let (oppo, pose, root) = (vec![0.1f32; OPPONENT_DIM], vec![0.0f32; 4 * AGENT_DIM], vec![0.0f32; 4 * ROOT_INFO_DIM]);
+        let run = |ring: &[f32]| {
+            tch::manual_seed(7);
+            p.predict_raw_ring(1, 1, &lat, &oppo, &pose, &root, None, Some(ring)).unwrap().pop().unwrap().latent
+        };
+        let near = run(&[0.0, 0.1, 0.05, 0.0, 1.0]);
+        assert_eq!(near, run(&[0.0, 0.1, 0.05, 0.0, 1.0]));
+        assert_ne!(near, run(&[0.0, -0.9, 0.9, 0.0, -1.0]));
+        // Without the ring, or with the wrong size, the model refuses clearly.
+        let e = p.predict_raw(1, 1, &lat, &oppo, &pose, &root).unwrap_err().to_string();
+        assert!(e.contains("ring"), "{e}");
+        let e = p.predict_raw_ring(1, 1, &lat, &oppo, &pose, &root, None, Some(&[0.0; RING_DIM - 1])).unwrap_err().to_string();
+        assert!(e.contains("ring features"), "{e}");
+    }
+}
