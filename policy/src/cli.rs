@@ -8,6 +8,7 @@ use clap::{Args, ValueEnum};
 use tch::Device;
 
 use crate::bench::{self, BenchOptions};
+use crate::bench_train::{self, TrainBenchOptions};
 use crate::config::PolicyConfig;
 use crate::data::Dataset;
 use crate::train::{train_policy, train_vqvae, TrainOptions};
@@ -45,6 +46,13 @@ pub struct TrainArgs {
     /// Deterministic regression head instead of diffusion (the baseline).
     #[arg(long)]
     pub regression: bool,
+    /// Beyond the paper: condition the policy on where the ropes are (ring centre and nearest rope in the
+    /// fighter's root frame).
+    #[arg(long)]
+    pub ring: bool,
+    /// Stage 2: noise (std) on the conditioning history during training (0: the paper's training).
+    #[arg(long)]
+    pub history_noise: Option<f64>,
     /// Total optimisation steps (a resumed run continues up to this number).
     #[arg(long)]
     pub steps: usize,
@@ -98,6 +106,10 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
         cfg = cfg.with_sparse();
     }
     cfg.stage2.regression_head = a.regression;
+    cfg.stage2.ring_condition = a.ring;
+    if let Some(n) = a.history_noise {
+        cfg.train.history_noise = n;
+    }
     if let Some(lr) = a.lr {
         cfg.train.lr = lr;
     }
@@ -201,6 +213,57 @@ pub fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
         println!("ms/f = milliseconds per generated frame per fighter (one policy step yields 4 frames); ratio = torch / rust-net (> 1: Rust faster).");
+    }
+    Ok(())
+}
+
+/// Time a stage-2 training step: Rust (tch) vs PyTorch on the same networks, losses, clip and AdamW.
+#[derive(Args, Debug)]
+pub struct TrainBenchArgs {
+    #[arg(long, value_delimiter = ',', default_value = "small")]
+    pub presets: Vec<String>,
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub threads: Vec<usize>,
+    /// Batch sizes (the small preset trains with 16, the paper with 32).
+    #[arg(long, value_delimiter = ',', default_value = "16")]
+    pub batch: Vec<usize>,
+    /// Timed steps per case (after one warm-up step).
+    #[arg(long, default_value_t = 20)]
+    pub steps: usize,
+    /// Python with torch 2.13 for the PyTorch peer.
+    #[arg(long, default_value = ".venv/bin/python")]
+    pub python: PathBuf,
+    #[arg(long, default_value = "tests/python/r2r_reference/bench_train.py")]
+    pub peer: PathBuf,
+    /// Skip the PyTorch peer.
+    #[arg(long)]
+    pub no_peer: bool,
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run_bench_train(a: TrainBenchArgs) -> anyhow::Result<()> {
+    let torch = (!a.no_peer && a.python.exists() && a.peer.exists()).then(|| (a.python.clone(), a.peer.clone()));
+    if torch.is_none() && !a.no_peer {
+        eprintln!("bench train: PyTorch peer unavailable ({} / {}), timing Rust only", a.python.display(), a.peer.display());
+    }
+    let opts = TrainBenchOptions { presets: a.presets, threads: a.threads, batches: a.batch, steps: a.steps.max(1), torch };
+    if !a.json {
+        println!("{:<6} {:>9} {:>7} {:>5} {:>13} {:>13} {:>14} {:>7}", "preset", "params", "threads", "batch", "rust ms/step", "torch ms/step", "batch build ms", "ratio");
+    }
+    let rows = bench_train::run(&opts, |r| {
+        if !a.json {
+            let f = |x: Option<f64>, p: usize| x.map_or("-".into(), |v| format!("{v:.p$}"));
+            println!(
+                "{:<6} {:>9} {:>7} {:>5} {:>13.1} {:>13} {:>14.2} {:>7}",
+                r.preset, r.params_stage2, r.threads, r.batch, r.rust_ms_per_step, f(r.torch_ms_per_step, 1), r.rust_batch_ms, f(r.ratio, 2)
+            );
+        }
+    })?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!("one step = stage-2 losses, backward, gradient clip, AdamW on a ready batch; ratio = torch / rust (> 1: Rust faster).");
     }
     Ok(())
 }

@@ -5,6 +5,7 @@
 //! `act(own, opponent) -> next 4 frames`.
 
 pub mod bench;
+pub mod bench_train;
 pub mod checkpoint;
 pub mod cli;
 pub mod condition;

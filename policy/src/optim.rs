@@ -73,17 +73,17 @@ impl AdamW {
                 if !g.defined() {
                     continue;
                 }
+                // PyTorch's single-tensor AdamW, in place (no temporaries beyond two per parameter).
                 let p = &mut self.params[i];
-                *p *= 1.0 - self.lr * self.weight_decay;
-                let m = &mut self.m[i];
-                *m *= b1;
-                *m += &g * (1.0 - b1);
+                let _ = p.g_mul_scalar_(1.0 - self.lr * self.weight_decay);
+                let _ = self.m[i].lerp_(&g, 1.0 - b1);
                 let v = &mut self.v[i];
-                *v *= b2;
-                *v += (&g * &g) * (1.0 - b2);
-                let denom = v.sqrt() / bc2.sqrt() + self.eps;
-                let upd = &*m / denom * step_size;
-                *p -= upd;
+                let _ = v.g_mul_scalar_(b2);
+                let _ = v.addcmul_(&(&g * (1.0 - b2)), &g);
+                let mut denom = v.sqrt();
+                // addcdiv_ adds m / denom with weight 1, so the step size goes into the divisor.
+                let _ = denom.g_div_scalar_(bc2.sqrt()).g_add_scalar_(self.eps).g_div_scalar_(-step_size);
+                let _ = p.addcdiv_(&self.m[i], &denom);
             }
         });
     }
@@ -119,5 +119,43 @@ impl AdamW {
         let step = map.get("step").ok_or_else(|| PolicyError::checkpoint(path, "optimiser state lacks `step`"))?;
         self.step = f64::try_from(step).unwrap_or(0.0) as i64;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tch::nn::VarStore;
+    use tch::Device;
+
+    #[test]
+    fn steps_follow_pytorchs_adamw_rule() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        let vs = VarStore::new(Device::Cpu);
+        let w = vs.root().var_copy("w", &Tensor::from_slice(&[1.0f32, -2.0, 0.5]));
+        let (lr, wd) = (0.1, 0.01);
+        let mut opt = AdamW::new(&vs, lr, wd);
+        // The same rule in f64 (torch/optim/adamw.py, single-tensor path).
+        let mut p = [1.0f64, -2.0, 0.5];
+        let (mut m, mut v) = ([0.0f64; 3], [0.0f64; 3]);
+        for step in 1..=4 {
+            opt.zero_grad();
+            let loss = (&w * &w * Tensor::from_slice(&[1.0f32, 2.0, 3.0])).sum(Kind::Float);
+            loss.backward();
+            opt.step();
+            let k = [1.0, 2.0, 3.0];
+            let (bc1, bc2) = (1.0 - 0.9f64.powi(step), 1.0 - 0.999f64.powi(step));
+            for j in 0..3 {
+                let g = 2.0 * k[j] * p[j];
+                p[j] *= 1.0 - lr * wd;
+                m[j] = 0.9 * m[j] + 0.1 * g;
+                v[j] = 0.999 * v[j] + 0.001 * g * g;
+                p[j] -= lr / bc1 * m[j] / (v[j].sqrt() / bc2.sqrt() + 1e-8);
+            }
+        }
+        let got = Vec::<f32>::try_from(&w).unwrap();
+        for j in 0..3 {
+            assert!((f64::from(got[j]) - p[j]).abs() < 1e-5, "{got:?} vs {p:?}");
+        }
     }
 }

@@ -19,6 +19,8 @@ pub enum Which {
     Physics(PhysicsArgs),
     /// ms per generated frame per fighter, Rust vs PyTorch on the same network.
     Policy(crate::cli::bench_policy::Args),
+    /// ms per stage-2 training step, Rust vs PyTorch on the same networks and optimiser.
+    Train(ringside_policy::cli::TrainBenchArgs),
     /// Frames per second of the vector env (bouts stepped in parallel, physics `resolve`).
     Env(EnvArgs),
 }
@@ -76,6 +78,7 @@ pub fn run(which: Which) -> Result<()> {
         Which::Physics(a) => physics(a),
         Which::Env(a) => env(a),
         Which::Policy(a) => crate::cli::bench_policy::run(a),
+        Which::Train(a) => ringside_policy::cli::run_bench_train(a),
     }
 }
 
