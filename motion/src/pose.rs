@@ -1,6 +1,6 @@
 //! Global poses and clips on the 21-joint skeleton.
 
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 
 use crate::error::MotionError;
 use crate::formats::limits::{fps_problem, MAX_COORDINATE_M, MAX_ROTATION_ELEMENT};
@@ -48,6 +48,18 @@ impl Pose {
     }
 
     /// The same pose moved by `delta` (metres).
+    /// The pose `w` of the way from `self` to `other` (0: self, 1: other): positions lerped, rotations
+    /// slerped joint by joint. Bone lengths are not kept exactly between two different poses.
+    pub fn blend(&self, other: &Pose, w: f64) -> Pose {
+        let mut out = Pose::default();
+        for j in 0..J {
+            out.positions[j] = self.positions[j].lerp(other.positions[j], w);
+            let (qa, qb) = (DQuat::from_mat3(&self.rotations[j]), DQuat::from_mat3(&other.rotations[j]));
+            out.rotations[j] = DMat3::from_quat(qa.slerp(qb, w));
+        }
+        out
+    }
+
     pub fn translated(&self, delta: DVec3) -> Pose {
         let mut out = *self;
         for p in &mut out.positions {

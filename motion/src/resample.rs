@@ -5,11 +5,8 @@
 //! otherwise (100 → 30) positions are interpolated linearly and rotations spherically between the two
 //! neighbouring frames.
 
-use glam::{DMat3, DQuat};
-
 use crate::error::MotionError;
 use crate::pose::{Clip, Pose};
-use crate::skeleton::J;
 
 /// Below this fractional part (in source frames) a sample is taken from the frame itself.
 const SNAP: f64 = 1e-9;
@@ -47,21 +44,14 @@ pub fn sample(clip: &Clip, s: f64) -> Pose {
     if 1.0 - frac < SNAP {
         return clip.poses[i + 1];
     }
-    let (a, b) = (&clip.poses[i], &clip.poses[i + 1]);
-    let mut out = Pose::default();
-    for j in 0..J {
-        out.positions[j] = a.positions[j].lerp(b.positions[j], frac);
-        let qa = DQuat::from_mat3(&a.rotations[j]);
-        let qb = DQuat::from_mat3(&b.rotations[j]);
-        out.rotations[j] = DMat3::from_quat(qa.slerp(qb, frac));
-    }
-    out
+    clip.poses[i].blend(&clip.poses[i + 1], frac)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::DVec3;
+    use crate::skeleton::J;
+    use glam::{DMat3, DVec3};
 
     fn ramp(n: usize, fps: f64) -> Clip {
         let poses = (0..n)
