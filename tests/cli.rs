@@ -157,6 +157,9 @@ fn bout_with_resolve_penetrates_less_than_with_physics_off() {
             let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
             assert_eq!(v["frames"], 401);
             measured.push((v["frames_over_tolerance"].as_u64().unwrap(), v["penetration_volume_cm3_mean"].as_f64().unwrap()));
+            // Rigid bodies through the coupled loop: no bone of either fighter off by more than 1 mm.
+            assert_eq!(v["frames_with_a_bone_over_1mm"], 0, "seed {seed} {mode}: {v}");
+            assert!(v["max_bone_deviation_mm"].as_f64().unwrap() <= 1.0, "seed {seed} {mode}: {v}");
         }
         let (off, resolve) = (measured[0], measured[1]);
         assert!(off.0 > 0 && off.1 > 0.0, "seed {seed}: the uncorrected bout must penetrate: {off:?}");

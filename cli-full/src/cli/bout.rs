@@ -6,10 +6,12 @@ use std::path::PathBuf;
 use anyhow::Result;
 use ringside_env::{ControllerKind, Env, EnvConfig};
 use ringside_motion::metrics;
-use ringside_motion::Pose;
+use ringside_motion::rigid::max_bone_error_m;
+use ringside_motion::skeleton::HIPS;
+use ringside_motion::{Pose, Skeleton};
 use ringside_physics::correction::Mode;
 use ringside_physics::volume::{penetration_volumes_cm3, summarize_penetration};
-use ringside_physics::{ContactWorld, PenetrationSummary};
+use ringside_physics::{ContactWorld, PenetrationSummary, Ring};
 use serde_json::json;
 
 use ringside_cli::cli::physics::parse_mode;
@@ -109,13 +111,19 @@ pub fn run(args: Args) -> Result<()> {
     let ro = metrics::root_orient(&a, &b)?;
     let mut slide = metrics::foot_slide(&bout.fighters[0].positions());
     slide.extend(metrics::foot_slide(&bout.fighters[1].positions()));
+    let mut jitter = metrics::jitter(&bout.fighters[0].positions(), bout.fps);
+    jitter.extend(metrics::jitter(&bout.fighters[1].positions(), bout.fps));
+    let bones = BoneCheck::of(&[&a, &b]);
+    let in_ring = frames.iter().filter(|p| p.iter().all(|q| Ring::default().excess(q.positions[HIPS], 0.0) <= 0.0)).count();
     let summary = json!({
         "out": args.out.display().to_string(), "frames": bout.frames(), "seed": args.seed,
         "controllers": [args.red.name(), args.blue.name()], "physics": args.physics.name(), "ended": ended,
         "hits": hits, "blocks": blocks, "frames_corrected": corrected,
         "penetrating_frames": pen_frames, "frames_over_tolerance": over_frames, "max_depth_m": worst,
         "penetration_volume_cm3_mean": volume.mean_volume_cm3_all_frames, "penetration_volume_frames": volume.penetrating_frames,
-        "root_orient": ro, "foot_slide_cm": metrics::mean(&slide),
+        "root_orient": ro, "foot_slide_cm": metrics::mean(&slide), "jitter": metrics::mean(&jitter),
+        "max_bone_deviation_mm": bones.max_mm, "frames_with_a_bone_over_1mm": bones.frames_over_1mm,
+        "frames_both_roots_in_ring": in_ring,
     });
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -130,6 +138,28 @@ pub fn run(args: Args) -> Result<()> {
     println!("  penetration of the written frames (measured afresh): {} frames with contact depth > 0, {} over the {:.0} cm tolerance, deepest {:.1} cm",
         pen_frames, over_frames, 100.0 * tolerance, 100.0 * worst);
     println!("  penetration volume (prisms): {} frames, mean {:.1} cm3 per frame; frames corrected: {}", volume.penetrating_frames, volume.mean_volume_cm3_all_frames, corrected);
-    println!("  root orient (RO) {:.1} %   foot sliding {:.2} cm/frame", 100.0 * ro, metrics::mean(&slide));
+    println!("  root orient (RO) {:.1} %   foot sliding {:.2} cm/frame   jitter {:.1} (10 m/s3)", 100.0 * ro, metrics::mean(&slide), metrics::mean(&jitter));
+    println!("  bone lengths: largest deviation {:.3} mm from frame 0, {} frame(s) with a bone more than 1 mm off", bones.max_mm, bones.frames_over_1mm);
+    println!("  both roots inside the ring on {} of {} frames", in_ring, bout.frames());
     Ok(())
+}
+
+/// Bone lengths of every frame against each fighter's frame 0 (what a capsule body needs to be rigid).
+struct BoneCheck {
+    max_mm: f64,
+    frames_over_1mm: usize,
+}
+
+impl BoneCheck {
+    fn of(fighters: &[&[Pose]]) -> BoneCheck {
+        let n = fighters.iter().map(|f| f.len()).min().unwrap_or(0);
+        let skeletons: Vec<Skeleton> = fighters.iter().map(|f| Skeleton::measure(&f[0])).collect();
+        let (mut max_mm, mut frames_over_1mm) = (0.0f64, 0);
+        for t in 0..n {
+            let worst = fighters.iter().zip(&skeletons).map(|(f, s)| 1e3 * max_bone_error_m(s, &f[t])).fold(0.0, f64::max);
+            max_mm = max_mm.max(worst);
+            frames_over_1mm += (worst > 1.0) as usize;
+        }
+        BoneCheck { max_mm, frames_over_1mm }
+    }
 }

@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# Trains the reaction policy end to end, unattended and resumable, then evaluates it and measures the
+# main job with it: the one command behind the default model's card.
+#
+#   bash scripts/train_policy.sh            # CPU or the CUDA GPU libtorch sees (DEVICE=auto)
+#   OUT=out/train VQ_STEPS=3000 STEPS=8000 bash scripts/train_policy.sh
+#
+# Every stage writes checkpoints into $OUT as it goes; run the same command again after an interruption
+# and each stage continues from its last checkpoint (a finished stage is skipped). Stages:
+#   1. the sparring set ($DATA; made with `ringside synth` when missing),
+#   2. the VQ-VAE ($OUT/vq),
+#   3. stage 2 with the diffusion head ($OUT/diffusion) and the regression baseline ($OUT/regression),
+#      trained the same way on the same VQ-VAE,
+#   4. held-out metrics of both (`evaluate`, $OUT/*/eval.json),
+#   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+DATA=${DATA:-out/sparring40}
+OUT=${OUT:-out/train}
+BOUTS=${BOUTS:-40}
+VQ_STEPS=${VQ_STEPS:-3000}
+STEPS=${STEPS:-8000}
+EVAL_EVERY=${EVAL_EVERY:-500}
+DEVICE=${DEVICE:-auto}
+THREADS=${THREADS:-2}
+# Beyond the paper (see the model card): the ring condition and noise on the conditioning history.
+POLICY_FLAGS=${POLICY_FLAGS:---ring --history-noise 0.05}
+SKIP_BOUTS=${SKIP_BOUTS:-0}
+
+[ -x target/release/ringside ] || cargo build --release -q
+RS=./target/release/ringside
+mkdir -p "$OUT"
+
+if [ ! -f "$DATA/manifest.json" ]; then
+  echo "== sparring set: $BOUTS bouts of 60 s -> $DATA"
+  $RS synth --bouts "$BOUTS" --seconds 60 --seed 0 --out "$DATA"
+fi
+
+# Steps already done by a stage (0 when it never started).
+done_steps() {
+  local f="$1"
+  [ -f "$f" ] || { echo 0; return; }
+  python3 -c 'import json,sys; print(json.load(open(sys.argv[1])).get("step", 0))' "$f"
+}
+
+train() { # stage dir steps extra-args...
+  local stage=$1 dir=$2 steps=$3; shift 3
+  local state="$dir/$stage.train.json" resume=()
+  local have; have=$(done_steps "$state")
+  if [ "$have" -ge "$steps" ]; then
+    echo "== $stage $dir: done ($have steps)"
+    return
+  fi
+  [ "$have" -gt 0 ] && resume=(--resume)
+  echo "== $stage $dir: steps $have -> $steps"
+  $RS train "$stage" --data "$DATA" --preset small --steps "$steps" --eval-every "$EVAL_EVERY" \
+    --out "$dir" --device "$DEVICE" --threads "$THREADS" "${resume[@]}" "$@"
+}
+
+train vqvae "$OUT/vq" "$VQ_STEPS"
+# shellcheck disable=SC2086
+train policy "$OUT/diffusion" "$STEPS" --vqvae "$OUT/vq" $POLICY_FLAGS
+# shellcheck disable=SC2086
+train policy "$OUT/regression" "$STEPS" --vqvae "$OUT/vq" --regression $POLICY_FLAGS
+
+for m in diffusion regression; do
+  if [ ! -f "$OUT/$m/eval.json" ] || [ "$OUT/$m/eval.json" -ot "$OUT/$m/policy.safetensors" ]; then
+    echo "== held-out metrics: $m"
+    cargo run -q --release -p ringside-policy --example evaluate -- "$OUT/$m" "$DATA" 10 1800 > "$OUT/$m/eval.json.tmp"
+    mv "$OUT/$m/eval.json.tmp" "$OUT/$m/eval.json"
+  fi
+done
+
+if [ "$SKIP_BOUTS" != 1 ]; then
+  mkdir -p "$OUT/bouts"
+  for seed in 0 1 2 3 4; do
+    echo "== main job, seed $seed"
+    $RS bout --model "$OUT/diffusion" --seed "$seed" --out "$OUT/bouts/policy_$seed.npz" --json > "$OUT/bouts/policy_$seed.json"
+    $RS bout --model "$OUT/diffusion" --blue scripted --seed "$seed" --out "$OUT/bouts/scripted_$seed.npz" --json > "$OUT/bouts/scripted_$seed.json"
+  done
+fi
+echo "== done: $OUT"
