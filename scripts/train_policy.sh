@@ -67,7 +67,7 @@ train policy "$OUT/regression" "$STEPS" --vqvae "$OUT/vq" --regression $POLICY_F
 for m in diffusion regression; do
   if [ ! -f "$OUT/$m/eval.json" ] || [ "$OUT/$m/eval.json" -ot "$OUT/$m/policy.safetensors" ]; then
     echo "== held-out metrics: $m"
-    cargo run -q --release -p ringside-policy --example evaluate -- "$OUT/$m" "$DATA" 10 1800 > "$OUT/$m/eval.json.tmp"
+    cargo run -q --release -p ringside-policy --example evaluate -- "$OUT/$m" "$DATA" "${EVAL_K:-3}" 1800 > "$OUT/$m/eval.json.tmp"
     mv "$OUT/$m/eval.json.tmp" "$OUT/$m/eval.json"
   fi
 done
@@ -81,3 +81,5 @@ if [ "$SKIP_BOUTS" != 1 ]; then
   done
 fi
 echo "== done: $OUT"
+echo "== figures"
+.venv/bin/python scripts/policy_figures.py "$OUT" | tee "$OUT/figures.md"

@@ -92,13 +92,19 @@ pub fn bench_rust(cfg: &PolicyConfig, threads: usize, batch: usize, steps: usize
 
 /// Runs the PyTorch peer; returns ms per frame per fighter.
 pub fn bench_torch(python: &Path, script: &Path, cfg: &PolicyConfig, threads: usize, batch: usize, steps: usize, stepwise: bool) -> Result<f64> {
+    run_peer(python, script, cfg, &[threads, batch, steps], stepwise.then_some("--stepwise"), "ms_per_frame")
+}
+
+/// Runs a PyTorch peer script with `--config` (a temporary copy of `cfg`), `--threads`, `--batch` and
+/// `--steps` (`tbs`), and an optional flag; returns the number under `key` of its last output line (JSON).
+pub(crate) fn run_peer(python: &Path, script: &Path, cfg: &PolicyConfig, tbs: &[usize; 3], flag: Option<&str>, key: &str) -> Result<f64> {
     let tmp = std::env::temp_dir().join(format!("ringside_bench_cfg_{}.json", std::process::id()));
     std::fs::write(&tmp, cfg.to_json()).map_err(|e| PolicyError::io(&tmp, e))?;
     let out = Command::new(python)
         .arg(script)
         .args(["--config", &tmp.display().to_string()])
-        .args(["--threads", &threads.to_string(), "--batch", &batch.to_string(), "--steps", &steps.to_string()])
-        .args(stepwise.then_some("--stepwise"))
+        .args(["--threads", &tbs[0].to_string(), "--batch", &tbs[1].to_string(), "--steps", &tbs[2].to_string()])
+        .args(flag)
         .output()
         .map_err(|e| PolicyError::io(python, e))?;
     let _ = std::fs::remove_file(&tmp);
@@ -108,7 +114,7 @@ pub fn bench_torch(python: &Path, script: &Path, cfg: &PolicyConfig, threads: us
     let text = String::from_utf8_lossy(&out.stdout);
     let v: serde_json::Value = serde_json::from_str(text.trim().lines().last().unwrap_or(""))
         .map_err(|e| PolicyError::Input(format!("{}: unexpected output `{text}`: {e}", script.display())))?;
-    v["ms_per_frame"].as_f64().ok_or_else(|| PolicyError::Input(format!("{}: no ms_per_frame in `{text}`", script.display())))
+    v[key].as_f64().ok_or_else(|| PolicyError::Input(format!("{}: no {key} in `{text}`", script.display())))
 }
 
 pub struct BenchOptions {

@@ -6,7 +6,6 @@
 //! step adds on top of the network.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Instant;
 
 use rand::SeedableRng;
@@ -15,7 +14,7 @@ use tch::{Device, Kind, Tensor};
 
 use crate::config::PolicyConfig;
 use crate::data::{self, NormSequence};
-use crate::error::{PolicyError, Result};
+use crate::error::Result;
 use crate::model::{trainable_params, Stage2Batch, Stage2Model};
 use crate::optim::AdamW;
 use ringside_motion::features::{AGENT_DIM, OPPONENT_DIM, RING_DIM, ROOT_INFO_DIM, SPARSE_DIM};
@@ -104,22 +103,7 @@ pub fn bench_train_rust(cfg: &PolicyConfig, threads: usize, batch: usize, steps:
 
 /// Runs the PyTorch peer; returns ms per training step.
 pub fn bench_train_torch(python: &Path, script: &Path, cfg: &PolicyConfig, threads: usize, batch: usize, steps: usize) -> Result<f64> {
-    let tmp = std::env::temp_dir().join(format!("ringside_bench_train_cfg_{}.json", std::process::id()));
-    std::fs::write(&tmp, cfg.to_json()).map_err(|e| PolicyError::io(&tmp, e))?;
-    let out = Command::new(python)
-        .arg(script)
-        .args(["--config", &tmp.display().to_string()])
-        .args(["--threads", &threads.to_string(), "--batch", &batch.to_string(), "--steps", &steps.to_string()])
-        .output()
-        .map_err(|e| PolicyError::io(python, e))?;
-    let _ = std::fs::remove_file(&tmp);
-    if !out.status.success() {
-        return Err(PolicyError::Input(format!("{}: {}", script.display(), String::from_utf8_lossy(&out.stderr))));
-    }
-    let text = String::from_utf8_lossy(&out.stdout);
-    let v: serde_json::Value = serde_json::from_str(text.trim().lines().last().unwrap_or(""))
-        .map_err(|e| PolicyError::Input(format!("{}: unexpected output `{text}`: {e}", script.display())))?;
-    v["ms_per_step"].as_f64().ok_or_else(|| PolicyError::Input(format!("{}: no ms_per_step in `{text}`", script.display())))
+    crate::bench::run_peer(python, script, cfg, &[threads, batch, steps], None, "ms_per_step")
 }
 
 pub struct TrainBenchOptions {

@@ -50,6 +50,9 @@ pub struct TrainArgs {
     /// fighter's root frame).
     #[arg(long)]
     pub ring: bool,
+    /// Beyond the paper: residual SiLU blocks in the diffusion head (0: the paper's affine head).
+    #[arg(long, default_value_t = 0)]
+    pub head_blocks: usize,
     /// Stage 2: noise (std) on the conditioning history during training (0: the paper's training).
     #[arg(long)]
     pub history_noise: Option<f64>,
@@ -107,6 +110,7 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
     }
     cfg.stage2.regression_head = a.regression;
     cfg.stage2.ring_condition = a.ring;
+    cfg.stage2.head_blocks = a.head_blocks;
     if let Some(n) = a.history_noise {
         cfg.train.history_noise = n;
     }

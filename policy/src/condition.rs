@@ -23,6 +23,8 @@ pub struct ConditionNet {
     pub time_embed_0: nn::Linear,
     pub time_embed_2: nn::Linear,
     pub mlp: nn::Linear,
+    /// Residual SiLU blocks between `mlp` and `pose_final` (none in the paper's head).
+    pub head_blocks: Vec<HeadBlock>,
     pub pose_final: nn::Linear,
     /// The reference's unused InputProcess (kept for parameter parity).
     pub input_process: Option<nn::Linear>,
@@ -45,6 +47,7 @@ impl ConditionNet {
             time_embed_0: linear(&te / 0, d, d),
             time_embed_2: linear(&te / 2, d, d),
             mlp: linear(&p / "mlps" / 0, code_dim + d, d),
+            head_blocks: (0..c.head_blocks).map(|i| HeadBlock::new(&p / "head_blocks" / i, d)).collect(),
             pose_final: linear(&p / "output_process" / "poseFinal", d, code_dim),
             input_process: c.unused_input_process.then(|| linear(&p / "input_process" / "poseEmbedding", code_dim, d)),
             encoder: Encoder::new(&p / "seqTransEncoder", &c.condition),
@@ -88,8 +91,16 @@ impl ConditionNet {
 
     /// The head given `cond_t = P + temb(t)` already summed.
     pub fn head_with_temb(&self, x_t: &Tensor, cond_t: &Tensor) -> Tensor {
-        let h = self.mlp.forward(&Tensor::cat(&[x_t, cond_t], -1));
+        let mut h = self.mlp.forward(&Tensor::cat(&[x_t, cond_t], -1));
+        for b in &self.head_blocks {
+            h = &h + b.forward(&h);
+        }
         self.pose_final.forward(&h)
+    }
+
+    /// Whether the head is affine in x_t (the paper's), so that [`ConditionNet::fused_head`] is exact.
+    pub fn head_is_affine(&self) -> bool {
+        self.head_blocks.is_empty()
     }
 
     /// The head folded into one affine map, exact in real arithmetic because it has no activation:
@@ -109,6 +120,31 @@ impl ConditionNet {
                 c: w2.matmul(&b1.unsqueeze(1)).squeeze_dim(1) + b2,
             }
         })
+    }
+}
+
+/// One residual block of the nonlinear head: `h + fc2(SiLU(fc1(LayerNorm(h))))`.
+#[derive(Debug)]
+pub struct HeadBlock {
+    pub norm: nn::LayerNorm,
+    pub fc1: nn::Linear,
+    pub fc2: nn::Linear,
+}
+
+impl HeadBlock {
+    fn new(p: nn::Path, d: usize) -> Self {
+        let d = d as i64;
+        HeadBlock {
+            norm: nn::layer_norm(&p / "norm", vec![d], Default::default()),
+            fc1: linear(&p / "fc1", d as usize, d as usize),
+            // Zero-initialised output: each block starts as the identity, so training starts from the
+            // paper's affine head.
+            fc2: nn::linear(&p / "fc2", d, d, nn::LinearConfig { ws_init: nn::Init::Const(0.0), bs_init: Some(nn::Init::Const(0.0)), bias: true }),
+        }
+    }
+
+    fn forward(&self, h: &Tensor) -> Tensor {
+        self.fc2.forward(&self.fc1.forward(&self.norm.forward(h)).silu())
     }
 }
 

@@ -69,6 +69,11 @@ pub struct Stage2Config {
     /// root frame) added to every condition token; `false` is the paper's network.
     #[serde(default)]
     pub ring_condition: bool,
+    /// Beyond the paper: residual SiLU blocks in the diffusion head (LayerNorm, Linear, SiLU, Linear, as in
+    /// MAR's denoising MLP), so that the latent given the condition need not be Gaussian. 0 is the paper's
+    /// affine head (two Linears), whose DDIM chain folds into one affine map at inference.
+    #[serde(default)]
+    pub head_blocks: usize,
 }
 
 /// Optimiser and batch settings of both stages (spec §4).
@@ -132,6 +137,7 @@ impl PolicyConfig {
                 sample_steps: 50,
                 regression_head: false,
                 ring_condition: false,
+                head_blocks: 0,
             },
             train: TrainConfig {
                 vq_batch: 128,

@@ -76,6 +76,8 @@ impl Policy {
         let fused_head = stage2.network.fused_head();
         let stats = [stat_tensors(&norms.pose, device), stat_tensors(&norms.oppo, device), stat_tensors(&norms.root, device)];
         let sampler = Sampler::Reference { steps: cfg.stage2.sample_steps };
+        // Folding the head or the DDIM chain is exact only for the affine head.
+        let affine = stage2.network.head_is_affine();
         let mut p = Policy {
             cfg,
             vq,
@@ -83,8 +85,8 @@ impl Policy {
             norms,
             device,
             sampler,
-            fused: true,
-            collapsed: true,
+            fused: affine,
+            collapsed: affine,
             collapsed_maps: None,
             fused_head,
             temb: Vec::new(),
@@ -507,7 +509,8 @@ impl Policy {
             let t0 = Tensor::zeros([b], (Kind::Int64, self.device));
             return self.stage2.network.head(&noise.zeros_like(), &t0, p_last);
         }
-        if self.collapsed {
+        let affine = self.stage2.network.head_is_affine();
+        if self.collapsed && affine {
             if let Some((m, bn, k)) = &self.collapsed_maps {
                 return noise.matmul(m) + p_last.matmul(bn) + k;
             }
@@ -515,7 +518,7 @@ impl Policy {
         let mut x = &noise * (1.0 - sch.alpha_bar(self.temb[0].0)).sqrt();
         for ((t, prev), (_, temb)) in self.steps().into_iter().zip(&self.temb) {
             let cond_t = p_last + temb.unsqueeze(0);
-            let x0 = if self.fused {
+            let x0 = if self.fused && affine {
                 self.fused_head.apply(&x, &self.fused_head.offset(&cond_t))
             } else {
                 self.stage2.network.head_with_temb(&x, &cond_t)

@@ -401,25 +401,40 @@ mod policy_tests {
     }
 }
 
+/// Both stages of a config trained briefly on one synthetic bout, for the tests below.
+#[cfg(test)]
+pub(crate) mod test_support {
+    use super::*;
+    use crate::testutil::synthetic_bout;
+    use ringside_motion::formats::bout::Bout;
+
+    /// Trains `cfg` for `steps` steps of each stage on one synthetic bout of `frames` frames (CPU), in a
+    /// temporary model directory; returns the directory, the bout and the stage-2 summary.
+    pub fn train_tiny(cfg: &PolicyConfig, frames: usize, steps: usize) -> (tempfile::TempDir, Bout, TrainSummary) {
+        crate::set_threads(2);
+        let mut ds = Dataset::default();
+        let bout = synthetic_bout(frames, 30.0);
+        ds.add_bout("synthetic", &bout, 30.0).unwrap();
+        assert!(ds.train.iter().all(|s| s.ring.len() == s.len()));
+        let dir = tempfile::tempdir().unwrap();
+        let mut o = TrainOptions::new(dir.path(), steps);
+        o.device = Device::Cpu;
+        train_vqvae(cfg, &ds, &o).unwrap();
+        let s = train_policy(cfg, &ds, &o).unwrap();
+        (dir, bout, s)
+    }
+}
+
 #[cfg(test)]
 mod sparse_tests {
     use super::*;
     use crate::policy::Policy;
-    use crate::testutil::synthetic_bout;
+    use super::test_support::train_tiny;
 
     #[test]
     fn sparse_control_variant_trains_and_follows_signals_in_reactive_mode() {
         let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
-        crate::set_threads(2);
-        let mut ds = Dataset::default();
-        let bout = synthetic_bout(240, 30.0);
-        ds.add_bout("synthetic", &bout, 30.0).unwrap();
-        let dir = tempfile::tempdir().unwrap();
-        let cfg = PolicyConfig::tiny().with_sparse();
-        let mut o = TrainOptions::new(dir.path(), 20);
-        o.device = Device::Cpu;
-        train_vqvae(&cfg, &ds, &o).unwrap();
-        let s = train_policy(&cfg, &ds, &o).unwrap();
+        let (dir, bout, s) = train_tiny(&PolicyConfig::tiny().with_sparse(), 240, 20);
         assert!(s.last_loss.is_finite());
         let p = Policy::load(dir.path(), Device::Cpu).unwrap();
         let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
@@ -436,25 +451,16 @@ mod sparse_tests {
 mod ring_tests {
     use super::*;
     use crate::policy::Policy;
-    use crate::testutil::synthetic_bout;
+    use super::test_support::train_tiny;
     use ringside_motion::features::{AGENT_DIM, OPPONENT_DIM, RING_DIM, ROOT_INFO_DIM};
 
     #[test]
     fn ring_conditioned_model_with_history_noise_trains_and_uses_the_ring() {
         let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
-        crate::set_threads(2);
-        let mut ds = Dataset::default();
-        let bout = synthetic_bout(240, 30.0);
-        ds.add_bout("synthetic", &bout, 30.0).unwrap();
-        assert!(ds.train.iter().all(|s| s.ring.len() == s.len()));
-        let dir = tempfile::tempdir().unwrap();
         let mut cfg = PolicyConfig::tiny();
         cfg.stage2.ring_condition = true;
         cfg.train.history_noise = 0.05;
-        let mut o = TrainOptions::new(dir.path(), 30);
-        o.device = Device::Cpu;
-        train_vqvae(&cfg, &ds, &o).unwrap();
-        let s = train_policy(&cfg, &ds, &o).unwrap();
+        let (dir, bout, s) = train_tiny(&cfg, 240, 30);
         assert!(s.last_loss.is_finite() && s.last_loss < s.first_loss, "{} -> {}", s.first_loss, s.last_loss);
         let p = Policy::load(dir.path(), Device::Cpu).unwrap();
         assert!(p.cfg.stage2.ring_condition && p.cfg.train.history_noise == 0.05);
@@ -478,5 +484,41 @@ mod ring_tests {
         assert!(e.contains("ring"), "{e}");
         let e = p.predict_raw_ring(1, 1, &lat, &oppo, &pose, &root, None, Some(&[0.0; RING_DIM - 1])).unwrap_err().to_string();
         assert!(e.contains("ring features"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod head_tests {
+    use super::*;
+    use crate::policy::Policy;
+    use super::test_support::train_tiny;
+    use tch::Kind;
+
+    #[test]
+    fn the_nonlinear_head_trains_samples_step_by_step_and_is_not_affine() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        let mut cfg = PolicyConfig::tiny();
+        cfg.stage2.head_blocks = 2;
+        let (dir, bout, s) = train_tiny(&cfg, 240, 40);
+        assert!(s.last_loss < s.first_loss, "{} -> {}", s.first_loss, s.last_loss);
+        let p = Policy::load(dir.path(), Device::Cpu).unwrap();
+        assert!(!p.stage2.network.head_is_affine() && !p.fused && !p.collapsed);
+        let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
+        let (ga, _) = p.two_agent(&a[..4], &b[..4], 20).unwrap();
+        assert!(ga.iter().all(|q| q.check_values("gen").is_ok()));
+        // Affine maps satisfy f(x + y) − f(x) − f(y) + f(0) = 0; this head does not (after training, its
+        // zero-initialised blocks have moved).
+        let code = cfg.vq.code_dim as i64;
+        let d = cfg.stage2.condition.d_model as i64;
+        let net = &p.stage2.network;
+        tch::no_grad(|| {
+            let c = Tensor::randn([1, 1, d], (Kind::Float, Device::Cpu));
+            let x = Tensor::randn([1, 1, code], (Kind::Float, Device::Cpu)) * 3.0;
+            let y = Tensor::randn([1, 1, code], (Kind::Float, Device::Cpu)) * 3.0;
+            let f = |v: &Tensor| net.head_with_temb(v, &c);
+            let r = f(&(&x + &y)) - f(&x) - f(&y) + f(&x.zeros_like());
+            let r = f64::try_from(r.abs().max()).unwrap();
+            assert!(r > 1e-5, "residual {r}");
+        });
     }
 }
