@@ -16,6 +16,7 @@ use ringside_motion::root::{root_frame, RootFrame};
 use ringside_motion::skeleton::HIPS;
 use ringside_motion::{Clip, Pose, Skeleton};
 
+use ringside_physics::carry::ArmCarry;
 use ringside_physics::{Block, Hit};
 
 use crate::config::ControllerKind;
@@ -28,8 +29,9 @@ pub enum Controller {
     /// Pose actions from the caller, reconstructed as spec §2.8.
     External,
     /// A clip replayed from `next`, looping over its first `frames`, placed by `placement`, then moved by
-    /// `shift` (the corrections so far).
-    Replay { clip: Arc<Clip>, frames: usize, next: usize, placement: Placement, shift: DVec3 },
+    /// `shift` (the corrections of the root so far) and by the carried corrections of its arms (a capture
+    /// does not react to them, so without the carry each frame's arm would snap back into the opponent).
+    Replay { clip: Arc<Clip>, frames: usize, next: usize, placement: Placement, shift: DVec3, arms: ArmCarry },
     /// The scripted boxer (its own seeded generator and state machine).
     Scripted(Box<ScriptedFighter>),
 }
@@ -64,7 +66,7 @@ impl Fighter {
         let controller = match (kind, replay) {
             (ControllerKind::Replay, Some((clip, next, placement))) => {
                 let frames = STANDING_FRAMES_30FPS.min(clip.len());
-                Controller::Replay { clip, frames, next, placement, shift: DVec3::ZERO }
+                Controller::Replay { clip, frames, next, placement, shift: DVec3::ZERO, arms: ArmCarry::default() }
             }
             _ => Controller::External,
         };
@@ -135,7 +137,7 @@ impl Fighter {
                 (next.pose, next.root)
             }
             (Controller::External, None) => (self.state.pose, self.state.root),
-            (Controller::Replay { clip, frames, next, placement, shift }, _) => {
+            (Controller::Replay { clip, frames, next, placement, shift, arms }, _) => {
                 let (frame, blended) = looped_frame(clip, *frames, *next);
                 let mut pose = placement.apply(&frame).translated(*shift);
                 // The clip's own frames are rigid already; a crossfade of two of them is not quite.
@@ -143,6 +145,7 @@ impl Fighter {
                     pose = project_onto_skeleton(&self.skeleton, &pose);
                     lift_above_floor(&mut pose);
                 }
+                arms.apply(&self.skeleton, &mut pose);
                 *next += 1;
                 (pose, root_frame(&pose))
             }
@@ -156,7 +159,10 @@ impl Fighter {
         let delta = DVec3::new(d.x, 0.0, d.z);
         root.position += delta;
         match &mut self.controller {
-            Controller::Replay { shift, .. } => *shift += delta,
+            Controller::Replay { shift, arms, .. } => {
+                *shift += delta;
+                arms.absorb(proposed, &corrected);
+            }
             Controller::Scripted(s) => s.correct(proposed, &corrected),
             Controller::External => {}
         }

@@ -11,6 +11,7 @@
 pub mod annotations;
 pub mod bench;
 pub mod body;
+pub mod carry;
 pub mod contacts;
 pub mod correction;
 pub mod crosscheck;

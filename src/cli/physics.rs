@@ -6,9 +6,8 @@ use std::sync::Arc;
 use anyhow::{bail, Result};
 use ringside_motion::formats::bout::Bout;
 use glam::DVec3;
-use ringside_motion::rigid::project_onto_skeleton;
 use ringside_motion::{Pose, Skeleton};
-use ringside_physics::body::{ELBOW_JOINTS, WRIST_JOINTS};
+use ringside_physics::carry::ArmCarry;
 use ringside_physics::stored::{StoredDetector, STORED_KEYS};
 use ringside_physics::annotations::Annotations;
 use ringside_physics::correction::Mode;
@@ -48,10 +47,6 @@ pub struct Args {
 /// How fast the offline correction gives back a root separation it no longer needs, metres per frame (slow,
 /// so that it does not read as sliding feet).
 pub const EASE_OUT_M_PER_FRAME: f64 = 0.002;
-/// The share of an arm's correction carried into the next frame (the rest is given back each frame).
-pub const ARM_CARRY_KEPT: f64 = 0.6;
-/// The arm joints whose correction is carried: elbows and wrists.
-const CARRIED_ARM_JOINTS: [usize; 4] = [ELBOW_JOINTS[0], WRIST_JOINTS[0], ELBOW_JOINTS[1], WRIST_JOINTS[1]];
 
 /// Physics mode from the command line (the physics crate's own parser).
 pub fn parse_mode(s: &str) -> Result<Mode, String> {
@@ -145,7 +140,7 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
         None
     };
     let mut carried = [DVec3::ZERO; 2];
-    let mut arm_carry = [[DVec3::ZERO; CARRIED_ARM_JOINTS.len()]; 2];
+    let mut arm_carry = [ArmCarry::default(); 2];
     let skeletons = [Skeleton::measure(&a.poses[0]), Skeleton::measure(&b.poses[0])];
     for t in 0..n {
         let mut poses = [a.poses[t], b.poses[t]];
@@ -159,18 +154,7 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
                 for q in poses[k].positions.iter_mut() {
                     *q += carried[k];
                 }
-                let mut moved = false;
-                for (i, &j) in CARRIED_ARM_JOINTS.iter().enumerate() {
-                    arm_carry[k][i] *= ARM_CARRY_KEPT;
-                    if arm_carry[k][i].length() > 1e-4 {
-                        poses[k].positions[j] += arm_carry[k][i];
-                        moved = true;
-                    }
-                }
-                if moved {
-                    // Moved joints are put back on the fighter's own bones.
-                    poses[k] = project_onto_skeleton(&skeletons[k], &poses[k]);
-                }
+                arm_carry[k].apply(&skeletons[k], &mut poses[k]);
             }
         }
         let proposed = poses;
@@ -185,9 +169,7 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
             for k in 0..2 {
                 let d = poses[k].positions[0] - proposed[k].positions[0];
                 carried[k] += DVec3::new(d.x, 0.0, d.z);
-                for (i, &j) in CARRIED_ARM_JOINTS.iter().enumerate() {
-                    arm_carry[k][i] += poses[k].positions[j] - proposed[k].positions[j] - d;
-                }
+                arm_carry[k].absorb(&proposed[k], &poses[k]);
             }
         }
         s.timeline.depth_m.push(before.max_depth_m);
