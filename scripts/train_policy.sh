@@ -3,16 +3,18 @@
 # main job with it: the one command behind the default model's card.
 #
 #   bash scripts/train_policy.sh            # CPU or the CUDA GPU libtorch sees (DEVICE=auto)
-#   OUT=out/train VQ_STEPS=3000 STEPS=8000 bash scripts/train_policy.sh
+#   OUT=out/train VQ_STEPS=3000 STEPS=4000 REG_STEPS=2000 bash scripts/train_policy.sh
 #
 # Every stage writes checkpoints into $OUT as it goes; run the same command again after an interruption
 # and each stage continues from its last checkpoint (a finished stage is skipped). Stages:
 #   1. the sparring set ($DATA; made with `ringside synth` when missing),
 #   2. the VQ-VAE ($OUT/vq),
-#   3. stage 2 with the diffusion head ($OUT/diffusion) and the regression baseline ($OUT/regression),
-#      trained the same way on the same VQ-VAE,
-#   4. held-out metrics of both (`evaluate`, $OUT/*/eval.json),
-#   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json).
+#   3. stage 2 with the diffusion head ($OUT/diffusion, $STEPS steps; its checkpoint at $REG_STEPS kept as
+#      $OUT/diffusion_at$REG_STEPS) and the regression baseline ($OUT/regression, $REG_STEPS steps), trained
+#      the same way on the same VQ-VAE, so the two heads are compared at the same number of steps,
+#   4. held-out metrics of the three (`evaluate`, $OUT/*/eval.json),
+#   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json),
+#   6. the model card's figures: $OUT/figures.md, figures.json and learning_curves.png.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -20,7 +22,8 @@ DATA=${DATA:-out/sparring40}
 OUT=${OUT:-out/train}
 BOUTS=${BOUTS:-40}
 VQ_STEPS=${VQ_STEPS:-3000}
-STEPS=${STEPS:-8000}
+STEPS=${STEPS:-4000}
+REG_STEPS=${REG_STEPS:-2000}
 EVAL_EVERY=${EVAL_EVERY:-500}
 DEVICE=${DEVICE:-auto}
 THREADS=${THREADS:-2}
@@ -60,11 +63,17 @@ train() { # stage dir steps extra-args...
 
 train vqvae "$OUT/vq" "$VQ_STEPS"
 # shellcheck disable=SC2086
+train policy "$OUT/diffusion" "$REG_STEPS" --vqvae "$OUT/vq" $POLICY_FLAGS
+if [ ! -d "$OUT/diffusion_at$REG_STEPS" ] && [ "$(done_steps "$OUT/diffusion/policy.train.json")" -eq "$REG_STEPS" ]; then
+  cp -r "$OUT/diffusion" "$OUT/diffusion_at$REG_STEPS"
+fi
+# shellcheck disable=SC2086
 train policy "$OUT/diffusion" "$STEPS" --vqvae "$OUT/vq" $POLICY_FLAGS
 # shellcheck disable=SC2086
-train policy "$OUT/regression" "$STEPS" --vqvae "$OUT/vq" --regression $POLICY_FLAGS
+train policy "$OUT/regression" "$REG_STEPS" --vqvae "$OUT/vq" --regression $POLICY_FLAGS
 
-for m in diffusion regression; do
+for m in diffusion "diffusion_at$REG_STEPS" regression; do
+  [ -d "$OUT/$m" ] || continue
   if [ ! -f "$OUT/$m/eval.json" ] || [ "$OUT/$m/eval.json" -ot "$OUT/$m/policy.safetensors" ]; then
     echo "== held-out metrics: $m"
     cargo run -q --release -p ringside-policy --example evaluate -- "$OUT/$m" "$DATA" "${EVAL_K:-3}" 1800 > "$OUT/$m/eval.json.tmp"
@@ -80,6 +89,6 @@ if [ "$SKIP_BOUTS" != 1 ]; then
     $RS bout --model "$OUT/diffusion" --blue scripted --seed "$seed" --out "$OUT/bouts/scripted_$seed.npz" --json > "$OUT/bouts/scripted_$seed.json"
   done
 fi
-echo "== done: $OUT"
 echo "== figures"
-.venv/bin/python scripts/policy_figures.py "$OUT" | tee "$OUT/figures.md"
+.venv/bin/python scripts/policy_figures.py "$OUT" --baseline-of "diffusion_at$REG_STEPS" | tee "$OUT/figures.md"
+echo "== done: $OUT"
