@@ -385,27 +385,13 @@ impl Policy {
     /// The network part of one step on normalised inputs: `latents` (B·L·code), `oppo` (B·L·252),
     /// `pose` (B·4·256) and `root` (B·4·5), flattened. Checks every size.
     pub fn predict_raw(&self, b: usize, l: usize, latents: &[f32], oppo: &[f32], pose: &[f32], root: &[f32]) -> Result<Vec<Prediction>> {
-        self.predict_raw_ctrl(b, l, latents, oppo, pose, root, None)
+        self.predict_raw_with(b, l, latents, oppo, pose, root, None, None)
     }
 
-    /// [`Policy::predict_raw`] with the sparse-control inputs (B·L·27 for the condition, B·4·27 for the decoder).
+    /// [`Policy::predict_raw`] with the sparse-control inputs (B·L·27 for the condition, B·4·27 for the
+    /// decoder) of a sparse-control model and the ring condition (B·L·RING_DIM) of a ring-conditioned one.
     #[allow(clippy::too_many_arguments)]
-    pub fn predict_raw_ctrl(
-        &self,
-        b: usize,
-        l: usize,
-        latents: &[f32],
-        oppo: &[f32],
-        pose: &[f32],
-        root: &[f32],
-        ctrl: Option<(&[f32], &[f32])>,
-    ) -> Result<Vec<Prediction>> {
-        self.predict_raw_inner(b, l, latents, oppo, pose, root, ctrl, None, None, None)
-    }
-
-    /// [`Policy::predict_raw_ctrl`] with the ring condition (B·L·RING_DIM) of a ring-conditioned model.
-    #[allow(clippy::too_many_arguments)]
-    pub fn predict_raw_ring(
+    pub fn predict_raw_with(
         &self,
         b: usize,
         l: usize,

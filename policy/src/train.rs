@@ -474,7 +474,7 @@ mod ring_tests {
         let (oppo, pose, root) = (vec![0.1f32; OPPONENT_DIM], vec![0.0f32; 4 * AGENT_DIM], vec![0.0f32; 4 * ROOT_INFO_DIM]);
         let run = |ring: &[f32]| {
             tch::manual_seed(7);
-            p.predict_raw_ring(1, 1, &lat, &oppo, &pose, &root, None, Some(ring)).unwrap().pop().unwrap().latent
+            p.predict_raw_with(1, 1, &lat, &oppo, &pose, &root, None, Some(ring)).unwrap().pop().unwrap().latent
         };
         let near = run(&[0.0, 0.1, 0.05, 0.0, 1.0]);
         assert_eq!(near, run(&[0.0, 0.1, 0.05, 0.0, 1.0]));
@@ -482,7 +482,7 @@ mod ring_tests {
         // Without the ring, or with the wrong size, the model refuses clearly.
         let e = p.predict_raw(1, 1, &lat, &oppo, &pose, &root).unwrap_err().to_string();
         assert!(e.contains("ring"), "{e}");
-        let e = p.predict_raw_ring(1, 1, &lat, &oppo, &pose, &root, None, Some(&[0.0; RING_DIM - 1])).unwrap_err().to_string();
+        let e = p.predict_raw_with(1, 1, &lat, &oppo, &pose, &root, None, Some(&[0.0; RING_DIM - 1])).unwrap_err().to_string();
         assert!(e.contains("ring features"), "{e}");
     }
 }
