@@ -11,8 +11,10 @@ use ringside_motion::{Pose, Skeleton};
 
 use crate::body::{ELBOW_JOINTS, WRIST_JOINTS};
 
-/// The share of an arm's correction carried into the next frame (the rest is given back each frame).
-pub const ARM_CARRY_KEPT: f64 = 0.6;
+/// The share of an arm's correction carried into the next frame (the rest is given back each frame). 0.6
+/// left the retrained policy's bouts 1.28x as jittery as their input after the offline correction; 0.9 keeps
+/// the arms out long enough that they do not flick in and out.
+pub const ARM_CARRY_KEPT: f64 = 0.9;
 /// The arm joints whose correction is carried: elbows and wrists.
 pub const CARRIED_ARM_JOINTS: [usize; 4] = [ELBOW_JOINTS[0], WRIST_JOINTS[0], ELBOW_JOINTS[1], WRIST_JOINTS[1]];
 /// Carried moves shorter than this (m) are dropped.
@@ -86,7 +88,7 @@ mod tests {
         assert!((c.largest_m() - 0.1 * ARM_CARRY_KEPT).abs() < 1e-12);
         assert!(next.positions[w].x > 0.0, "the wrist is moved the carried way");
         assert!(ringside_motion::rigid::max_bone_error_m(&skeleton, &next) < 1e-6);
-        for _ in 0..40 {
+        for _ in 0..200 {
             c.apply(&skeleton, &mut next.clone());
         }
         assert_eq!(c.largest_m(), 0.0, "given back completely");
