@@ -44,6 +44,7 @@ fn make_config(
     models: Option<&Bound<'_, PyDict>>,
     normalize_observations: bool,
     rigid: bool,
+    blend_chunks: bool,
 ) -> PyResult<EnvConfig> {
     let mut c = EnvConfig::default();
     let controller = |s: &str, who: &str| ControllerKind::parse(s).map_err(|e| PyValueError::new_err(format!("{who}: {e}")));
@@ -58,6 +59,7 @@ fn make_config(
     c.start_distance_m = start_distance;
     c.normalize_observations = normalize_observations;
     c.rigid_bodies = rigid;
+    c.blend_policy_chunks = blend_chunks;
     if let Some(d) = rewards {
         for (k, v) in d.iter() {
             let key: String = k.extract()?;
@@ -118,7 +120,7 @@ struct PyEnv {
 #[pymethods]
 impl PyEnv {
     #[new]
-    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false, models=None, normalize_observations=true, rigid=true))]
+    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false, models=None, normalize_observations=true, rigid=true, blend_chunks=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         red: &str,
@@ -134,8 +136,9 @@ impl PyEnv {
         models: Option<&Bound<'_, PyDict>>,
         normalize_observations: bool,
         rigid: bool,
+        blend_chunks: bool,
     ) -> PyResult<Self> {
-        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid)?;
+        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid, blend_chunks)?;
         let mut env = Env::new(config).map_err(err)?;
         env.set_recording(record);
         Ok(PyEnv { env: Mutex::new(env) })
@@ -230,7 +233,7 @@ struct PyVecEnv {
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, models=None, normalize_observations=true, rigid=true, policy_threads=1))]
+    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, models=None, normalize_observations=true, rigid=true, blend_chunks=true, policy_threads=1))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: usize,
@@ -247,9 +250,10 @@ impl PyVecEnv {
         models: Option<&Bound<'_, PyDict>>,
         normalize_observations: bool,
         rigid: bool,
+        blend_chunks: bool,
         policy_threads: usize,
     ) -> PyResult<Self> {
-        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid)?;
+        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid, blend_chunks)?;
         let mut env = VecEnv::new(config, num_envs, threads).map_err(err)?;
         env.set_policy_threads(policy_threads).map_err(err)?;
         Ok(PyVecEnv { inner: Mutex::new((env, VecStep::default())) })

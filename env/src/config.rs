@@ -204,6 +204,10 @@ pub struct EnvConfig {
     /// at their lengths, positions the forward kinematics of the rotations, nothing under the floor). Off,
     /// the spec's reconstruction alone (§2.8, which aligns only some bones), for paper fidelity.
     pub rigid_bodies: bool,
+    /// A predicted fighter enters each of the policy's 4-frame chunks on the velocity its shown motion had,
+    /// the gap fading out over the chunk ([`crate::chunk_blend`]), instead of kinking at every chunk boundary.
+    /// Off, the policy's frames as predicted (paper fidelity).
+    pub blend_policy_chunks: bool,
     /// The reaction policy's model directory (policy fighters, latent and residual actions; default the
     /// bundled `assets/models/default`).
     pub policy_model: PathBuf,
@@ -226,6 +230,7 @@ impl Default for EnvConfig {
             rewards: RewardWeights::default(),
             normalize_observations: true,
             rigid_bodies: true,
+            blend_policy_chunks: true,
             policy_model: bundled_model_dir(DEFAULT_MODEL),
             sparse_model: bundled_model_dir(SPARSE_MODEL),
         }

@@ -23,6 +23,7 @@ use ringside_physics::{BodyModel, Physics};
 use serde::Serialize;
 
 use crate::body::{BodyController, BODY_DIM};
+use crate::chunk_blend::ChunkBlend;
 use crate::brain::{load_policy, Brain, Role, SharedPolicy};
 use crate::shaping::shaping_terms;
 use crate::config::{ActionMode, ControllerKind, EnvConfig};
@@ -322,6 +323,9 @@ impl Env {
         };
         red.rigid = self.config.rigid_bodies;
         blue.rigid = self.config.rigid_bodies;
+        let blend = |i: usize| (predicted[i] && self.config.blend_policy_chunks).then(ChunkBlend::default);
+        red.chunk_blend = blend(0);
+        blue.chunk_blend = blend(1);
         let models = [Arc::new(BodyModel::from_pose(red.pose())), Arc::new(BodyModel::from_pose(blue.pose()))];
         let mut physics = Physics::new(models[0].clone(), models[1].clone(), self.config.physics)?;
         if self.config.physics.mode == Mode::Resolve {
@@ -522,13 +526,14 @@ impl Env {
         // either proposes).
         let [f0, f1] = &mut *fighters;
         let cues = [f0.as_opponent().cues, f1.as_opponent().cues];
+        let chunk_start = self.brain.as_ref().is_some_and(|b| b.at_round_start());
         let (p0, r0) = match &self.body[0] {
             Some(b) => b.propose(&f0.skeleton, &f0.state, &self.actions[0], FPS),
-            None => f0.propose(features[0].as_ref(), Opponent { pose: f1.pose(), cues: cues[1] }, FPS),
+            None => f0.propose(features[0].as_ref(), chunk_start, Opponent { pose: f1.pose(), cues: cues[1] }, FPS),
         };
         let (p1, r1) = match &self.body[1] {
             Some(b) => b.propose(&f1.skeleton, &f1.state, &self.actions[1], FPS),
-            None => f1.propose(features[1].as_ref(), Opponent { pose: f0.pose(), cues: cues[0] }, FPS),
+            None => f1.propose(features[1].as_ref(), chunk_start, Opponent { pose: f0.pose(), cues: cues[0] }, FPS),
         };
         let mut poses = [p0, p1];
         let physics = self.physics.as_mut().expect("set at reset");

@@ -19,6 +19,7 @@ use ringside_motion::{Clip, Pose, Skeleton};
 use ringside_physics::carry::ArmCarry;
 use ringside_physics::{Block, Hit};
 
+use crate::chunk_blend::ChunkBlend;
 use crate::config::ControllerKind;
 use crate::sparring::{Cues, ScriptedFighter};
 use crate::start::{Assets, Placement, STANDING_FRAMES_30FPS};
@@ -56,6 +57,8 @@ pub struct Fighter {
     pub previous: Pose,
     /// Reconstructed poses are projected onto `skeleton` (see `EnvConfig::rigid_bodies`).
     pub rigid: bool,
+    /// The policy's chunks are entered smoothly (a predicted fighter, see `EnvConfig::blend_policy_chunks`).
+    pub chunk_blend: Option<ChunkBlend>,
 }
 
 impl Fighter {
@@ -77,6 +80,7 @@ impl Fighter {
             state: AgentState { root: root_frame(&pose), pose },
             previous: pose,
             rigid: true,
+            chunk_blend: None,
         }
     }
 
@@ -91,6 +95,7 @@ impl Fighter {
             state: AgentState { root: root_frame(&pose), pose },
             previous: pose,
             rigid: true,
+            chunk_blend: None,
         }
     }
 
@@ -122,7 +127,8 @@ impl Fighter {
     /// The proposed next frame and its root: from a de-normalised agent feature (external: the integrated
     /// root of §2.8), the clip (replay: the pose's own root frame) or the scripted boxer (reacting to
     /// `opponent`; the pose's own root frame). Without a feature an external fighter holds its pose.
-    pub fn propose(&mut self, feature: Option<&AgentFeature>, opponent: Opponent<'_>, fps: f64) -> (Pose, RootFrame) {
+    /// `chunk_start`: the feature is the first frame of a new policy prediction.
+    pub fn propose(&mut self, feature: Option<&AgentFeature>, chunk_start: bool, opponent: Opponent<'_>, fps: f64) -> (Pose, RootFrame) {
         match (&mut self.controller, feature) {
             (Controller::Scripted(s), _) => {
                 let pose = s.propose(opponent.pose, opponent.cues);
@@ -130,6 +136,16 @@ impl Fighter {
             }
             (Controller::External, Some(f)) => {
                 let (mut next, _) = reconstruct_frame(ReconstructOptions::default(), &self.skeleton, fps, &self.state, f);
+                if let Some(b) = &mut self.chunk_blend {
+                    if chunk_start {
+                        b.begin(&self.previous, &self.state.pose, &next.pose);
+                    }
+                    let raw_hips = next.pose.positions[HIPS];
+                    next.pose = b.apply(&next.pose);
+                    // The integrated root follows the hips, as it does a correction's move.
+                    let d = next.pose.positions[HIPS] - raw_hips;
+                    next.root.position += DVec3::new(d.x, 0.0, d.z);
+                }
                 if self.rigid {
                     next.pose = project_onto_skeleton(&self.skeleton, &next.pose);
                     lift_above_floor(&mut next.pose);

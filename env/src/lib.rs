@@ -4,6 +4,7 @@
 
 pub mod body;
 pub mod brain;
+pub mod chunk_blend;
 pub mod config;
 pub mod env;
 pub mod fighter;

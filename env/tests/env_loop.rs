@@ -28,7 +28,7 @@ fn config(controllers: [ControllerKind; 2], mode: Mode, distance: f64) -> EnvCon
 fn proposals(env: &Env) -> ([Fighter; 2], [Pose; 2]) {
     let before = env.fighters().unwrap().clone();
     let mut proposed = before.clone();
-    let p = [proposed[0].propose(None, before[1].as_opponent(), 30.0).0, proposed[1].propose(None, before[0].as_opponent(), 30.0).0];
+    let p = [proposed[0].propose(None, false, before[1].as_opponent(), 30.0).0, proposed[1].propose(None, false, before[0].as_opponent(), 30.0).0];
     (proposed, p)
 }
 
@@ -269,7 +269,7 @@ fn a_scripted_fighter_builds_its_next_frame_on_the_corrected_pose() {
             assert_eq!(&s.obs[0][..AGENT_DIM], &expect[..]);
             // The next proposal starts from the corrected pose.
             let mut next = after.clone();
-            let _ = next[0].propose(None, after[1].as_opponent(), 30.0);
+            let _ = next[0].propose(None, false, after[1].as_opponent(), 30.0);
             assert!(next[0].scripted_boxer().unwrap().boxer.body.prev_pose == *after[0].pose());
         }
         if s.terminated || s.truncated {

@@ -134,6 +134,26 @@ def test_same_seed_same_trajectory_bit_for_bit():
     assert a.tobytes() != c.tobytes()
 
 
+def test_blend_chunks_changes_only_a_policy_fighter_and_stays_deterministic():
+    def run(opponent, blend):
+        env = BoxingEnv(opponent=opponent, max_frames=40, blend_chunks=blend)
+        obs, _ = env.reset(seed=3)
+        out = [obs]
+        for _ in range(24):
+            obs, r, te, tr, _ = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+            out.append(obs)
+            if te or tr:
+                break
+        return np.concatenate(out)
+
+    blended, again, plain = run("policy", True), run("policy", True), run("policy", False)
+    assert blended.tobytes() == again.tobytes()
+    # The policy opponent's chunks are entered differently, so what red observes of it differs.
+    assert blended.tobytes() != plain.tobytes()
+    # A replayed opponent is not predicted: the switch does nothing.
+    assert run("replay", True).tobytes() == run("replay", False).tobytes()
+
+
 def test_vector_env_spaces_shapes_and_declared_autoreset():
     envs = gym.make_vec("ringside/Boxing-v0", num_envs=3, vectorization_mode="vector_entry_point", max_frames=5,
                         normalize_observations=False)

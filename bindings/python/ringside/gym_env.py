@@ -46,7 +46,9 @@ class BoxingEnv(gymnasium.Env):
       ``info`` as ``reward_<term>``.
     - ``normalize_observations`` (default True: standardised by the bundled statistics and clipped to ±10;
       ``raw_observation()`` gives the raw values either way), ``rigid`` (default True: every pose projected
-      onto the fighter's skeleton; False is the paper's reconstruction).
+      onto the fighter's skeleton; False is the paper's reconstruction), ``blend_chunks`` (default True: a
+      policy-driven fighter enters each 4-frame prediction on the velocity it had, the gap faded out over the
+      chunk; False plays the predictions as they are).
     - ``render_mode`` (None or "rgb_array"), ``record`` (keep frames for ``save_bout``), ``models``
       (``{"policy": DIR, "sparse": DIR}``; default the bundled ones).
 
@@ -58,19 +60,19 @@ class BoxingEnv(gymnasium.Env):
 
     def __init__(self, opponent="replay", physics="resolve", action_mode="body", frames_per_step=None,
                  max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, render_mode=None,
-                 record=False, models=None, normalize_observations=True, rigid=True):
+                 record=False, models=None, normalize_observations=True, rigid=True, blend_chunks=True):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
         self._kwargs = dict(opponent=opponent, physics=physics, action_mode=action_mode,
                             frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
                             tolerance=tolerance, rewards=rewards, render_mode=render_mode, record=record,
-                            models=models, normalize_observations=normalize_observations, rigid=rigid)
+                            models=models, normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks)
         self.render_mode = render_mode
         frames_per_step = default_frames_per_step(action_mode, frames_per_step)
         self._env = Env(red="external", blue=opponent, physics=physics, action_mode=action_mode,
                         frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
                         tolerance=tolerance, rewards=rewards, models=models, record=record,
-                        normalize_observations=normalize_observations, rigid=rigid)
+                        normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks)
         self.max_episode_steps = episode_steps(max_frames, frames_per_step)
         self.observation_space = observation_space(normalize_observations)
         self.action_space = action_space(self._env.action_dim)

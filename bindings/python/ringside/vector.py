@@ -46,14 +46,14 @@ class BoxingVectorEnv(VectorEnv):
 
     def __init__(self, num_envs=1, opponent="replay", physics="resolve", action_mode="body", frames_per_step=None,
                  max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, render_mode=None,
-                 models=None, normalize_observations=True, rigid=True, policy_threads=1):
+                 models=None, normalize_observations=True, rigid=True, blend_chunks=True, policy_threads=1):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
         frames_per_step = default_frames_per_step(action_mode, frames_per_step)
         self._env = VecEnv(num_envs, red="external", blue=opponent, physics=physics, action_mode=action_mode,
                            frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
                            tolerance=tolerance, rewards=rewards, models=models, threads=threads,
-                           normalize_observations=normalize_observations, rigid=rigid,
+                           normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks,
                            policy_threads=policy_threads)
         self.num_envs = num_envs
         self.render_mode = render_mode

@@ -46,6 +46,9 @@ pub struct Args {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Play the policy's 4-frame chunks as predicted, without smoothing their entry (paper fidelity).
+    #[arg(long)]
+    pub no_chunk_blend: bool,
 }
 
 /// Penetration of the written frames measured afresh (independent of the mode the bout ran with).
@@ -72,6 +75,7 @@ pub fn run(args: Args) -> Result<()> {
         controllers: [args.red, args.blue],
         max_frames: args.frames,
         start_distance_m: args.start_distance,
+        blend_policy_chunks: !args.no_chunk_blend,
         ..EnvConfig::default()
     };
     config.physics.mode = args.physics;
