@@ -7,11 +7,13 @@
 #
 # Every stage writes checkpoints into $OUT as it goes; run the same command again after an interruption
 # and each stage continues from its last checkpoint (a finished stage is skipped). Stages:
-#   1. the sparring set ($DATA; made with `ringside synth` when missing),
-#   2. the VQ-VAE ($OUT/vq),
-#   3. stage 2 with the diffusion head ($OUT/diffusion, $STEPS steps; its checkpoint at $REG_STEPS kept as
-#      $OUT/diffusion_at$REG_STEPS) and the regression baseline ($OUT/regression, $REG_STEPS steps), trained
-#      the same way on the same VQ-VAE, so the two heads are compared at the same number of steps,
+#   1. the sparring set ($DATA; made with `ringside synth` when missing) and the rope set ($ROPE_DATA:
+#      short bouts started off-centre, near the ropes and in the corners),
+#   2. the VQ-VAE ($OUT/vq, on $DATA),
+#   3. stage 2 with the diffusion head ($OUT/diffusion: $ROPE_FROM steps on $DATA, its checkpoint at
+#      $REG_STEPS kept as $OUT/diffusion_at$REG_STEPS, then on to $STEPS on $DATA and $ROPE_DATA together)
+#      and the regression baseline ($OUT/regression, $REG_STEPS steps on $DATA), trained the same way on the
+#      same VQ-VAE, so the two heads are compared at the same number of steps on the same data,
 #   4. held-out metrics of the three (`evaluate`, $OUT/*/eval.json),
 #   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json),
 #   6. the model card's figures: $OUT/figures.md, figures.json and learning_curves.png.
@@ -19,16 +21,20 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 DATA=${DATA:-out/sparring40}
+ROPE_DATA=${ROPE_DATA:-out/sparring_ropes40}
 OUT=${OUT:-out/train}
 BOUTS=${BOUTS:-40}
 VQ_STEPS=${VQ_STEPS:-3000}
-STEPS=${STEPS:-4000}
+ROPE_FROM=${ROPE_FROM:-4000}
+STEPS=${STEPS:-4500}
 REG_STEPS=${REG_STEPS:-2000}
 EVAL_EVERY=${EVAL_EVERY:-500}
 DEVICE=${DEVICE:-auto}
 THREADS=${THREADS:-2}
-# Beyond the paper (see the model card): the ring condition and noise on the conditioning history.
-POLICY_FLAGS=${POLICY_FLAGS:---ring --history-noise 0.05}
+# Beyond the paper (see the model card): the ring condition, noise on the conditioning history and a
+# nonlinear diffusion head (HEAD_BLOCKS=0 is the paper's affine head).
+HEAD_BLOCKS=${HEAD_BLOCKS:-0}
+POLICY_FLAGS=${POLICY_FLAGS:---ring --history-noise 0.05 --head-blocks $HEAD_BLOCKS}
 SKIP_BOUTS=${SKIP_BOUTS:-0}
 
 [ -x target/release/ringside ] || cargo build --release -q
@@ -38,6 +44,10 @@ mkdir -p "$OUT"
 if [ ! -f "$DATA/manifest.json" ]; then
   echo "== sparring set: $BOUTS bouts of 60 s -> $DATA"
   $RS synth --bouts "$BOUTS" --seconds 60 --seed 0 --out "$DATA"
+fi
+if [ ! -f "$ROPE_DATA/manifest.json" ]; then
+  echo "== rope set: $BOUTS bouts of 20 s started off-centre -> $ROPE_DATA"
+  $RS synth --bouts "$BOUTS" --seconds 20 --seed 1 --start-offset 1.3 --out "$ROPE_DATA"
 fi
 
 # Steps already done by a stage (0 when it never started).
@@ -57,20 +67,22 @@ train() { # stage dir steps extra-args...
   fi
   [ "$have" -gt 0 ] && resume=(--resume)
   echo "== $stage $dir: steps $have -> $steps"
-  $RS train "$stage" --data "$DATA" --preset small --steps "$steps" --eval-every "$EVAL_EVERY" \
+  $RS train "$stage" --preset small --steps "$steps" --eval-every "$EVAL_EVERY" \
     --out "$dir" --device "$DEVICE" --threads "$THREADS" "${resume[@]}" "$@"
 }
 
-train vqvae "$OUT/vq" "$VQ_STEPS"
+train vqvae "$OUT/vq" "$VQ_STEPS" --data "$DATA"
 # shellcheck disable=SC2086
-train policy "$OUT/diffusion" "$REG_STEPS" --vqvae "$OUT/vq" $POLICY_FLAGS
+train policy "$OUT/diffusion" "$REG_STEPS" --data "$DATA" --vqvae "$OUT/vq" $POLICY_FLAGS
 if [ ! -d "$OUT/diffusion_at$REG_STEPS" ] && [ "$(done_steps "$OUT/diffusion/policy.train.json")" -eq "$REG_STEPS" ]; then
   cp -r "$OUT/diffusion" "$OUT/diffusion_at$REG_STEPS"
 fi
 # shellcheck disable=SC2086
-train policy "$OUT/diffusion" "$STEPS" --vqvae "$OUT/vq" $POLICY_FLAGS
+train policy "$OUT/diffusion" "$ROPE_FROM" --data "$DATA" --vqvae "$OUT/vq" $POLICY_FLAGS
 # shellcheck disable=SC2086
-train policy "$OUT/regression" "$REG_STEPS" --vqvae "$OUT/vq" --regression $POLICY_FLAGS
+train policy "$OUT/diffusion" "$STEPS" --data "$DATA" --data "$ROPE_DATA" --vqvae "$OUT/vq" $POLICY_FLAGS
+# shellcheck disable=SC2086
+train policy "$OUT/regression" "$REG_STEPS" --data "$DATA" --vqvae "$OUT/vq" --regression $POLICY_FLAGS
 
 for m in diffusion "diffusion_at$REG_STEPS" regression; do
   [ -d "$OUT/$m" ] || continue

@@ -88,6 +88,30 @@ fn a_short_bout_keeps_ring_and_distance() {
 }
 
 #[test]
+fn off_centre_starts_begin_near_the_ropes_and_come_back_inside() {
+    let lib = library();
+    let mut farthest_start: f64 = 0.0;
+    for seed in 0..12u64 {
+        let opts = BoutOptions { start_offset_m: 1.3, ..BoutOptions::new(6.0, seed) };
+        let bout = generate(lib, &opts);
+        let centred = generate(lib, &BoutOptions::new(6.0, seed));
+        let edge = |p: glam::DVec3| p.x.abs().max(p.z.abs());
+        let start = (0..2).map(|i| edge(bout.fighters[i][0].positions[0])).fold(0.0, f64::max);
+        let centred_start = (0..2).map(|i| edge(centred.fighters[i][0].positions[0])).fold(0.0, f64::max);
+        assert!(centred_start <= 0.9 + 1e-9, "seed {seed}: a centred start {centred_start:.2} m from the centre line");
+        farthest_start = farthest_start.max(start);
+        for t in 0..bout.frames() {
+            for i in 0..2 {
+                let p = bout.fighters[i][t].positions[0];
+                assert!(edge(p) <= RING_HALF_M, "seed {seed} frame {t}: root {p:?} outside the ring");
+            }
+        }
+    }
+    // Some starts are far beyond the centred ones (the midpoint is drawn from a 2.6 m square).
+    assert!(farthest_start > 1.5, "farthest start {farthest_start:.2} m");
+}
+
+#[test]
 fn the_bout_file_has_labels_for_both_fighters() {
     let lib = library();
     let dir = tempfile::tempdir().unwrap();

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context};
+use anyhow::bail;
 use clap::{Args, ValueEnum};
 use tch::Device;
 
@@ -34,9 +34,9 @@ pub struct TrainArgs {
     /// Which stage to train.
     #[arg(value_enum)]
     pub stage: Stage,
-    /// A directory of two-fighter bout .npz files (or one file).
-    #[arg(long)]
-    pub data: PathBuf,
+    /// A directory of two-fighter bout .npz files (or one file); repeat to train on several sets.
+    #[arg(long, required = true)]
+    pub data: Vec<PathBuf>,
     /// Network sizes: `paper` (spec §3) or `small` (CPU-trainable).
     #[arg(long, default_value = "small")]
     pub preset: String,
@@ -118,7 +118,7 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
         cfg.train.lr = lr;
     }
     let dev = device(a.device)?;
-    let data = Dataset::load(&a.data, cfg.train.fps).with_context(|| format!("loading training data from {}", a.data.display()))?;
+    let data = Dataset::load_all(&a.data, cfg.train.fps)?;
     eprintln!(
         "ringside train {:?}: {} bout file(s), {} train sequences ({} frames at {} fps), {} held-out; device {:?}",
         a.stage,

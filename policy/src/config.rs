@@ -43,6 +43,19 @@ pub struct TransformerConfig {
     pub dropout: f64,
 }
 
+/// How inference picks the DDIM timesteps (see [`crate::diffusion::Sampler`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SamplerKind {
+    /// The reference's: `sample_steps` consecutive steps t = sample_steps−1..0 from q_sample(0, t), a small
+    /// noise (√(1−ᾱ₄₉) ≈ 0.09 for 50 steps), so the latent is close to the head's regression output.
+    #[default]
+    Reference,
+    /// Proper DDIM: `sample_steps` steps spread over 0..T−1 from pure noise, so the latent is a draw from
+    /// the whole distribution the head learned.
+    Strided,
+}
+
 /// Stage 2: history encoder, condition transformer, diffusion head and online decoder (spec §3.2–3.6).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Stage2Config {
@@ -62,6 +75,9 @@ pub struct Stage2Config {
     pub diffusion_steps: usize,
     /// DDIM steps at sampling.
     pub sample_steps: usize,
+    /// Which timesteps those DDIM steps visit at inference (default: the reference's).
+    #[serde(default)]
+    pub sampler: SamplerKind,
     /// `true`: the head is a deterministic regression head (the baseline): x_t is zero and t is 0.
     #[serde(default)]
     pub regression_head: bool,
@@ -135,6 +151,7 @@ impl PolicyConfig {
                 unused_input_process: true,
                 diffusion_steps: 1000,
                 sample_steps: 50,
+                sampler: SamplerKind::Reference,
                 regression_head: false,
                 ring_condition: false,
                 head_blocks: 0,
@@ -281,5 +298,17 @@ mod tests {
         let mut c = PolicyConfig::small();
         c.vq.down_t = 3;
         assert!(c.validate().unwrap_err().to_string().contains("frames per latent"));
+    }
+
+    #[test]
+    fn the_sampler_defaults_to_the_reference_and_can_be_named() {
+        let mut v: serde_json::Value = serde_json::from_str(&PolicyConfig::small().to_json()).unwrap();
+        v["stage2"].as_object_mut().unwrap().remove("sampler");
+        // A model written before the field existed samples as the reference does.
+        assert_eq!(PolicyConfig::from_json(&v.to_string()).unwrap().stage2.sampler, SamplerKind::Reference);
+        v["stage2"]["sampler"] = "strided".into();
+        assert_eq!(PolicyConfig::from_json(&v.to_string()).unwrap().stage2.sampler, SamplerKind::Strided);
+        v["stage2"]["sampler"] = "fast".into();
+        assert!(PolicyConfig::from_json(&v.to_string()).is_err());
     }
 }

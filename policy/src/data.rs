@@ -109,6 +109,22 @@ impl Dataset {
         Ok(ds)
     }
 
+    /// [`Dataset::load`] of several sets, one after the other (each bout keeps its own train/held-out split).
+    pub fn load_all(dirs: &[PathBuf], fps: f64) -> Result<Dataset> {
+        if dirs.is_empty() {
+            return Err(PolicyError::Data("no training data given".into()));
+        }
+        let mut ds = Dataset::default();
+        for dir in dirs {
+            let one = Dataset::load(dir, fps)?;
+            ds.train.extend(one.train);
+            ds.test.extend(one.test);
+            ds.test_poses.extend(one.test_poses);
+            ds.files.extend(one.files);
+        }
+        Ok(ds)
+    }
+
     pub fn add_bout(&mut self, name: &str, bout: &Bout, fps: f64) -> Result<()> {
         let ratio = bout.fps / fps;
         // Integer ratios (120 → 30) give the reference's exact phases; other rates (100 → 30) interpolate.

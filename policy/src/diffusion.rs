@@ -15,6 +15,14 @@ pub enum Sampler {
 }
 
 impl Sampler {
+    /// The sampler a model's config names.
+    pub fn of(kind: crate::config::SamplerKind, steps: usize) -> Sampler {
+        match kind {
+            crate::config::SamplerKind::Reference => Sampler::Reference { steps },
+            crate::config::SamplerKind::Strided => Sampler::Strided { steps },
+        }
+    }
+
     /// The timesteps visited, first to last.
     pub fn timesteps(&self, t_max: usize) -> Vec<usize> {
         match *self {

@@ -75,7 +75,7 @@ impl Policy {
     pub fn from_parts(cfg: PolicyConfig, vq: VqModel, stage2: Stage2Model, norms: Norms, device: Device) -> Policy {
         let fused_head = stage2.network.fused_head();
         let stats = [stat_tensors(&norms.pose, device), stat_tensors(&norms.oppo, device), stat_tensors(&norms.root, device)];
-        let sampler = Sampler::Reference { steps: cfg.stage2.sample_steps };
+        let sampler = Sampler::of(cfg.stage2.sampler, cfg.stage2.sample_steps);
         // Folding the head or the DDIM chain is exact only for the affine head.
         let affine = stage2.network.head_is_affine();
         let mut p = Policy {

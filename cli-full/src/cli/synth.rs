@@ -10,6 +10,7 @@ use ringside_env::sparring::labels::Stance;
 use ringside_env::sparring::library::{labels_path, Library};
 use ringside_env::sparring::set::{generate_set, SetOptions};
 use ringside_env::sparring::stats::table;
+use ringside_env::sparring::RING_HALF_M;
 
 use ringside_cli::progress::bar;
 
@@ -43,6 +44,10 @@ pub struct Args {
     /// Default: the bundled capture (`mocap/Boxing_Toes.bvh` in the assets folder).
     #[arg(long)]
     pub capture: Option<PathBuf>,
+    /// Half side, metres, of the square the start's midpoint is drawn from (0: every bout starts at the
+    /// centre). Off-centre starts show the fighters near the ropes and turning back to the centre.
+    #[arg(long, default_value_t = 0.0)]
+    pub start_offset: f64,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -51,6 +56,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 3600.0) {
         bail!("--seconds must be in (0, 3600], got {}", a.seconds);
+    }
+    if !(a.start_offset.is_finite() && (0.0..=RING_HALF_M - 1.0).contains(&a.start_offset)) {
+        bail!("--start-offset must be in [0, {}] metres, got {}", RING_HALF_M - 1.0, a.start_offset);
     }
     let capture = match a.capture {
         Some(p) => p,
@@ -74,6 +82,7 @@ pub fn run(a: Args) -> Result<()> {
         out: a.out.clone(),
         stance,
         contacts,
+        start_offset_m: a.start_offset,
     };
     let pb = bar(a.bouts as u64, "synth");
     let report = generate_set(&lib, &opts, |done| pb.set_position(done as u64))?;

@@ -19,7 +19,7 @@ use super::scripted::{contact_events, separate_pair, ContactEvent};
 use super::synthesis::{
     fist_of, head_centre, FIST_RADIUS_M, FOREARM_RADIUS_M, HEAD_RADIUS_M, TORSO_RADIUS_M,
 };
-use super::FPS;
+use super::{FPS, RING_HALF_M};
 use ringside_physics::hits::{DEFAULT_COOLDOWN_S, DEFAULT_HIT_SPEED_MPS};
 use ringside_physics::{BodyModel, ContactWorld, HitDetector, Segment, N_CAPSULES};
 use std::sync::Arc;
@@ -59,6 +59,10 @@ pub struct BoutOptions {
     /// Stance of both fighters; `None` draws one per bout (both the same, so they face each other square).
     pub stance: Option<Stance>,
     pub contacts: ContactModel,
+    /// Half side, metres, of the square the midpoint between the two starts is drawn from (0: the ring's
+    /// centre). Off-centre starts put fighters near the ropes and in the corners, so a set shows them
+    /// turning back to the centre, which bouts started in the middle rarely do.
+    pub start_offset_m: f64,
 }
 
 impl BoutOptions {
@@ -68,6 +72,7 @@ impl BoutOptions {
             seed,
             stance: None,
             contacts: ContactModel::default(),
+            start_offset_m: 0.0,
         }
     }
 }
@@ -176,7 +181,18 @@ pub fn generate(lib: &Library, opts: &BoutOptions) -> SynthBout {
     let angle = rng.random_range(0.0..std::f64::consts::TAU);
     let half = rng.random_range(0.7..0.9);
     let axis = DVec3::new(angle.sin(), 0.0, angle.cos());
-    let starts = [-axis * half, axis * half];
+    // Drawn only when asked for, so that centred sets keep the random stream (and the bouts) they had.
+    let mid = if opts.start_offset_m > 0.0 {
+        let o = opts.start_offset_m.min(RING_HALF_M - 1.0);
+        DVec3::new(rng.random_range(-o..=o), 0.0, rng.random_range(-o..=o))
+    } else {
+        DVec3::ZERO
+    };
+    let starts = [mid - axis * half, mid + axis * half].map(|p| {
+        // Both starts inside the ropes by at least a body's width.
+        let lim = RING_HALF_M - 0.4;
+        DVec3::new(p.x.clamp(-lim, lim), 0.0, p.z.clamp(-lim, lim))
+    });
     let mut boxers: Vec<Boxer> = (0..2)
         .map(|i| {
             let other = starts[1 - i];

@@ -22,6 +22,8 @@ pub struct SetOptions {
     pub out: PathBuf,
     pub stance: Option<Stance>,
     pub contacts: ContactModel,
+    /// See [`BoutOptions::start_offset_m`].
+    pub start_offset_m: f64,
 }
 
 /// What a set run measured.
@@ -87,6 +89,7 @@ pub fn generate_set(
                 seed,
                 stance: opts.stance,
                 contacts: opts.contacts,
+                start_offset_m: opts.start_offset_m,
             },
         );
         generate_s += t0.elapsed().as_secs_f64();
@@ -123,6 +126,7 @@ pub fn generate_set(
             "fps": FPS,
             "fighters": super::generator::FIGHTER_NAMES,
             "contacts": opts.contacts.name(),
+            "start_offset_m": opts.start_offset_m,
             "action_label_names": Action::names(),
             "statistics": figures,
             "capture_reference": { "fs_cm_per_frame": capture.0, "jitter": capture.1, "fps": FPS },
