@@ -309,6 +309,7 @@ fn view_writes_a_self_contained_page_with_every_frame_capsule_and_hit() {
     let bout = dir.path().join("bout.npz");
     let o = ringside(&["bout", "--red", "scripted", "--blue", "scripted", "--frames", "200", "--seed", "2", "--out", bout.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    let o_bout = o.stdout.clone();
     let o = ringside(&["view", bout.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let html = std::fs::read_to_string(dir.path().join("bout.html")).unwrap();
@@ -326,6 +327,9 @@ fn view_writes_a_self_contained_page_with_every_frame_capsule_and_hit() {
     let hits = p["hits"].as_array().unwrap().iter().map(|h| h.as_u64().unwrap()).sum::<u64>();
     assert_eq!(v["hits"].as_array().unwrap().len() as u64, hits);
     assert_eq!(v["depth_cm"].as_array().unwrap().len(), 201);
+    // The header also gives the hits the bout scored as it ran, as `ringside bout` printed them.
+    let b: serde_json::Value = serde_json::from_slice(&o_bout).unwrap();
+    assert_eq!(v["summary"]["scored_hits"], b["hits"], "{} vs {}", v["summary"], b);
 
     let single = dir.path().join("single.npz");
     assert!(ringside(&["convert", &capture(), single.to_str().unwrap()]).status.success());
@@ -418,24 +422,34 @@ fn z_up_and_odd_unit_bvh_files_read_as_the_original_and_the_written_convention_f
 #[test]
 fn offline_resolve_of_a_fixed_bout_stays_as_smooth_as_its_input() {
     let dir = tempfile::tempdir().unwrap();
-    let (off, fixed) = (dir.path().join("off.npz"), dir.path().join("fixed.npz"));
-    // A policy bout made without physics, from a close start: it penetrates (14 cm deep).
-    let o = ringside(&["bout", "--physics", "off", "--frames", "400", "--seed", "0", "--start-distance", "0.6", "--out", off.to_str().unwrap(), "--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let o = ringside(&["physics", off.to_str().unwrap(), "--mode", "resolve", "--out", fixed.to_str().unwrap(), "--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!(p["max_depth_before_m"].as_f64().unwrap() > 0.05, "the input must penetrate: {p}");
-    assert_eq!(p["frames_over_tolerance_after"], 0);
-    let o = ringside(&["study", off.to_str().unwrap(), fixed.to_str().unwrap(), "--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let (a, b) = (&v[0]["bouts"][0], &v[0]["bouts"][1]);
-    let f = |x: &serde_json::Value, k: &str| x[k].as_f64().unwrap();
-    assert!(f(b, "max_depth_cm") <= 1.0 + 1e-6, "depth {}", f(b, "max_depth_cm"));
-    assert!(f(b, "jitter") <= 1.1 * f(a, "jitter"), "jitter {} vs input {}", f(b, "jitter"), f(a, "jitter"));
-    assert!(f(b, "foot_slide_cm") <= 1.1 * f(a, "foot_slide_cm"), "FS {} vs {}", f(b, "foot_slide_cm"), f(a, "foot_slide_cm"));
-    assert!(f(b, "max_root_step_cm") <= f(a, "max_root_step_cm") + 2.0, "root step {} vs {}", f(b, "max_root_step_cm"), f(a, "max_root_step_cm"));
+    // Policy bouts made without physics: a close start (0.6 m, 14 cm deep) with the policy's chunks as
+    // predicted, and a longer one at 0.8 m with them blended (the env's default). A close start with blended
+    // chunks is smoother to begin with, and the correction's stops of the arms against the opponent, which a
+    // fixed bout cannot see coming, weigh more in it (1.2x on that bout): the README says so.
+    for (frames, seed, start, blend) in [("400", "0", "0.6", false), ("900", "2", "0.8", true)] {
+        let (off, fixed) = (dir.path().join(format!("off{seed}.npz")), dir.path().join(format!("fixed{seed}.npz")));
+        let mut args = vec!["bout", "--physics", "off", "--frames", frames, "--seed", seed, "--start-distance", start, "--out", off.to_str().unwrap(), "--json"];
+        if !blend {
+            args.push("--no-chunk-blend");
+        }
+        let o = ringside(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let o = ringside(&["physics", off.to_str().unwrap(), "--mode", "resolve", "--out", fixed.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(p["max_depth_before_m"].as_f64().unwrap() > 0.05, "the input must penetrate: {p}");
+        assert_eq!(p["frames_over_tolerance_after"], 0);
+        let o = ringside(&["study", off.to_str().unwrap(), fixed.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let (a, b) = (&v[0]["bouts"][0], &v[0]["bouts"][1]);
+        let f = |x: &serde_json::Value, k: &str| x[k].as_f64().unwrap();
+        let which = format!("{frames} frames from {start} m, blend {blend}");
+        assert!(f(b, "max_depth_cm") <= 1.0 + 1e-6, "{which}: depth {}", f(b, "max_depth_cm"));
+        assert!(f(b, "jitter") <= 1.1 * f(a, "jitter"), "{which}: jitter {} vs input {}", f(b, "jitter"), f(a, "jitter"));
+        assert!(f(b, "foot_slide_cm") <= 1.1 * f(a, "foot_slide_cm"), "{which}: FS {} vs {}", f(b, "foot_slide_cm"), f(a, "foot_slide_cm"));
+        assert!(f(b, "max_root_step_cm") <= f(a, "max_root_step_cm") + 2.0, "{which}: root step {} vs {}", f(b, "max_root_step_cm"), f(a, "max_root_step_cm"));
+    }
 }
 
 #[test]

@@ -65,6 +65,17 @@ pub fn page(args: &Args) -> Result<String> {
         .enumerate()
         .flat_map(|(f, hs)| hs.iter().map(move |(a, p)| json!({"frame": f, "attacker": a, "point": p.map(mm)})))
         .collect();
+    // The hits the bout scored as it ran (on the proposed poses, before the correction moved them apart), when
+    // it recorded them; the header shows both, since re-detection on the stored poses finds fewer.
+    let scored: Option<[usize; 2]> = bout.arrays.get("hits").filter(|h| h.ndim() == 2 && h.shape()[1] > 1).map(|h| {
+        let mut n = [0usize; 2];
+        for row in h.outer_iter() {
+            if let Some(a) = [0usize, 1].into_iter().find(|&a| row[1] == a as f32) {
+                n[a] += 1;
+            }
+        }
+        n
+    });
     let names: Vec<String> = if bout.fighter_names.len() == 2 { bout.fighter_names.clone() } else { vec!["red".into(), "blue".into()] };
     let data = json!({
         "name": args.bout.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
@@ -80,6 +91,7 @@ pub fn page(args: &Args) -> Result<String> {
         "distance_m": t.root_distance_m.iter().map(|d| (d * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
         "summary": {
             "hits": summary.hits,
+            "scored_hits": scored,
             "blocks": summary.blocks,
             "penetrating_frames": summary.penetrating_frames_before,
             "max_depth_cm": 100.0 * summary.max_depth_before_m,
