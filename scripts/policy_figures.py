@@ -53,7 +53,9 @@ def main():
     ap.add_argument("out", type=Path)
     ap.add_argument("--png", type=Path, default=None)
     ap.add_argument("--baseline-of", default=None,
-                    help="the diffusion checkpoint trained as many steps as the regression baseline (a folder in OUT)")
+                    help="an earlier diffusion checkpoint (a folder in OUT), shown beside the final one")
+    ap.add_argument("--regression-at", default=None,
+                    help="the regression baseline's checkpoint at the same steps as --baseline-of (a folder in OUT)")
     a = ap.parse_args()
     out = a.out
     png = a.png or out / "learning_curves.png"
@@ -64,7 +66,8 @@ def main():
         if s:
             figs[f"{d}_training"] = {"steps": s["step"], "wall_s": s["wall_s"], "held_out": s["held_out"],
                                      "components": s.get("last_components")}
-    models = ["diffusion"] + ([a.baseline_of] if a.baseline_of else []) + ["regression"]
+    models = ["diffusion"] + ([a.baseline_of] if a.baseline_of else []) + ["regression"] + (
+        [a.regression_at] if a.regression_at else [])
     ev = {m: load(out / m / "eval.json") for m in models}
     figs["held_out"] = ev
     steps = {m: (load(out / m / "policy.train.json") or {}).get("step") for m in models}

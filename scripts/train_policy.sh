@@ -3,7 +3,7 @@
 # main job with it: the one command behind the default model's card.
 #
 #   bash scripts/train_policy.sh            # CPU or the CUDA GPU libtorch sees (DEVICE=auto)
-#   OUT=out/train VQ_STEPS=3000 STEPS=4000 REG_STEPS=2000 bash scripts/train_policy.sh
+#   OUT=out/train VQ_STEPS=3000 REG_STEPS=2000 ROPE_FROM=4000 STEPS=4500 bash scripts/train_policy.sh
 #
 # Every stage writes checkpoints into $OUT as it goes; run the same command again after an interruption
 # and each stage continues from its last checkpoint (a finished stage is skipped). Stages:
@@ -12,8 +12,8 @@
 #   2. the VQ-VAE ($OUT/vq, on $DATA),
 #   3. stage 2 with the diffusion head ($OUT/diffusion: $ROPE_FROM steps on $DATA, its checkpoint at
 #      $REG_STEPS kept as $OUT/diffusion_at$REG_STEPS, then on to $STEPS on $DATA and $ROPE_DATA together)
-#      and the regression baseline ($OUT/regression, $REG_STEPS steps on $DATA), trained the same way on the
-#      same VQ-VAE, so the two heads are compared at the same number of steps on the same data,
+#      and the regression baseline ($OUT/regression, the same steps, data and checkpoint kept), trained the
+#      same way on the same VQ-VAE, so the two heads are compared at the same number of steps on the same data,
 #   4. held-out metrics of the three (`evaluate`, $OUT/*/eval.json),
 #   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json),
 #   6. the model card's figures: $OUT/figures.md, figures.json and learning_curves.png.
@@ -72,19 +72,25 @@ train() { # stage dir steps extra-args...
 }
 
 train vqvae "$OUT/vq" "$VQ_STEPS" --data "$DATA"
-# shellcheck disable=SC2086
-train policy "$OUT/diffusion" "$REG_STEPS" --data "$DATA" --vqvae "$OUT/vq" $POLICY_FLAGS
-if [ ! -d "$OUT/diffusion_at$REG_STEPS" ] && [ "$(done_steps "$OUT/diffusion/policy.train.json")" -eq "$REG_STEPS" ]; then
-  cp -r "$OUT/diffusion" "$OUT/diffusion_at$REG_STEPS"
-fi
-# shellcheck disable=SC2086
-train policy "$OUT/diffusion" "$ROPE_FROM" --data "$DATA" --vqvae "$OUT/vq" $POLICY_FLAGS
-# shellcheck disable=SC2086
-train policy "$OUT/diffusion" "$STEPS" --data "$DATA" --data "$ROPE_DATA" --vqvae "$OUT/vq" $POLICY_FLAGS
-# shellcheck disable=SC2086
-train policy "$OUT/regression" "$REG_STEPS" --data "$DATA" --vqvae "$OUT/vq" --regression $POLICY_FLAGS
 
-for m in diffusion "diffusion_at$REG_STEPS" regression; do
+# Both heads through the same curriculum: $REG_STEPS steps on $DATA (that checkpoint kept, for the comparison
+# at equal steps), on to $ROPE_FROM, then to $STEPS with the rope set added.
+stage2() { # dir extra-args...
+  local dir=$1; shift
+  # shellcheck disable=SC2086
+  train policy "$dir" "$REG_STEPS" --data "$DATA" --vqvae "$OUT/vq" $POLICY_FLAGS "$@"
+  if [ ! -d "${dir}_at$REG_STEPS" ] && [ "$(done_steps "$dir/policy.train.json")" -eq "$REG_STEPS" ]; then
+    cp -r "$dir" "${dir}_at$REG_STEPS"
+  fi
+  # shellcheck disable=SC2086
+  train policy "$dir" "$ROPE_FROM" --data "$DATA" --vqvae "$OUT/vq" $POLICY_FLAGS "$@"
+  # shellcheck disable=SC2086
+  train policy "$dir" "$STEPS" --data "$DATA" --data "$ROPE_DATA" --vqvae "$OUT/vq" $POLICY_FLAGS "$@"
+}
+stage2 "$OUT/diffusion"
+stage2 "$OUT/regression" --regression
+
+for m in diffusion "diffusion_at$REG_STEPS" regression "regression_at$REG_STEPS"; do
   [ -d "$OUT/$m" ] || continue
   if [ ! -f "$OUT/$m/eval.json" ] || [ "$OUT/$m/eval.json" -ot "$OUT/$m/policy.safetensors" ]; then
     echo "== held-out metrics: $m"
@@ -102,5 +108,6 @@ if [ "$SKIP_BOUTS" != 1 ]; then
   done
 fi
 echo "== figures"
-.venv/bin/python scripts/policy_figures.py "$OUT" --baseline-of "diffusion_at$REG_STEPS" | tee "$OUT/figures.md"
+.venv/bin/python scripts/policy_figures.py "$OUT" --baseline-of "diffusion_at$REG_STEPS" \
+  --regression-at "regression_at$REG_STEPS" | tee "$OUT/figures.md"
 echo "== done: $OUT"
