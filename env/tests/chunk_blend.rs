@@ -2,11 +2,12 @@
 //! carry most of the jitter; with it the jitter is even over the chunk's frames, and every bone stays rigid.
 
 use ringside_env::{ControllerKind, Env, EnvConfig};
+use ringside_motion::metrics;
 use ringside_motion::rigid::max_bone_error_m;
 use ringside_motion::Skeleton;
 use ringside_physics::correction::Mode;
 
-/// Mean third-difference norm over joints and both fighters (m/frame³) by frame phase within a chunk.
+/// Jitter of both fighters (the main job's measure) by frame phase within a chunk.
 fn jitter_by_phase(blend: bool) -> ([f64; 4], f64) {
     let mut config = EnvConfig {
         controllers: [ControllerKind::Policy, ControllerKind::Policy],
@@ -35,11 +36,8 @@ fn jitter_by_phase(blend: bool) -> ([f64; 4], f64) {
         for p in &clip.poses {
             worst_bone = worst_bone.max(max_bone_error_m(&skeleton, p));
         }
-        for (n, w) in clip.poses.windows(4).enumerate() {
-            let d: f64 = (0..w[0].positions.len())
-                .map(|j| ((w[3].positions[j] - w[0].positions[j]) - 3.0 * (w[2].positions[j] - w[1].positions[j])).length())
-                .sum();
-            sum[n % 4] += d;
+        for (n, j) in metrics::jitter(&clip.positions(), bout.fps).into_iter().enumerate() {
+            sum[n % 4] += j;
             count[n % 4] += 1;
         }
     }
