@@ -14,7 +14,7 @@
 #      $REG_STEPS kept as $OUT/diffusion_at$REG_STEPS, then on to $STEPS on $DATA and $ROPE_DATA together)
 #      and the regression baseline ($OUT/regression, the same steps, data and checkpoint kept), trained the
 #      same way on the same VQ-VAE, so the two heads are compared at the same number of steps on the same data,
-#   4. held-out metrics of the three (`evaluate`, $OUT/*/eval.json),
+#   4. held-out metrics of the four (`evaluate`, $OUT/*/eval.json),
 #   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json),
 #   6. the model card's figures: $OUT/figures.md, figures.json and learning_curves.png.
 set -euo pipefail
