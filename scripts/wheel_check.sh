@@ -26,7 +26,7 @@ echo "wheel_check: installing it into a new virtual environment"
 rm -rf "$work/venv"
 python3 -m venv "$work/venv"
 start=$SECONDS
-"$work/venv/bin/pip" install -q --disable-pip-version-check "$wheel"
+"$work/venv/bin/pip" install -q --disable-pip-version-check --no-cache-dir "$wheel"
 echo "wheel_check: installed with its dependencies in $((SECONDS - start)) s"
 
 mkdir -p "$work/elsewhere"
