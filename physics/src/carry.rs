@@ -11,9 +11,9 @@ use ringside_motion::{Pose, Skeleton};
 
 use crate::body::{ELBOW_JOINTS, WRIST_JOINTS};
 
-/// The share of an arm's correction carried into the next frame (the rest is given back each frame). 0.6
-/// left the retrained policy's bouts 1.28x as jittery as their input after the offline correction; 0.9 keeps
-/// the arms out long enough that they do not flick in and out.
+/// The share of an arm's correction carried into the next frame (the rest is given back each frame). A small
+/// share gives the arm back so fast that it flicks in and out of the opponent again; a share near 1 keeps it
+/// out long enough to settle (the README's offline-correction row measures the jitter the chosen share gives).
 pub const ARM_CARRY_KEPT: f64 = 0.9;
 /// The arm joints whose correction is carried: elbows and wrists.
 pub const CARRIED_ARM_JOINTS: [usize; 4] = [ELBOW_JOINTS[0], WRIST_JOINTS[0], ELBOW_JOINTS[1], WRIST_JOINTS[1]];
