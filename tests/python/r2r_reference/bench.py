@@ -2,7 +2,6 @@
 the full 15-latent window, the 50 DDIM steps of the affine head on the last position — collapsed into one
 affine map like the Rust runtime, or one by one with --stepwise —, online decoder), random weights, eval
 mode, no grad. Prints one JSON line with ms per generated frame per fighter."""
-import argparse
 import json
 import math
 import sys
@@ -12,23 +11,12 @@ from pathlib import Path
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from r2r_reference import bench_args  # noqa: E402
 from r2r_reference.network import Stage2  # noqa: E402
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--config", required=True)
-    ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--batch", type=int, default=1)
-    ap.add_argument("--steps", type=int, default=10)
-    ap.add_argument("--stepwise", action="store_true", help="run the 50 DDIM steps one by one instead of collapsed")
-    a = ap.parse_args()
-    torch.set_num_threads(a.threads)
-    try:
-        torch.set_num_interop_threads(1)
-    except RuntimeError:
-        pass
-    cfg = json.loads(Path(a.config).read_text())
+    a, cfg = bench_args.parse(1, [("--stepwise", dict(action="store_true", help="run the 50 DDIM steps one by one instead of collapsed"))])
     torch.manual_seed(0)
     m = Stage2(cfg).eval()
     net, dec, sch = m.network, m.decoder, m.schedule

@@ -2,7 +2,6 @@
 spec §4.3 on a random batch of the training shapes, backward, `clip_grad_norm_` at the config's clip,
 `torch.optim.AdamW` at the config's lr and weight decay), random weights, train mode (dropout on).
 Prints one JSON line with ms per step."""
-import argparse
 import json
 import sys
 import time
@@ -11,22 +10,12 @@ from pathlib import Path
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from r2r_reference import bench_args  # noqa: E402
 from r2r_reference.network import Stage2  # noqa: E402
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--config", required=True)
-    ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--batch", type=int, default=16)
-    ap.add_argument("--steps", type=int, default=10)
-    a = ap.parse_args()
-    torch.set_num_threads(a.threads)
-    try:
-        torch.set_num_interop_threads(1)
-    except RuntimeError:
-        pass
-    cfg = json.loads(Path(a.config).read_text())
+    a, cfg = bench_args.parse(16)
     tr = cfg["train"]
     torch.manual_seed(0)
     m = Stage2(cfg).train()
