@@ -13,7 +13,10 @@
 #   3. stage 2 with the diffusion head ($OUT/diffusion: $ROPE_FROM steps on $DATA, its checkpoint at
 #      $REG_STEPS kept as $OUT/diffusion_at$REG_STEPS, then on to $STEPS on $DATA and $ROPE_DATA together)
 #      and the regression baseline ($OUT/regression, the same steps, data and checkpoint kept), trained the
-#      same way on the same VQ-VAE, so the two heads are compared at the same number of steps on the same data,
+#      same way on the same VQ-VAE, so the two heads are compared at the same number of steps on the same data
+#      (KEEP_AT="4000 5000" keeps the diffusion head's checkpoints at those steps too, as $OUT/diffusion_at$N,
+#      and ranks them with $OUT/diffusion by the main job on seeds $SELECT_SEEDS (default 10-19), into
+#      $OUT/selection.json: how the default's $STEPS was chosen, see the model card),
 #   4. held-out metrics of the four (`evaluate`, $OUT/*/eval.json),
 #   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json),
 #   6. the model card's figures: $OUT/figures.md, figures.json and learning_curves.png.
@@ -28,6 +31,7 @@ VQ_STEPS=${VQ_STEPS:-3000}
 ROPE_FROM=${ROPE_FROM:-4000}
 STEPS=${STEPS:-4500}
 REG_STEPS=${REG_STEPS:-2000}
+KEEP_AT=${KEEP_AT:-}
 EVAL_EVERY=${EVAL_EVERY:-500}
 DEVICE=${DEVICE:-auto}
 THREADS=${THREADS:-2}
@@ -74,21 +78,34 @@ train() { # stage dir steps extra-args...
 train vqvae "$OUT/vq" "$VQ_STEPS" --data "$DATA"
 
 # Both heads through the same curriculum: $REG_STEPS steps on $DATA (that checkpoint kept, for the comparison
-# at equal steps), on to $ROPE_FROM, then to $STEPS with the rope set added.
-stage2() { # dir extra-args...
-  local dir=$1; shift
-  # shellcheck disable=SC2086
-  train policy "$dir" "$REG_STEPS" --data "$DATA" --vqvae "$OUT/vq" $POLICY_FLAGS "$@"
-  if [ ! -d "${dir}_at$REG_STEPS" ] && [ "$(done_steps "$dir/policy.train.json")" -eq "$REG_STEPS" ]; then
-    cp -r "$dir" "${dir}_at$REG_STEPS"
+# at equal steps), on to $ROPE_FROM, then to $STEPS with the rope set added; the diffusion head's checkpoints at
+# the steps in $KEEP_AT are kept as well.
+keep() { # dir steps: a copy of dir once it has trained exactly that many steps
+  if [ ! -d "${1}_at$2" ] && [ "$(done_steps "$1/policy.train.json")" -eq "$2" ]; then
+    cp -r "$1" "${1}_at$2"
   fi
-  # shellcheck disable=SC2086
-  train policy "$dir" "$ROPE_FROM" --data "$DATA" --vqvae "$OUT/vq" $POLICY_FLAGS "$@"
-  # shellcheck disable=SC2086
-  train policy "$dir" "$STEPS" --data "$DATA" --data "$ROPE_DATA" --vqvae "$OUT/vq" $POLICY_FLAGS "$@"
 }
-stage2 "$OUT/diffusion"
-stage2 "$OUT/regression" --regression
+stage2() { # dir keep-steps extra-args...
+  local dir=$1 kept=$2 t data; shift 2
+  for t in $(printf '%s\n' "$REG_STEPS" "$ROPE_FROM" $kept "$STEPS" | sort -n -u); do
+    [ "$t" -le "$STEPS" ] || continue
+    data=(--data "$DATA")
+    [ "$t" -gt "$ROPE_FROM" ] && data+=(--data "$ROPE_DATA")
+    # shellcheck disable=SC2086
+    train policy "$dir" "$t" "${data[@]}" --vqvae "$OUT/vq" $POLICY_FLAGS "$@"
+    if [ "$t" -eq "$REG_STEPS" ] || [[ " $kept " == *" $t "* ]]; then keep "$dir" "$t"; fi
+  done
+}
+stage2 "$OUT/diffusion" "$KEEP_AT"
+if [ -n "$KEEP_AT" ] && [ ! -f "$OUT/selection.json" ]; then
+  echo "== checkpoint choice by the main job on seeds ${SELECT_SEEDS:-10-19} (not the reported 0-4)"
+  models=()
+  for t in $KEEP_AT; do [ -d "$OUT/diffusion_at$t" ] && models+=("$OUT/diffusion_at$t"); done
+  .venv/bin/python scripts/select_checkpoint.py "${models[@]}" "$OUT/diffusion" --seeds "${SELECT_SEEDS:-10-19}" \
+    --json "$OUT/selection.json.tmp" | tee "$OUT/selection.md"
+  mv "$OUT/selection.json.tmp" "$OUT/selection.json"
+fi
+stage2 "$OUT/regression" "" --regression
 
 for m in diffusion "diffusion_at$REG_STEPS" regression "regression_at$REG_STEPS"; do
   [ -d "$OUT/$m" ] || continue

@@ -1,0 +1,38 @@
+"""scripts/select_checkpoint.py: the main-job ranking behind the default checkpoint's choice."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent.parent
+SCRIPT = REPO / "scripts" / "select_checkpoint.py"
+DEFAULT = REPO / "assets" / "models" / "default"
+
+
+def run(*args):
+    return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)], capture_output=True, text=True)
+
+
+def test_ranks_models_by_short_bouts_and_writes_the_choice(tmp_path, ringside_bin):
+    out = tmp_path / "selection.json"
+    r = run(DEFAULT, DEFAULT, "--seeds", "3,4", "--frames", "40", "--ringside", ringside_bin,
+            "--bouts-dir", tmp_path / "bouts", "--json", out)
+    assert r.returncode == 0, r.stderr
+    sel = json.loads(out.read_text())
+    assert sel["seeds"] == [3, 4] and sel["frames"] == 40
+    assert sel["chosen"] == str(DEFAULT)
+    assert len(sel["ranking"]) == 2
+    a, b = sel["ranking"]
+    # The same model on the same seeds plays the same bouts (determinism), so it scores the same twice.
+    assert {k: v for k, v in a.items() if k != "model"} == {k: v for k, v in b.items() if k != "model"}
+    assert a["bouts"] == 2 and 0 <= a["whole_bouts"] <= 2 and a["hits_per_fighter"] >= 0
+    assert a["foot_slide_cm"] > 0
+    assert len(list((tmp_path / "bouts").glob("*.npz"))) == 4
+    assert f"chosen: {DEFAULT}" in r.stdout
+
+
+def test_refuses_a_folder_that_is_no_model_and_a_bad_seed_list(tmp_path, ringside_bin):
+    r = run(tmp_path, "--ringside", ringside_bin)
+    assert r.returncode != 0 and f"{tmp_path} is not a model directory" in r.stderr
+    r = run(DEFAULT, "--seeds", "ten", "--ringside", ringside_bin)
+    assert r.returncode != 0 and "--seeds 'ten'" in r.stderr
