@@ -21,7 +21,9 @@
 //!   [`IK_ITERATIONS`] on, the arm contacts as well (interlocked arms can need both): the fighters are moved
 //!   apart horizontally along the horizontal part of the normal, its share floored at
 //!   [`MIN_HORIZONTAL_SHARE`] (a vertical normal asks for at most 1/0.35 ≈ 2.9 × the depth sideways). The
-//!   relative move is split by mass: A moves by `−Δ · m_B / (m_A + m_B)`, B by `Δ · m_A / (m_A + m_B)`.
+//!   relative move is split by mass: A moves by `−Δ · m_B / (m_A + m_B)`, B by `Δ · m_A / (m_A + m_B)`,
+//!   except that a fighter leaning on the ropes is not moved out through them: the other takes the whole
+//!   move along that axis ([`crate::ropes`]).
 //! * After [`MAX_ITERATIONS`] rounds, a last resort for the rare infeasible case: the fighters are pushed
 //!   apart along the line between their roots by the remaining depth per round (up to
 //!   [`FALLBACK_ITERATIONS`] rounds), which always separates two bounded bodies.
@@ -36,7 +38,7 @@
 //! A hit adds to the defender a horizontal velocity along the hit normal of
 //! `min(gain · impulse / m_defender, max_speed)` (defaults: gain 1, i.e. the whole impulse goes into the
 //! body; cap 1 m/s; a 10 N·s hit on a 75 kg fighter gives 0.13 m/s). The push velocity is capped at
-//! `max_speed`, and decays as `exp(−t / τ)` (τ = 0.2 s): each frame the defender's root (all joints) moves by
+//! `max_speed` (its part out through a rope the defender leans on is stopped), and decays as `exp(−t / τ)` (τ = 0.2 s): each frame the defender's root (all joints) moves by
 //! the exact integral `v τ (1 − e^{−dt/τ})` and `v` is multiplied by `e^{−dt/τ}`, until it falls below
 //! [`MIN_PUSH_SPEED_MPS`]. A push-back of velocity v moves the defender about `v τ` in total (2.6 cm for the
 //! 10 N·s hit), provided the controller continues from the corrected pose (as the bout loop does); a
@@ -50,8 +52,9 @@ use ringside_motion::Pose;
 use serde::Serialize;
 
 use crate::body::{BodyModel, Hand, ELBOW_JOINTS, HAND_CAPSULES, SHOULDER_JOINTS, UPPER_ARM_CAPSULES, WRIST_JOINTS};
-use crate::contacts::exact_contacts;
+use crate::contacts::{exact_contacts, Ring};
 use crate::hits::Hit;
+use crate::ropes::RopeHold;
 use crate::world::{Contact, ContactWorld};
 
 /// Most query-and-fix rounds per frame.
@@ -171,6 +174,8 @@ pub struct CorrectionParams {
     pub push_back_gain: f64,
     pub push_back_max_speed_mps: f64,
     pub push_back_tau_s: f64,
+    /// The ring whose ropes hold a fighter that leans on them (see [`crate::ropes`]); `None`: no ropes.
+    pub ropes: Option<Ring>,
 }
 
 /// What the correction did on one frame.
@@ -225,9 +230,15 @@ impl Corrector {
         }
         let decay = (-dt_s / p.push_back_tau_s).exp();
         let mut moved = [0.0; 2];
+        let hold = match p.ropes {
+            Some(ring) if self.push_velocity != [DVec3::ZERO; 2] => RopeHold::of(&ring, models, poses),
+            _ => RopeHold::default(),
+        };
         for f in 0..2 {
-            let mut v = self.push_velocity[f];
+            // The rope a pushed fighter leans on stops the push's outward part.
+            let mut v = hold.clamp(f, self.push_velocity[f]);
             if v == DVec3::ZERO {
+                self.push_velocity[f] = v;
                 continue;
             }
             let speed = v.length();
@@ -258,6 +269,10 @@ impl Corrector {
         }
         let masses = [world.models()[0].total_mass_kg, world.models()[1].total_mass_kg];
         let share = [masses[1] / (masses[0] + masses[1]), masses[0] / (masses[0] + masses[1])];
+        let hold = match p.ropes {
+            Some(ring) => RopeHold::of(&ring, [&*world.models()[0], &*world.models()[1]], poses),
+            None => RopeHold::default(),
+        };
         let tol = p.tolerance_m;
         let target = tol * TARGET_FRACTION;
         let origin = [poses[0].positions[HIPS], poses[1].positions[HIPS]];
@@ -285,9 +300,9 @@ impl Corrector {
             if stats.iterations >= MAX_ITERATIONS {
                 // Fallback: push the fighters apart along the line between their roots until clear.
                 let across = horizontal(poses[1].positions[HIPS] - poses[0].positions[HIPS]).try_normalize().unwrap_or(DVec3::Z);
-                let step = across * (deepest - target + 0.005);
-                translate(&mut poses[0], -step * share[0]);
-                translate(&mut poses[1], step * share[1]);
+                let [da, db] = hold.split(across * (deepest - target + 0.005), share);
+                translate(&mut poses[0], da);
+                translate(&mut poses[1], db);
                 stats.iterations += 1;
                 requery(world, poses, &mut contacts, &mut exact);
                 continue;
@@ -380,8 +395,9 @@ impl Corrector {
             let r = Var::ROOT.0;
             let step = total[r] - applied[r];
             if step != DVec3::ZERO {
-                translate(&mut poses[0], -step * share[0]);
-                translate(&mut poses[1], step * share[1]);
+                let [da, db] = hold.split(step, share);
+                translate(&mut poses[0], da);
+                translate(&mut poses[1], db);
             }
             applied.copy_from_slice(&total);
             stats.iterations += 1;
@@ -528,7 +544,7 @@ mod tests {
         let model = BodyModel::new(&skel);
         let mut poses = [jab_pose(&skel, DVec3::ZERO, 0.0, DVec3::Z), guard_pose(&skel, DVec3::new(0.0, 0.0, 1.0), std::f64::consts::PI)];
         let start = poses;
-        let p = CorrectionParams { tolerance_m: 0.01, push_back_gain: 1.0, push_back_max_speed_mps: 1.0, push_back_tau_s: 0.2 };
+        let p = CorrectionParams { tolerance_m: 0.01, push_back_gain: 1.0, push_back_max_speed_mps: 1.0, push_back_tau_s: 0.2, ropes: None };
         let hit = Hit {
             attacker: 0,
             hand: Hand::Left,
@@ -553,6 +569,15 @@ mod tests {
         assert!(moved.x == 0.0 && moved.y == 0.0, "{moved:?}");
         assert!(moved.z <= v0 * 0.2 && moved.z >= (v0 - MIN_PUSH_SPEED_MPS) * 0.2, "{moved:?}");
         assert_eq!(poses[0], start[0]);
+        assert_eq!(c.push_velocity()[1], DVec3::ZERO);
+
+        // The same hit on a defender with its back on the +z ropes: the ropes stop the push.
+        let mut poses = [jab_pose(&skel, DVec3::new(0.0, 0.0, 1.35), 0.0, DVec3::Z), guard_pose(&skel, DVec3::new(0.0, 0.0, 2.35), std::f64::consts::PI)];
+        let start = poses;
+        let roped = CorrectionParams { ropes: Some(Ring::default()), ..p };
+        let mut c = Corrector::new();
+        c.push_back(&[hit], [&model, &model], &mut poses, dt, &roped);
+        assert_eq!(poses, start, "a defender on the ropes must not be pushed through them");
         assert_eq!(c.push_velocity()[1], DVec3::ZERO);
     }
 

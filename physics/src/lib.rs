@@ -24,6 +24,7 @@ pub mod mujoco;
 pub mod pipeline;
 mod polytope; // convex polytope clipping for prisms and volume (private)
 pub mod prisms;
+pub mod ropes;
 pub mod stored;
 pub mod synthetic;
 pub mod volume;

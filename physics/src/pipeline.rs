@@ -107,6 +107,7 @@ impl PhysicsConfig {
             push_back_gain: self.push_back_gain,
             push_back_max_speed_mps: self.push_back_max_speed_mps,
             push_back_tau_s: self.push_back_tau_s,
+            ropes: Some(self.ring),
         }
     }
 }

@@ -248,6 +248,28 @@ fn separation_is_split_by_mass() {
     assert!((da / db - 2.0).abs() < 1e-9, "the 50 kg fighter moves twice as far: {da} vs {db}");
 }
 
+/// Chest to chest with blue's back against the +z ropes: the separation moves red alone, and blue is not
+/// pushed out of the ring; in the centre the same overlap moves both, half each.
+#[test]
+fn the_ropes_hold_a_pinned_fighter_and_the_other_takes_the_separation() {
+    let skel = test_skeleton();
+    let pinned = [standing_pose(&skel, DVec3::new(0.0, 0.0, 2.16), 0.0), standing_pose(&skel, DVec3::new(0.0, 0.0, 2.35), PI)];
+    let mut poses = pinned;
+    let r = physics(PhysicsConfig::default()).step(&mut poses, DT).unwrap().clone();
+    assert!(r.penetration_before.max_depth_m > 0.02 && r.penetration_after.max_depth_m <= 0.01, "{r:?}");
+    let da = poses[0].positions[0] - pinned[0].positions[0];
+    let db = poses[1].positions[0] - pinned[1].positions[0];
+    assert!(db.z <= 1e-12, "blue was pushed out through the ropes by {} m", db.z);
+    assert!(da.z < -0.05, "red must take the separation: {da:?}");
+    // The same overlap in the centre: half each, the same relative move.
+    let centre = overlapping()[0];
+    let mut free = centre;
+    physics(PhysicsConfig::default()).step(&mut free, DT).unwrap();
+    let (fa, fb) = (free[0].positions[0] - centre[0].positions[0], free[1].positions[0] - centre[1].positions[0]);
+    assert!((fa.z + fb.z).abs() < 1e-9 && fb.z > 0.0, "{fa:?} {fb:?}");
+    assert!(((db.z - da.z) - (fb.z - fa.z)).abs() < 0.02, "relative moves {} and {}", db.z - da.z, fb.z - fa.z);
+}
+
 #[test]
 fn detect_leaves_poses_bit_identical_and_off_skips() {
     for frame in overlapping() {
