@@ -38,9 +38,10 @@
 //! A hit adds to the defender a horizontal velocity along the hit normal of
 //! `min(gain · impulse / m_defender, max_speed)` (defaults: gain 1, i.e. the whole impulse goes into the
 //! body; cap 1 m/s; a 10 N·s hit on a 75 kg fighter gives 0.13 m/s). The push velocity is capped at
-//! `max_speed` (its part out through a rope the defender leans on is stopped), and decays as `exp(−t / τ)` (τ = 0.2 s): each frame the defender's root (all joints) moves by
-//! the exact integral `v τ (1 − e^{−dt/τ})` and `v` is multiplied by `e^{−dt/τ}`, until it falls below
-//! [`MIN_PUSH_SPEED_MPS`]. A push-back of velocity v moves the defender about `v τ` in total (2.6 cm for the
+//! `max_speed` (its part out through a rope the defender leans on is stopped), and decays as
+//! `exp(−t / τ)` (τ = 0.2 s): each frame the defender's root (all joints) moves by the exact integral
+//! `v τ (1 − e^{−dt/τ})` and `v` is multiplied by `e^{−dt/τ}`, until it falls below [`MIN_PUSH_SPEED_MPS`].
+//! A push-back of velocity v moves the defender about `v τ` in total (2.6 cm for the
 //! 10 N·s hit), provided the controller continues from the corrected pose (as the bout loop does); a
 //! replayed capture that ignores the correction only sees each frame's share. The state is carried between
 //! frames.
