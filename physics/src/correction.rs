@@ -232,7 +232,9 @@ impl Corrector {
         let decay = (-dt_s / p.push_back_tau_s).exp();
         let mut moved = [0.0; 2];
         let hold = match p.ropes {
-            Some(ring) if self.push_velocity != [DVec3::ZERO; 2] => RopeHold::of(&ring, models, poses),
+            Some(ring) if self.push_velocity != [DVec3::ZERO; 2] => {
+                RopeHold::of(&ring, models, &[models[0].placed(&poses[0]), models[1].placed(&poses[1])])
+            }
             _ => RopeHold::default(),
         };
         for f in 0..2 {
@@ -256,7 +258,7 @@ impl Corrector {
     }
 
     /// Removes penetration deeper than the tolerance (see the module doc). `initial` are the contacts of the
-    /// current `poses` if already known (saves a query). Leaves the world holding the corrected poses and
+    /// current `poses` if already known, as the world's last query found them (saves a query). Leaves the world holding the corrected poses and
     /// their contacts ([`ContactWorld::last_contacts`]).
     pub fn resolve(&mut self, world: &mut ContactWorld, poses: &mut [Pose; 2], initial: Option<&[Contact]>, p: &CorrectionParams) -> CorrectionStats {
         let mut stats = CorrectionStats::default();
@@ -268,12 +270,13 @@ impl Corrector {
             Some(c) => contacts.extend_from_slice(c),
             None => contacts.extend_from_slice(world.contacts(&poses[0], &poses[1])),
         }
-        let masses = [world.models()[0].total_mass_kg, world.models()[1].total_mass_kg];
-        let share = [masses[1] / (masses[0] + masses[1]), masses[0] / (masses[0] + masses[1])];
+        // The world now holds the capsules of `poses` (the caller's query, or the one above).
         let hold = match p.ropes {
-            Some(ring) => RopeHold::of(&ring, [&*world.models()[0], &*world.models()[1]], poses),
+            Some(ring) => RopeHold::of(&ring, [&*world.models()[0], &*world.models()[1]], world.segments()),
             None => RopeHold::default(),
         };
+        let masses = [world.models()[0].total_mass_kg, world.models()[1].total_mass_kg];
+        let share = [masses[1] / (masses[0] + masses[1]), masses[0] / (masses[0] + masses[1])];
         let tol = p.tolerance_m;
         let target = tol * TARGET_FRACTION;
         let origin = [poses[0].positions[HIPS], poses[1].positions[HIPS]];

@@ -6,8 +6,6 @@
 //! through the ropes on the opponent's behalf.
 
 use glam::DVec3;
-use ringside_motion::Pose;
-
 use crate::body::{BodyModel, Segment, N_CAPSULES};
 use crate::contacts::Ring;
 
@@ -24,15 +22,13 @@ pub struct RopeHold {
 const AXES: [usize; 2] = [0, 2];
 
 impl RopeHold {
-    /// The ropes the fighters of `poses` lean on.
-    pub fn of(ring: &Ring, models: [&BodyModel; 2], poses: &[Pose; 2]) -> RopeHold {
+    /// The ropes the fighters lean on, from their placed capsules `segs`.
+    pub fn of(ring: &Ring, models: [&BodyModel; 2], segs: &[[Segment; N_CAPSULES]; 2]) -> RopeHold {
         let mut hold = RopeHold::default();
-        let mut segs = [Segment::default(); N_CAPSULES];
         for f in 0..2 {
-            models[f].place(&poses[f], &mut segs);
             for (k, &axis) in AXES.iter().enumerate() {
                 let (mut hi, mut lo) = (f64::NEG_INFINITY, f64::INFINITY);
-                for (i, s) in segs.iter().enumerate() {
+                for (i, s) in segs[f].iter().enumerate() {
                     let r = models[f].radius(i);
                     hi = hi.max(s.a[axis].max(s.b[axis]) + r);
                     lo = lo.min(s.a[axis].min(s.b[axis]) - r);
@@ -88,8 +84,13 @@ mod tests {
     use super::*;
     use crate::synthetic::{guard_pose, test_skeleton};
 
-    fn at(x: f64, z: f64) -> Pose {
+    fn at(x: f64, z: f64) -> ringside_motion::Pose {
         guard_pose(&test_skeleton(), DVec3::new(x, 0.0, z), 0.0)
+    }
+
+    /// The hold of two guard poses at these root positions.
+    fn hold_at(ring: &Ring, model: &BodyModel, a: (f64, f64), b: (f64, f64)) -> RopeHold {
+        RopeHold::of(ring, [model, model], &[model.placed(&at(a.0, a.1)), model.placed(&at(b.0, b.1))])
     }
 
     #[test]
@@ -97,7 +98,7 @@ mod tests {
         let model = BodyModel::new(&test_skeleton());
         let ring = Ring::default();
         // Red in the centre, blue against the +x rope.
-        let hold = RopeHold::of(&ring, [&model, &model], &[at(0.0, 0.0), at(2.3, 0.0)]);
+        let hold = hold_at(&ring, &model, (0.0, 0.0), (2.3, 0.0));
         assert_eq!(hold.sides, [[0, 0], [1, 0]]);
         assert!(hold.any());
         let step = DVec3::new(0.1, 0.0, 0.04); // B moves away from A by 10 cm in x, 4 cm in z
@@ -115,12 +116,12 @@ mod tests {
     #[test]
     fn fighters_in_the_centre_are_not_held_and_keep_the_mass_split() {
         let model = BodyModel::new(&test_skeleton());
-        let hold = RopeHold::of(&Ring::default(), [&model, &model], &[at(-0.45, 0.0), at(0.45, 0.0)]);
+        let hold = hold_at(&Ring::default(), &model, (-0.45, 0.0), (0.45, 0.0));
         assert!(!hold.any());
         let step = DVec3::new(0.1, 0.0, -0.06);
         assert_eq!(hold.split(step, [0.4, 0.6]), [-step * 0.4, step * 0.6]);
         // In opposite corners, on the far ropes: a push apart would take both out; the split stands.
-        let hold = RopeHold::of(&Ring::default(), [&model, &model], &[at(-2.3, -2.4), at(2.3, 2.3)]);
+        let hold = hold_at(&Ring::default(), &model, (-2.3, -2.4), (2.3, 2.3));
         assert_eq!(hold.sides, [[-1, -1], [1, 1]]);
         assert_eq!(hold.split(step, [0.5, 0.5]), [-step * 0.5, step * 0.5]);
     }
