@@ -111,7 +111,8 @@ pub struct RewardWeights {
     /// Per metre of the deepest penetration of the proposed frame, before correction (subtracted from both
     /// fighters, whoever moved into whom: a small weight, a nudge to keep bodies apart).
     pub penetration: f64,
-    /// Per frame spent outside the ring (subtracted).
+    /// Per frame whose proposed pose (the fighter's own motion, before the ropes hold it in) reaches
+    /// outside the ring (subtracted).
     pub out_of_ring: f64,
     /// Per frame facing more than 45° away from the opponent (subtracted).
     pub facing_away: f64,
@@ -194,7 +195,8 @@ pub struct EnvConfig {
     /// A fighter whose head stays below this height (m) for `knockdown_frames` is down: terminated.
     pub knockdown_head_height_m: f64,
     pub knockdown_frames: usize,
-    /// A fighter outside the ring for this many consecutive frames ends the episode: terminated.
+    /// A fighter whose own motion takes it outside the ring (its proposed pose, before the ropes hold it in)
+    /// for this many consecutive frames ends the episode: terminated.
     pub out_of_ring_frames: usize,
     pub rewards: RewardWeights,
     /// Observations divided by the bundled statistics and clipped (see [`crate::observation`]); off, the

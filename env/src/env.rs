@@ -567,7 +567,7 @@ impl Env {
             c.max_depth_m = c.max_depth_m.max(report.penetration_before.max_depth_m as f32);
             c.corrected |= corrected;
             terms[i].penetration -= w.penetration * report.penetration_before.max_depth_m;
-            if report.ring.violation[i] {
+            if report.ring_proposed.violation[i] {
                 terms[i].out_of_ring -= w.out_of_ring;
                 self.out_frames[i] += 1;
             } else {

@@ -194,6 +194,8 @@ pub struct CorrectionStats {
     pub push_back_m: [f64; 2],
     /// Push-back speed of each fighter after this frame, m/s.
     pub push_speed_mps: [f64; 2],
+    /// How far the ropes moved each fighter back inside this frame, metres ([`crate::ropes`]).
+    pub rope_m: [f64; 2],
 }
 
 /// Correction state carried between frames (the push-back velocities) and its scratch buffers.

@@ -9,8 +9,10 @@
 //! 1. reject a non-positive `dt_s` and NaN/inf poses (the error names the fighter and joint);
 //! 2. place the capsules and query the contacts of the proposed poses ([`FrameReport::contacts`],
 //!    `penetration_before`);
-//! 3. hits and blocks from those contacts and the capsule velocities;
-//! 4. push-back of this and earlier hits, then penetration removal (IK and root separation);
+//! 3. hits and blocks from those contacts and the capsule velocities, and the ring state of the proposed
+//!    poses ([`FrameReport::ring_proposed`]);
+//! 4. push-back of this and earlier hits, the ropes taking a body that reaches through them back inside
+//!    ([`crate::ropes`]), then penetration removal (IK and root separation);
 //! 5. `penetration_after`, floor and ring of the corrected poses, and the joint displacement the correction
 //!    introduced (max and mean over the 2 × 21 joints).
 //!
@@ -25,6 +27,7 @@ use serde::Serialize;
 
 use crate::body::{BodyModel, Segment, N_CAPSULES};
 use crate::contacts::{floor_report, ring_report, FloorReport, PenetrationSummary, Ring, RingReport};
+use crate::ropes::take_back_inside;
 use crate::correction::{CorrectionParams, CorrectionStats, Corrector, Mode};
 use crate::error::{check_pose, PhysicsError, Result};
 use crate::hits::{Block, Hit, HitDetector, DEFAULT_COOLDOWN_S, DEFAULT_HIT_SPEED_MPS};
@@ -126,7 +129,11 @@ pub struct FrameReport {
     pub hits: Vec<Hit>,
     pub blocks: Vec<Block>,
     pub floor: FloorReport,
+    /// The ring state of the corrected poses (= of the proposed poses, in mode `detect`).
     pub ring: RingReport,
+    /// The ring state of the proposed poses: how far the fighters' own motion took them, before the ropes
+    /// held them in (what the env's out-of-ring rule counts).
+    pub ring_proposed: RingReport,
     pub correction: CorrectionStats,
     /// Largest joint displacement introduced by the correction, metres.
     pub max_joint_displacement_m: f64,
@@ -219,6 +226,7 @@ impl Physics {
         r.penetration_after = PenetrationSummary::default();
         r.floor = FloorReport::default();
         r.ring = RingReport::default();
+        r.ring_proposed = RingReport::default();
         r.correction = CorrectionStats::default();
         r.max_joint_displacement_m = 0.0;
         r.mean_joint_displacement_m = 0.0;
@@ -239,16 +247,20 @@ impl Physics {
             r.penetration_after = r.penetration_before;
             r.floor = floor_report(models, &segs);
             r.ring = ring_report(&self.config.ring, models, poses, &segs);
+            r.ring_proposed = r.ring;
             self.prev_segments = Some(segs);
             return Ok(&self.report);
         }
 
         let proposed = *poses;
+        r.ring_proposed = ring_report(&self.config.ring, models, poses, &segs);
         let params = self.config.correction();
         let pushed = self.corrector.push_back(&r.hits, models, poses, dt_s, &params);
-        let initial = if pushed == [0.0; 2] { Some(&r.contacts[..]) } else { None };
+        let roped = take_back_inside(&self.config.ring, models, poses);
+        let initial = if pushed == [0.0; 2] && roped == [0.0; 2] { Some(&r.contacts[..]) } else { None };
         let mut stats = self.corrector.resolve(&mut self.world, poses, initial, &params);
         stats.push_back_m = pushed;
+        stats.rope_m = roped;
         r.correction = stats;
         r.penetration_after = PenetrationSummary::of(self.world.last_contacts());
         // The world holds the corrected poses' capsules (its last query).

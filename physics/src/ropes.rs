@@ -1,11 +1,13 @@
-//! The ropes in the correction. A fighter whose body reaches the ropes is held by them: the correction's
-//! moves (the fighters' separation out of penetration, a hit's push-back) do not carry it further out on
-//! that side, and when the two fighters are pushed apart the other one takes the whole separating move, as
-//! against a wall. The ropes stop only what the correction does: a fighter that walks out on its own is not
-//! held (whether that ends the bout is the env's rule), so the correction never drives a pinned fighter
-//! through the ropes on the opponent's behalf.
+//! The ropes in the correction. They are the ring's edge: a body that reaches through them is moved back in
+//! (the whole fighter, horizontally, by its farthest reach beyond the rope line, as the floor holds the feet
+//! up), and a fighter whose body reaches the ropes is held by them: the correction's other moves (the
+//! fighters' separation out of penetration, a hit's push-back) do not carry it further out on that side, and
+//! when the two fighters are pushed apart the other one takes the whole separating move, as against a wall.
+//! So a fighter that walks or leans into the ropes stays inside; whether its own motion through them ends
+//! the bout is the env's rule, which reads the proposed poses ([`crate::FrameReport::ring_proposed`]).
 
 use glam::DVec3;
+use ringside_motion::Pose;
 use crate::body::{BodyModel, Segment, N_CAPSULES};
 use crate::contacts::Ring;
 
@@ -25,15 +27,10 @@ impl RopeHold {
     /// The ropes the fighters lean on, from their placed capsules `segs`.
     pub fn of(ring: &Ring, models: [&BodyModel; 2], segs: &[[Segment; N_CAPSULES]; 2]) -> RopeHold {
         let mut hold = RopeHold::default();
+        let reach = ring.half_side_m - ROPE_CONTACT_M;
         for f in 0..2 {
             for (k, &axis) in AXES.iter().enumerate() {
-                let (mut hi, mut lo) = (f64::NEG_INFINITY, f64::INFINITY);
-                for (i, s) in segs[f].iter().enumerate() {
-                    let r = models[f].radius(i);
-                    hi = hi.max(s.a[axis].max(s.b[axis]) + r);
-                    lo = lo.min(s.a[axis].min(s.b[axis]) - r);
-                }
-                let reach = ring.half_side_m - ROPE_CONTACT_M;
+                let (lo, hi) = extent(models[f], &segs[f], axis);
                 hold.sides[f][k] = if hi >= reach { 1 } else if lo <= -reach { -1 } else { 0 };
             }
         }
@@ -77,6 +74,50 @@ impl RopeHold {
         }
         moves
     }
+}
+
+/// The horizontal move that takes every capsule of a fighter (`segs`, placed on its `model`) back inside the
+/// rope line: along each axis the farthest reach beyond a rope, zero where the body reaches through neither
+/// rope or (wider than the ring) through both.
+pub fn back_inside(ring: &Ring, model: &BodyModel, segs: &[Segment; N_CAPSULES]) -> DVec3 {
+    let h = ring.half_side_m;
+    let mut d = DVec3::ZERO;
+    for &axis in &AXES {
+        let (lo, hi) = extent(model, segs, axis);
+        d[axis] = match (hi > h, lo < -h) {
+            (true, false) => (h - hi).max(-h - lo),
+            (false, true) => (-h - lo).min(h - hi),
+            _ => 0.0,
+        };
+    }
+    d
+}
+
+/// Moves each fighter of `poses` (all joints) back inside the rope line by [`back_inside`]; returns the
+/// length of each fighter's move, metres.
+pub fn take_back_inside(ring: &Ring, models: [&BodyModel; 2], poses: &mut [Pose; 2]) -> [f64; 2] {
+    let mut moved = [0.0; 2];
+    for f in 0..2 {
+        let d = back_inside(ring, models[f], &models[f].placed(&poses[f]));
+        if d != DVec3::ZERO {
+            for p in &mut poses[f].positions {
+                *p += d;
+            }
+            moved[f] = d.length();
+        }
+    }
+    moved
+}
+
+/// The lowest and highest coordinate along `axis` of a fighter's capsule surfaces.
+fn extent(model: &BodyModel, segs: &[Segment; N_CAPSULES], axis: usize) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (i, s) in segs.iter().enumerate() {
+        let r = model.radius(i);
+        hi = hi.max(s.a[axis].max(s.b[axis]) + r);
+        lo = lo.min(s.a[axis].min(s.b[axis]) - r);
+    }
+    (lo, hi)
 }
 
 #[cfg(test)]
@@ -124,5 +165,27 @@ mod tests {
         let hold = hold_at(&Ring::default(), &model, (-2.3, -2.4), (2.3, 2.3));
         assert_eq!(hold.sides, [[-1, -1], [1, 1]]);
         assert_eq!(hold.split(step, [0.5, 0.5]), [-step * 0.5, step * 0.5]);
+    }
+
+    #[test]
+    fn a_body_through_the_ropes_is_moved_back_to_the_rope_line() {
+        let model = BodyModel::new(&test_skeleton());
+        let ring = Ring::default();
+        assert_eq!(back_inside(&ring, &model, &model.placed(&at(0.0, 0.0))), DVec3::ZERO);
+        // Through the -x rope; along z well inside.
+        let segs = model.placed(&at(-2.4, 1.0));
+        let d = back_inside(&ring, &model, &segs);
+        let (lo, _) = extent(&model, &segs, 0);
+        assert!(lo < -ring.half_side_m && (d.x - (-ring.half_side_m - lo)).abs() < 1e-15, "{d} {lo}");
+        assert_eq!((d.y, d.z), (0.0, 0.0));
+        let mut moved = [at(0.0, 0.0), at(-2.4, 1.0)];
+        let lengths = take_back_inside(&ring, [&model, &model], &mut moved);
+        assert_eq!(lengths, [0.0, d.x.abs()]);
+        let (lo, hi) = extent(&model, &model.placed(&moved[1]), 0);
+        assert!((lo + ring.half_side_m).abs() < 1e-12 && hi < ring.half_side_m, "at the rope line: {lo} {hi}");
+        // A body wider than the ring reaches through both ropes: no side to push it to.
+        let narrow = Ring { half_side_m: 0.1 };
+        let wide = back_inside(&narrow, &model, &model.placed(&at(0.0, 0.0)));
+        assert_eq!((wide.x, wide.z), (0.0, 0.0));
     }
 }

@@ -373,6 +373,34 @@ fn floor_and_ring_are_reported() {
     assert_eq!(r.ring.violation, [false, true]);
 }
 
+#[test]
+fn the_ropes_take_a_body_that_reaches_through_them_back_inside() {
+    let skel = test_skeleton();
+    let mut p = physics(PhysicsConfig::default());
+    // Blue's root 5 cm from the +x rope and 2.35 m out along z: its body reaches through both ropes of
+    // the corner; red stands in the centre, untouched.
+    let proposed = [standing_pose(&skel, DVec3::ZERO, 0.0), standing_pose(&skel, DVec3::new(2.40, 0.0, 2.35), 0.0)];
+    let mut poses = proposed;
+    let r = p.step(&mut poses, DT).unwrap().clone();
+    assert!(r.ring_proposed.violation[1] && r.ring_proposed.max_excess_m[1] > 0.05, "{:?}", r.ring_proposed);
+    assert!(!r.ring.violation[1], "the corrected body must be inside the ropes: {:?}", r.ring);
+    assert!(r.ring.max_excess_m[1].abs() < 1e-9, "held at the rope line, not pushed further in: {:?}", r.ring);
+    assert_eq!(poses[0], proposed[0]);
+    let d = poses[1].positions[0] - proposed[1].positions[0];
+    assert!(d.x < -0.05 && d.z < 0.0 && d.y == 0.0, "moved back inside horizontally: {d}");
+    // Every joint moved by the same translation: the body stays rigid.
+    for j in 0..poses[1].positions.len() {
+        assert!((poses[1].positions[j] - proposed[1].positions[j] - d).length() < 1e-12);
+    }
+    assert!((r.correction.rope_m[1] - d.length()).abs() < 1e-12 && r.correction.rope_m[0] == 0.0);
+    // In `detect` nothing is moved and both reports are of the proposed poses.
+    let mut q = physics(detect());
+    let mut untouched = proposed;
+    let r = q.step(&mut untouched, DT).unwrap();
+    assert_eq!(untouched, proposed);
+    assert!(r.ring.violation[1] && r.ring_proposed == r.ring);
+}
+
 fn capture_path() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(ringside_physics::bench::CAPTURE)
 }
