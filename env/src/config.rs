@@ -120,7 +120,7 @@ pub struct RewardWeights {
     /// other. A knockdown loses the bout, so it costs more than a whole bout of taking punches (ending a
     /// bout early must never pay).
     pub knockdown: f64,
-    /// Once, when the episode ends because a fighter stayed outside the ring (subtracted from that
+    /// Once, when the episode ends because a fighter's own motion stayed outside the ring (subtracted from that
     /// fighter); as large as a knockdown, for the same reason.
     pub ring_out: f64,
     /// Per frame at punching range: the roots 0.55–1.0 m apart (falling linearly to 0 at 0.25 m and 1.5 m).

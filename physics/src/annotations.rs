@@ -7,7 +7,7 @@
 //! | `hits` | (H, 12) | frame, attacker, hand (0 left, 1 right), target region (0 head, 1 neck, 2 torso), target capsule, closing speed m/s, effective mass kg, impulse N·s, depth m, point xyz |
 //! | `blocks` | (B, 12) | as `hits`, with the blocking capsule's region (3 arm) |
 //! | `floor_penetration` | (T, 2) | per fighter, depth of the lowest foot point below y = 0, m |
-//! | `ring_violation` | int32 (T, 2) | per fighter, 1 when outside the ring |
+//! | `ring_violation` | int32 (T, 2) | per fighter, 1 when the written (corrected) pose reaches outside the ring |
 //! | `correction_displacement` | (T, 2) | mean and max joint displacement the correction introduced, m |
 
 use std::collections::BTreeMap;
