@@ -330,6 +330,7 @@ fn view_writes_a_self_contained_page_with_every_frame_capsule_and_hit() {
     // The header also gives the hits the bout scored as it ran, as `ringside bout` printed them.
     let b: serde_json::Value = serde_json::from_slice(&o_bout).unwrap();
     assert_eq!(v["summary"]["scored_hits"], b["hits"], "{} vs {}", v["summary"], b);
+    assert_eq!(v["summary"]["scored_blocks"], b["blocks"], "{} vs {}", v["summary"], b);
 
     let single = dir.path().join("single.npz");
     assert!(ringside(&["convert", &capture(), single.to_str().unwrap()]).status.success());
@@ -425,7 +426,7 @@ fn offline_resolve_of_a_fixed_bout_stays_as_smooth_as_its_input() {
     // Policy bouts made without physics: a close start (0.6 m, 14 cm deep) with the policy's chunks as
     // predicted, and a longer one at 0.8 m with them blended (the env's default). A close start with blended
     // chunks is smoother to begin with, and the correction's stops of the arms against the opponent, which a
-    // fixed bout cannot see coming, weigh more in it (1.2x on that bout): the README says so.
+    // fixed bout cannot see coming, weigh more in it (1.1-1.2x on that bout, by the machine): the README says so.
     for (frames, seed, start, blend) in [("400", "0", "0.6", false), ("900", "2", "0.8", true)] {
         let (off, fixed) = (dir.path().join(format!("off{seed}.npz")), dir.path().join(format!("fixed{seed}.npz")));
         let mut args = vec!["bout", "--physics", "off", "--frames", frames, "--seed", seed, "--start-distance", start, "--out", off.to_str().unwrap(), "--json"];
@@ -448,7 +449,20 @@ fn offline_resolve_of_a_fixed_bout_stays_as_smooth_as_its_input() {
         assert!(f(b, "max_depth_cm") <= 1.0 + 1e-6, "{which}: depth {}", f(b, "max_depth_cm"));
         assert!(f(b, "jitter") <= 1.1 * f(a, "jitter"), "{which}: jitter {} vs input {}", f(b, "jitter"), f(a, "jitter"));
         assert!(f(b, "foot_slide_cm") <= 1.1 * f(a, "foot_slide_cm"), "{which}: FS {} vs {}", f(b, "foot_slide_cm"), f(a, "foot_slide_cm"));
-        assert!(f(b, "max_root_step_cm") <= f(a, "max_root_step_cm") + 2.0, "{which}: root step {} vs {}", f(b, "max_root_step_cm"), f(a, "max_root_step_cm"));
+        // A fixed bout cannot see a punch coming: where a glove arrives deep in the body in one frame, that
+        // frame's correction has to undo it at once, so a root may step further than the input's once or twice,
+        // but never by more than the depth removed (plus a hit's push-back, at most 1 m/s), and rarely.
+        let roots = |file: &Path| {
+            let b = ringside_motion::formats::bout::Bout::read(file).unwrap();
+            b.fighters.iter().map(|f| f.poses.windows(2).map(|w| 100.0 * (w[1].positions[0] - w[0].positions[0]).length()).collect::<Vec<f64>>()).collect::<Vec<_>>()
+        };
+        let (steps_in, steps_out) = (roots(&off), roots(&fixed));
+        let largest_in = f(a, "max_root_step_cm");
+        let bound = largest_in + 100.0 * p["max_depth_before_m"].as_f64().unwrap() + 100.0 / 30.0;
+        assert!(f(b, "max_root_step_cm") <= bound, "{which}: root step {} vs {largest_in}, bound {bound}", f(b, "max_root_step_cm"));
+        let pops: usize = steps_out.iter().flatten().filter(|&&s| s > largest_in + 2.0).count();
+        let frames = steps_in.iter().map(Vec::len).sum::<usize>();
+        assert!(pops * 100 <= frames, "{which}: {pops} root steps more than 2 cm beyond the input's largest, of {frames}");
     }
 }
 
@@ -478,6 +492,23 @@ fn re_detecting_a_saved_resolve_bout_reproduces_its_stored_hits_blocks_and_conta
         events += a.arrays["stored_hits"].shape()[0] + a.arrays["stored_blocks"].shape()[0];
     }
     assert!(events > 0, "the bouts must hold hits or blocks for the check to mean something");
+}
+
+#[test]
+fn physics_counts_each_fighters_hits_and_blocks_as_the_bout_scored_them() {
+    // In `detect` the bout scores its events on the poses it writes, so re-detecting the file must give every
+    // fighter the same hits and blocks: a block is the guard owner's, in both.
+    let dir = tempfile::tempdir().unwrap();
+    let bout = dir.path().join("detect.npz");
+    let o = ringside(&["bout", "--red", "scripted", "--blue", "scripted", "--physics", "detect", "--frames", "900", "--seed", "1", "--out", bout.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let b: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = ringside(&["physics", bout.to_str().unwrap(), "--mode", "detect", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(p["hits"], b["hits"], "physics {} vs bout {}", p, b);
+    assert_eq!(p["blocks"], b["blocks"], "physics {} vs bout {}", p, b);
+    assert_ne!(b["blocks"][0], b["blocks"][1], "the fighters must block unequally for the check to tell who blocked: {b}");
 }
 
 #[test]

@@ -65,17 +65,22 @@ pub fn page(args: &Args) -> Result<String> {
         .enumerate()
         .flat_map(|(f, hs)| hs.iter().map(move |(a, p)| json!({"frame": f, "attacker": a, "point": p.map(mm)})))
         .collect();
-    // The hits the bout scored as it ran (on the proposed poses, before the correction moved them apart), when
-    // it recorded them; the header shows both, since re-detection on the stored poses finds fewer.
-    let scored: Option<[usize; 2]> = bout.arrays.get("hits").filter(|h| h.ndim() == 2 && h.shape()[1] > 1).map(|h| {
-        let mut n = [0usize; 2];
-        for row in h.outer_iter() {
-            if let Some(a) = [0usize, 1].into_iter().find(|&a| row[1] == a as f32) {
-                n[a] += 1;
+    // The hits and blocks the bout scored as it ran (on the proposed poses, before the correction moved them
+    // apart), when it recorded them; the header shows both, since re-detection on the stored poses finds fewer.
+    // A block's row names the glove that was blocked; the block is its opponent's, as the env counts it.
+    let scored = |key: &str, owner_of: fn(usize) -> usize| -> Option<[usize; 2]> {
+        bout.arrays.get(key).filter(|h| h.ndim() == 2 && h.shape()[1] > 1).map(|h| {
+            let mut n = [0usize; 2];
+            for row in h.outer_iter() {
+                if let Some(a) = [0usize, 1].into_iter().find(|&a| row[1] == a as f32) {
+                    n[owner_of(a)] += 1;
+                }
             }
-        }
-        n
-    });
+            n
+        })
+    };
+    let scored_hits = scored("hits", |attacker| attacker);
+    let scored_blocks = scored("blocks", |attacker| 1 - attacker);
     let names: Vec<String> = if bout.fighter_names.len() == 2 { bout.fighter_names.clone() } else { vec!["red".into(), "blue".into()] };
     let data = json!({
         "name": args.bout.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
@@ -91,8 +96,9 @@ pub fn page(args: &Args) -> Result<String> {
         "distance_m": t.root_distance_m.iter().map(|d| (d * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
         "summary": {
             "hits": summary.hits,
-            "scored_hits": scored,
+            "scored_hits": scored_hits,
             "blocks": summary.blocks,
+            "scored_blocks": scored_blocks,
             "penetrating_frames": summary.penetrating_frames_before,
             "max_depth_cm": 100.0 * summary.max_depth_before_m,
         },
