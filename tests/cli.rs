@@ -452,17 +452,17 @@ fn offline_resolve_of_a_fixed_bout_stays_as_smooth_as_its_input() {
         // A fixed bout cannot see a punch coming: where a glove arrives deep in the body in one frame, that
         // frame's correction has to undo it at once, so a root may step further than the input's once or twice,
         // but never by more than the depth removed (plus a hit's push-back, at most 1 m/s), and rarely.
-        let roots = |file: &Path| {
-            let b = ringside_motion::formats::bout::Bout::read(file).unwrap();
-            b.fighters.iter().map(|f| f.poses.windows(2).map(|w| 100.0 * (w[1].positions[0] - w[0].positions[0]).length()).collect::<Vec<f64>>()).collect::<Vec<_>>()
-        };
-        let (steps_in, steps_out) = (roots(&off), roots(&fixed));
+        let corrected = ringside_motion::formats::bout::Bout::read(&fixed).unwrap();
+        let steps_out: Vec<f64> = corrected
+            .fighters
+            .iter()
+            .flat_map(|f| f.poses.windows(2).map(|w| 100.0 * (w[1].positions[0] - w[0].positions[0]).length()))
+            .collect();
         let largest_in = f(a, "max_root_step_cm");
         let bound = largest_in + 100.0 * p["max_depth_before_m"].as_f64().unwrap() + 100.0 / 30.0;
         assert!(f(b, "max_root_step_cm") <= bound, "{which}: root step {} vs {largest_in}, bound {bound}", f(b, "max_root_step_cm"));
-        let pops: usize = steps_out.iter().flatten().filter(|&&s| s > largest_in + 2.0).count();
-        let frames = steps_in.iter().map(Vec::len).sum::<usize>();
-        assert!(pops * 100 <= frames, "{which}: {pops} root steps more than 2 cm beyond the input's largest, of {frames}");
+        let pops = steps_out.iter().filter(|&&s| s > largest_in + 2.0).count();
+        assert!(pops * 100 <= steps_out.len(), "{which}: {pops} root steps more than 2 cm beyond the input's largest, of {}", steps_out.len());
     }
 }
 

@@ -557,8 +557,7 @@ impl Env {
             terms[d].hit_received -= w.hit_received * h.impulse_ns;
         }
         for b in &report.blocks {
-            // The glove that met a guard was blocked: the guard's owner made the block.
-            let defender = 1 - b.attacker;
+            let defender = b.defender();
             info.blocks[defender] += 1;
             contact[defender].blocks += 1.0;
         }

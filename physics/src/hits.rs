@@ -75,6 +75,14 @@ pub struct Block {
     pub frame: u64,
 }
 
+impl Block {
+    /// The fighter who made the block: the owner of the guard the attacker's glove met. Every per-fighter
+    /// count of blocks (the env, `ringside bout`, `ringside physics`) is this fighter's.
+    pub fn defender(&self) -> usize {
+        1 - self.attacker
+    }
+}
+
 /// One contact seen from one fighter's glove.
 #[derive(Clone, Copy, Debug)]
 struct Candidate {

@@ -191,8 +191,7 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
             s.hits[h.attacker] += 1;
         }
         for k in &r.blocks {
-            // As the env counts them (`ringside bout`): the guard's owner made the block, not the glove it met.
-            s.blocks[1 - k.attacker] += 1;
+            s.blocks[k.defender()] += 1;
         }
         for f in 0..2 {
             s.ring_violation_frames[f] += r.ring.violation[f] as usize;

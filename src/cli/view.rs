@@ -67,7 +67,8 @@ pub fn page(args: &Args) -> Result<String> {
         .collect();
     // The hits and blocks the bout scored as it ran (on the proposed poses, before the correction moved them
     // apart), when it recorded them; the header shows both, since re-detection on the stored poses finds fewer.
-    // A block's row names the glove that was blocked; the block is its opponent's, as the env counts it.
+    // A block's row names the glove that was blocked (its attacker column); the block is its opponent's, as
+    // `Block::defender` counts it.
     let scored = |key: &str, owner_of: fn(usize) -> usize| -> Option<[usize; 2]> {
         bout.arrays.get(key).filter(|h| h.ndim() == 2 && h.shape()[1] > 1).map(|h| {
             let mut n = [0usize; 2];
