@@ -18,7 +18,9 @@ fn main() {
     let data = PathBuf::from(&a[2]);
     let k: usize = a.get(3).map_or(10, |s| s.parse().unwrap());
     let long: usize = a.get(4).map_or(1800, |s| s.parse().unwrap());
-    ringside_policy::set_threads(2);
+    // Intra-op threads (default 2); 1 leaves a core to a training run beside it.
+    let threads = std::env::var("RINGSIDE_THREADS").ok().and_then(|v| v.parse().ok()).unwrap_or(2);
+    ringside_policy::set_threads(threads);
     let p = Policy::load(&model, tch::Device::Cpu).unwrap_or_else(|e| panic!("{e}"));
     let ds = Dataset::load(&data, p.cfg.train.fps).unwrap();
     let t = std::time::Instant::now();
