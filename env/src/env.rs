@@ -547,7 +547,7 @@ impl Env {
         info.max_depth_after_m = info.max_depth_after_m.max(report.penetration_after.max_depth_m);
         let corrected = report.max_joint_displacement_m > 0.0;
         for h in &report.hits {
-            let (a, d) = (h.attacker, 1 - h.attacker);
+            let (a, d) = (h.attacker, h.defender());
             info.hits[a] += 1;
             contact[a].hits_landed += 1.0;
             contact[d].hits_received += 1.0;

@@ -226,7 +226,7 @@ impl Corrector {
     /// Returns each fighter's displacement length.
     pub fn push_back(&mut self, hits: &[Hit], models: [&BodyModel; 2], poses: &mut [Pose; 2], dt_s: f64, p: &CorrectionParams) -> [f64; 2] {
         for hit in hits {
-            let d = 1 - hit.attacker;
+            let d = hit.defender();
             let Some(dir) = DVec3::new(hit.normal.x, 0.0, hit.normal.z).try_normalize() else { continue };
             let dv = (p.push_back_gain * hit.impulse_ns / models[d].total_mass_kg).min(p.push_back_max_speed_mps);
             self.push_velocity[d] += dir * dv;

@@ -44,7 +44,7 @@ pub struct Target {
 /// A landed hit.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Hit {
-    /// The fighter who hit (0 or 1); the defender is `1 − attacker`.
+    /// The fighter who hit (0 or 1); the defender is `defender_of(attacker)`.
     pub attacker: usize,
     pub hand: Hand,
     pub target: Target,
@@ -56,6 +56,13 @@ pub struct Hit {
     /// Unit normal from the attacker into the defender.
     pub normal: DVec3,
     pub frame: u64,
+}
+
+impl Hit {
+    /// The fighter who took the hit.
+    pub fn defender(&self) -> usize {
+        defender_of(self.attacker)
+    }
 }
 
 /// A glove meeting the other fighter's glove or forearm.
@@ -75,11 +82,18 @@ pub struct Block {
     pub frame: u64,
 }
 
+/// The other fighter of a bout (fighters are 0 and 1): the defender of a hit or block thrown by `attacker`.
+/// The one place that says so, so that every per-fighter count (hits taken, blocks made) agrees.
+pub fn defender_of(attacker: usize) -> usize {
+    debug_assert!(attacker < 2, "fighter index {attacker}");
+    1 - attacker
+}
+
 impl Block {
     /// The fighter who made the block: the owner of the guard the attacker's glove met. Every per-fighter
-    /// count of blocks (the env, `ringside bout`, `ringside physics`) is this fighter's.
+    /// count of blocks (the env, `ringside bout`, `ringside physics`, `ringside view`) is this fighter's.
     pub fn defender(&self) -> usize {
-        1 - self.attacker
+        defender_of(self.attacker)
     }
 }
 
@@ -172,7 +186,7 @@ impl HitDetector {
                     if mine != glove {
                         continue;
                     }
-                    let defender = 1 - attacker;
+                    let defender = defender_of(attacker);
                     let part = models[defender].part(other);
                     let guard = part.is_guard();
                     if !guard && !part.region().is_target() {
@@ -208,7 +222,7 @@ impl HitDetector {
                     continue;
                 }
                 let Some(ev) = best_block.or(best_hit) else { continue };
-                let defender = 1 - attacker;
+                let defender = defender_of(attacker);
                 let m1 = models[attacker].capsule(glove).impact_mass_kg;
                 let m2 = models[defender].capsule(ev.other_capsule).impact_mass_kg;
                 let m_eff = m1 * m2 / (m1 + m2);

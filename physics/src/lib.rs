@@ -34,6 +34,6 @@ pub use body::{BodyModel, BodyPart, Hand, Region, Segment, N_CAPSULES};
 pub use contacts::{PenetrationSummary, Ring};
 pub use correction::Mode;
 pub use error::PhysicsError;
-pub use hits::{Block, Hit, HitDetector};
+pub use hits::{defender_of, Block, Hit, HitDetector};
 pub use pipeline::{FrameReport, Physics, PhysicsConfig};
 pub use world::{Contact, ContactWorld};

@@ -160,6 +160,7 @@ fn a_punch_into_raised_forearms_is_a_block() {
     assert_eq!(blocks.len(), 1, "{blocks:?}");
     let b = blocks[0];
     assert_eq!((b.attacker, b.hand), (0, Hand::Left));
+    assert_eq!(b.defender(), 1, "the block is made by the owner of the raised guard");
     assert!(b.blocker.part == BodyPart::Hand || b.blocker.part == BodyPart::Forearm, "{b:?}");
     assert!(b.closing_speed_mps > 1.5 && b.closing_speed_mps <= 4.0 + 1e-3, "{}", b.closing_speed_mps);
     // The same punch, further, without the guard (arms down) lands on the head.
@@ -181,6 +182,7 @@ fn the_defender_can_hit_too() {
     let hits: Vec<_> = run(&mut physics(detect()), &frames).into_iter().flat_map(|r| r.hits).collect();
     assert_eq!(hits.len(), 1, "{hits:?}");
     assert_eq!((hits[0].attacker, hits[0].hand, hits[0].target.region), (1, Hand::Left, Region::Torso));
+    assert_eq!(hits[0].defender(), 0, "fighter A took it");
     assert!((hits[0].closing_speed_mps - 4.0).abs() < 0.08, "{}", hits[0].closing_speed_mps);
     assert!((hits[0].normal + DVec3::Z).length() < 1e-4, "normal from the attacker into the defender");
 }

@@ -68,7 +68,7 @@ pub fn page(args: &Args) -> Result<String> {
     // The hits and blocks the bout scored as it ran (on the proposed poses, before the correction moved them
     // apart), when it recorded them; the header shows both, since re-detection on the stored poses finds fewer.
     // A block's row names the glove that was blocked (its attacker column); the block is its opponent's, as
-    // `Block::defender` counts it.
+    // `Block::defender` counts it (through the same `defender_of`).
     let scored = |key: &str, owner_of: fn(usize) -> usize| -> Option<[usize; 2]> {
         bout.arrays.get(key).filter(|h| h.ndim() == 2 && h.shape()[1] > 1).map(|h| {
             let mut n = [0usize; 2];
@@ -81,7 +81,7 @@ pub fn page(args: &Args) -> Result<String> {
         })
     };
     let scored_hits = scored("hits", |attacker| attacker);
-    let scored_blocks = scored("blocks", |attacker| 1 - attacker);
+    let scored_blocks = scored("blocks", ringside_physics::defender_of);
     let names: Vec<String> = if bout.fighter_names.len() == 2 { bout.fighter_names.clone() } else { vec!["red".into(), "blue".into()] };
     let data = json!({
         "name": args.bout.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
