@@ -14,8 +14,8 @@ penetration volumes to an `.npz`. Here:
    the same tolerance.
 3. At least 150 frames overlap by more than 1 cm³, so the comparison exercises real overlaps.
 
-The example is run with `cargo run --release -q -p ringside-physics --example volume_cases` (or taken from
-$RINGSIDE_VOLUME_CASES, a path to the built example binary).
+The example is built by `rust_examples.example` (or taken from $RINGSIDE_VOLUME_CASES, a path to the built
+example binary).
 
 Run with: .venv/bin/python -m pytest tests/python/test_penetration_volume.py -q
 """
@@ -27,6 +27,8 @@ import subprocess
 import numpy as np
 import pytest
 import trimesh
+
+from rust_examples import example
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 FRAMES = 200
@@ -45,7 +47,7 @@ def cases(tmp_path_factory):
     if exe:
         cmd = [exe, str(out)]
     else:
-        cmd = ["cargo", "run", "--release", "-q", "-p", "ringside-physics", "--example", "volume_cases", "--", str(out)]
+        cmd = [str(example("volume_cases")), str(out)]
     proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
     assert proc.returncode == 0, f"{' '.join(cmd)} failed:\n{proc.stderr}"
     print(proc.stderr.strip())

@@ -13,8 +13,9 @@ import torch
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from r2r_reference import VQVAE, Stage2, load_safetensors  # noqa: E402
+from rust_examples import example  # noqa: E402
 
-CLI = ROOT / "target" / "release" / "examples" / "policy_cli"
+CLI = example("policy_cli")
 
 
 def synthetic_bout(path, frames=200, fps=30.0):
@@ -48,8 +49,6 @@ def synthetic_bout(path, frames=200, fps=30.0):
 
 @pytest.fixture(scope="module")
 def model_dir(tmp_path_factory):
-    if not CLI.exists():
-        subprocess.run(["cargo", "build", "-p", "ringside-policy", "--release", "--example", "policy_cli"], cwd=ROOT, check=True)
     d = tmp_path_factory.mktemp("ckpt")
     data = d / "data"
     data.mkdir()

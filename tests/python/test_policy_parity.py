@@ -3,7 +3,6 @@ tests/python/r2r_reference (spec §3-§4): the Rust example `parity_dump` writes
 and its outputs on seeded inputs; this test loads the same weights into the reference and compares.
 Eval mode (no dropout). Tolerance: 1e-4 absolute, or relative to the output's scale where it exceeds 1."""
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -15,15 +14,13 @@ import torch
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from r2r_reference import VQVAE, Stage2, load_safetensors  # noqa: E402
+from rust_examples import example  # noqa: E402
 
 TOL = 1e-4
 
 
 def dump(tmp, preset, sparse=False):
-    exe = ROOT / "target" / "release" / "examples" / "parity_dump"
-    if not exe.exists() or os.environ.get("RINGSIDE_REBUILD"):
-        subprocess.run(["cargo", "build", "-p", "ringside-policy", "--release", "--example", "parity_dump"],
-                       cwd=ROOT, check=True)
+    exe = example("parity_dump")
     args = [str(exe), str(tmp), preset] + (["sparse"] if sparse else [])
     subprocess.run(args, check=True, capture_output=True)
     cfg = json.loads((tmp / "config.json").read_text())
