@@ -5,14 +5,32 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use clap::builder::RangedU64ValueParser;
+use clap::Parser;
 use ringside_policy::data::Dataset;
 use ringside_policy::eval::{evaluate, evaluate_sparse};
 use ringside_policy::Policy;
 
-const USAGE: &str = "usage: evaluate MODEL_DIR DATA [K] [LONG_FRAMES] [--opponent REACTIVE_DIR]";
+#[derive(Parser)]
+#[command(name = "evaluate", about = "Held-out metrics of a trained model (FID, jitter, FS, RO, APD)")]
+struct Args {
+    /// The model's directory.
+    model: PathBuf,
+    /// A folder of bouts (`ringside synth`); their held-out parts are evaluated.
+    data: PathBuf,
+    /// Samples per item, for APD.
+    #[arg(default_value_t = 10, value_parser = RangedU64ValueParser::<usize>::new().range(1..))]
+    k: usize,
+    /// Frames of the long-term run.
+    #[arg(default_value_t = 1800, value_parser = RangedU64ValueParser::<usize>::new().range(4..))]
+    long_frames: usize,
+    /// The reactive model that drives a sparse-control model's opponent.
+    #[arg(long)]
+    opponent: Option<PathBuf>,
+}
 
 fn main() -> ExitCode {
-    match run() {
+    match run(Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("evaluate: {e}");
@@ -21,47 +39,21 @@ fn main() -> ExitCode {
     }
 }
 
-/// A positional count: absent gives `default`; present, it must be a whole number of at least `min`.
-fn count(arg: Option<&String>, name: &str, default: usize, min: usize) -> Result<usize, String> {
-    let Some(s) = arg else { return Ok(default) };
-    match s.parse::<usize>() {
-        Ok(n) if n >= min => Ok(n),
-        _ => Err(format!("{name} must be a whole number of at least {min}, got {s:?}\n{USAGE}")),
-    }
-}
-
-fn run() -> Result<(), String> {
-    let mut a: Vec<String> = std::env::args().skip(1).collect();
-    let opponent = match a.iter().position(|s| s == "--opponent") {
-        Some(i) => {
-            let dir = a.get(i + 1).cloned().ok_or_else(|| format!("--opponent needs a directory\n{USAGE}"))?;
-            a.drain(i..i + 2);
-            Some(PathBuf::from(dir))
-        }
-        None => None,
-    };
-    if a.len() < 2 || a.len() > 4 {
-        return Err(format!("expected 2 to 4 arguments, got {}\n{USAGE}", a.len()));
-    }
-    let (model, data) = (PathBuf::from(&a[0]), PathBuf::from(&a[1]));
-    let k = count(a.get(2), "K (samples per item, for APD)", 10, 1)?;
-    let long = count(a.get(3), "LONG_FRAMES (frames of the long-term run)", 1800, 4)?;
+fn run(a: Args) -> Result<(), String> {
     let threads = match std::env::var("RINGSIDE_THREADS") {
         Ok(v) => v.parse::<usize>().ok().filter(|&n| n >= 1).ok_or_else(|| format!("RINGSIDE_THREADS must be a whole number of at least 1, got {v:?}"))?,
         Err(_) => 2,
     };
     ringside_policy::set_threads(threads);
-    let p = Policy::load(&model, tch::Device::Cpu).map_err(|e| format!("model: {e}"))?;
-    let ds = Dataset::load(&data, p.cfg.train.fps).map_err(|e| format!("data: {e}"))?;
+    let p = Policy::load(&a.model, tch::Device::Cpu).map_err(|e| format!("model: {e}"))?;
+    let ds = Dataset::load(&a.data, p.cfg.train.fps).map_err(|e| format!("data: {e}"))?;
     let t = std::time::Instant::now();
     let json = if p.cfg.stage2.ctrl_dim.is_some() {
-        let dir = opponent.ok_or_else(|| format!("{} is a sparse-control model: it needs --opponent REACTIVE_DIR", model.display()))?;
+        let dir = a.opponent.ok_or_else(|| format!("{} is a sparse-control model: it needs --opponent REACTIVE_DIR", a.model.display()))?;
         let r = Policy::load(&dir, tch::Device::Cpu).map_err(|e| format!("opponent model: {e}"))?;
-        let rep = evaluate_sparse(&p, &r, &ds.test_poses).map_err(|e| e.to_string())?;
-        serde_json::to_string_pretty(&rep)
+        serde_json::to_string_pretty(&evaluate_sparse(&p, &r, &ds.test_poses).map_err(|e| e.to_string())?)
     } else {
-        let rep = evaluate(&p, &ds.test_poses, k, long).map_err(|e| e.to_string())?;
-        serde_json::to_string_pretty(&rep)
+        serde_json::to_string_pretty(&evaluate(&p, &ds.test_poses, a.k, a.long_frames).map_err(|e| e.to_string())?)
     }
     .map_err(|e| e.to_string())?;
     println!("{json}");
