@@ -3,11 +3,11 @@ scripts/setup.sh (so the build is a no-op after set-up), or taken from $RINGSIDE
 
 import os
 import pathlib
-import subprocess
 
 import pytest
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
+from rust_examples import release_build
+
 FEATURES = "mujoco"
 
 
@@ -15,7 +15,4 @@ FEATURES = "mujoco"
 def ringside_bin():
     if "RINGSIDE_BIN" in os.environ:
         return pathlib.Path(os.environ["RINGSIDE_BIN"])
-    subprocess.run(["cargo", "build", "-q", "--release", "-p", "ringside", "--features", FEATURES],
-                   cwd=REPO, check=True)
-    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
-    return target / "release" / "ringside"
+    return release_build("-p", "ringside", "--features", FEATURES) / "ringside"
