@@ -53,9 +53,15 @@ pub struct TrainArgs {
     /// Beyond the paper: residual SiLU blocks in the diffusion head (0: the paper's affine head).
     #[arg(long, default_value_t = 0)]
     pub head_blocks: usize,
+    /// Beyond the paper: a regression mean head and the diffusion on the residual around it (CorrDiff).
+    #[arg(long, conflicts_with = "regression")]
+    pub residual_head: bool,
     /// Stage 2: noise (std) on the conditioning history during training (0: the paper's training).
     #[arg(long)]
     pub history_noise: Option<f64>,
+    /// Beyond the paper: the online decoder learns on the latents the sampler draws, not on x̂0.
+    #[arg(long, conflicts_with = "regression")]
+    pub decode_samples: bool,
     /// Total optimisation steps (a resumed run continues up to this number).
     #[arg(long)]
     pub steps: usize,
@@ -111,6 +117,8 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
     cfg.stage2.regression_head = a.regression;
     cfg.stage2.ring_condition = a.ring;
     cfg.stage2.head_blocks = a.head_blocks;
+    cfg.stage2.residual_head = a.residual_head;
+    cfg.train.decode_samples = a.decode_samples;
     if let Some(n) = a.history_noise {
         cfg.train.history_noise = n;
     }

@@ -11,6 +11,7 @@ use tch::{Kind, Tensor};
 use ringside_motion::features::RING_DIM;
 
 use crate::config::Stage2Config;
+use crate::diffusion::Schedule;
 use crate::transformer::{causal_mask, causal_padding_mask, linear, sinusoidal_table, Encoder};
 
 #[derive(Debug)]
@@ -26,6 +27,8 @@ pub struct ConditionNet {
     /// Residual SiLU blocks between `mlp` and `pose_final` (none in the paper's head).
     pub head_blocks: Vec<HeadBlock>,
     pub pose_final: nn::Linear,
+    /// The residual variant's regression mean μ(P) (beyond the paper, `Stage2Config::residual_head`).
+    pub mean_head: Option<nn::Linear>,
     /// The reference's unused InputProcess (kept for parameter parity).
     pub input_process: Option<nn::Linear>,
     pub encoder: Encoder,
@@ -49,6 +52,7 @@ impl ConditionNet {
             mlp: linear(&p / "mlps" / 0, code_dim + d, d),
             head_blocks: (0..c.head_blocks).map(|i| HeadBlock::new(&p / "head_blocks" / i, d)).collect(),
             pose_final: linear(&p / "output_process" / "poseFinal", d, code_dim),
+            mean_head: c.residual_head.then(|| linear(&p / "mean_head", d, code_dim)),
             input_process: c.unused_input_process.then(|| linear(&p / "input_process" / "poseEmbedding", code_dim, d)),
             encoder: Encoder::new(&p / "seqTransEncoder", &c.condition),
             pe: sinusoidal_table(c.diffusion_steps.max(c.block_size + 16), d, p.device()),
@@ -98,6 +102,11 @@ impl ConditionNet {
         self.pose_final.forward(&h)
     }
 
+    /// The residual variant's mean latent μ(P) (B, L, code), `None` for the paper's head.
+    pub fn mean(&self, cond: &Tensor) -> Option<Tensor> {
+        self.mean_head.as_ref().map(|m| m.forward(cond))
+    }
+
     /// Whether the head is affine in x_t (the paper's), so that [`ConditionNet::fused_head`] is exact.
     pub fn head_is_affine(&self) -> bool {
         self.head_blocks.is_empty()
@@ -106,7 +115,12 @@ impl ConditionNet {
     /// The head folded into one affine map, exact in real arithmetic because it has no activation:
     /// x̂0 = x_t·Aᵀ + (P + temb)·Bᵀ + c with A = W2·W1x, B = W2·W1c, c = W2·b1 + b2.
     pub fn fused_head(&self) -> FusedHead {
-        tch::no_grad(|| {
+        tch::no_grad(|| self.fuse())
+    }
+
+    /// [`ConditionNet::fused_head`] with gradients, for training through the sampler.
+    pub fn fuse(&self) -> FusedHead {
+        {
             let w1 = &self.mlp.ws; // (d, code + d)
             let b1 = self.mlp.bs.as_ref().expect("bias");
             let w2 = &self.pose_final.ws; // (code, d)
@@ -119,7 +133,7 @@ impl ConditionNet {
                 b_t: w2.matmul(&w1c).tr().contiguous(),
                 c: w2.matmul(&b1.unsqueeze(1)).squeeze_dim(1) + b2,
             }
-        })
+        }
     }
 }
 
@@ -164,6 +178,33 @@ impl FusedHead {
 
     pub fn apply(&self, x_t: &Tensor, offset: &Tensor) -> Tensor {
         x_t.matmul(&self.a_t) + offset
+    }
+
+    /// The η = 0 DDIM chain of this head folded into one affine map (exact in real arithmetic: every step is
+    /// affine in x_t and x̂0): z = ε·M + (P·B)·N + k. `steps` are the sampler's (t, t_prev) pairs, `temb`
+    /// the time embeddings (1, d) at those t; computed in the head's kind and device.
+    pub fn collapse(&self, sch: &Schedule, steps: &[(usize, Option<usize>)], temb: &[Tensor]) -> (Tensor, Tensor, Tensor) {
+        let a = &self.a_t;
+        let code = a.size()[0];
+        let opts = (a.kind(), a.device());
+        let eye = Tensor::eye(code, opts);
+        let mut m = &eye * (1.0 - sch.alpha_bar(steps[0].0)).sqrt();
+        let mut n = Tensor::zeros([code, code], opts);
+        let mut k = Tensor::zeros([1, code], opts);
+        for (&(t, prev), temb) in steps.iter().zip(temb) {
+            let ab = sch.alpha_bar(t);
+            let abp = prev.map_or(1.0, |p| sch.alpha_bar(p));
+            let r = (1.0 / ab - 1.0).sqrt();
+            // x_prev = x_t·v + x̂0·u, from ε̂ = (x_t/√ᾱ − x̂0)/r and x_prev = √ᾱ_prev·x̂0 + √(1−ᾱ_prev)·ε̂.
+            let u = abp.sqrt() - (1.0 - abp).sqrt() / r;
+            let v = (1.0 - abp).sqrt() / (ab.sqrt() * r);
+            let g = a * u + &eye * v;
+            let d_t = temb.matmul(&self.b_t) + &self.c;
+            m = m.matmul(&g);
+            n = n.matmul(&g) + &eye * u;
+            k = k.matmul(&g) + d_t * u;
+        }
+        (m, n, k)
     }
 }
 

@@ -90,6 +90,20 @@ pub struct Stage2Config {
     /// affine head (two Linears), whose DDIM chain folds into one affine map at inference.
     #[serde(default)]
     pub head_blocks: usize,
+    /// Beyond the paper: a regression mean head μ(P) (one Linear on the condition, trained on the data's
+    /// latent) and the diffusion head on the residual z − μ only, as CorrDiff does for weather downscaling:
+    /// the deterministic part of the next latent comes from a regression, the diffusion adds the spread
+    /// around it. `false` is the paper's head.
+    #[serde(default)]
+    pub residual_head: bool,
+    /// With `residual_head`: the factor on the sampled residual at inference (1 samples the learned
+    /// distribution; 0 gives the mean head alone).
+    #[serde(default = "one")]
+    pub residual_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// Optimiser and batch settings of both stages (spec §4).
@@ -111,6 +125,11 @@ pub struct TrainConfig {
     /// generated or physics-corrected ones are. 0 is the paper's training.
     #[serde(default)]
     pub history_noise: f64,
+    /// Beyond the paper: the online decoder learns on the latent the sampler draws (the model's DDIM chain
+    /// run in training, from fresh noise, with gradients through it) instead of the head's x̂0 at a random t,
+    /// so it learns on what it decodes at inference. `false` is the paper's training.
+    #[serde(default)]
+    pub decode_samples: bool,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -155,6 +174,8 @@ impl PolicyConfig {
                 regression_head: false,
                 ring_condition: false,
                 head_blocks: 0,
+                residual_head: false,
+                residual_scale: 1.0,
             },
             train: TrainConfig {
                 vq_batch: 128,
@@ -165,6 +186,7 @@ impl PolicyConfig {
                 eval_every: 1000,
                 fps: 30.0,
                 history_noise: 0.0,
+                decode_samples: false,
             },
         }
     }
@@ -254,6 +276,12 @@ impl PolicyConfig {
             if t.d_model % 2 != 0 {
                 return bad(format!("stage2.{name}: d_model {} must be even (sinusoidal encoding)", t.d_model));
             }
+        }
+        if self.stage2.residual_head && self.stage2.regression_head {
+            return bad("stage2.residual_head and stage2.regression_head exclude each other".into());
+        }
+        if !(self.stage2.residual_scale.is_finite() && self.stage2.residual_scale >= 0.0) {
+            return bad(format!("stage2.residual_scale {} must be finite and at least 0", self.stage2.residual_scale));
         }
         if !(self.train.history_noise.is_finite() && self.train.history_noise >= 0.0) {
             return bad(format!("train.history_noise {} must be finite and at least 0", self.train.history_noise));

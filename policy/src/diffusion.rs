@@ -23,6 +23,22 @@ impl Sampler {
         }
     }
 
+    /// The (t, t_prev) pairs visited, first to last; t_prev `None` is the end (the step returns x̂0). The
+    /// reference steps t → t−1 however few steps it takes.
+    pub fn steps(&self, t_max: usize) -> Vec<(usize, Option<usize>)> {
+        let ts = self.timesteps(t_max);
+        ts.iter()
+            .enumerate()
+            .map(|(i, &t)| {
+                let prev = match self {
+                    Sampler::Reference { .. } => t.checked_sub(1),
+                    Sampler::Strided { .. } => ts.get(i + 1).copied(),
+                };
+                (t, prev)
+            })
+            .collect()
+    }
+
     /// The timesteps visited, first to last.
     pub fn timesteps(&self, t_max: usize) -> Vec<usize> {
         match *self {
@@ -93,18 +109,12 @@ impl Schedule {
 
     /// The sampling loop: `model(x_t, t)` returns x̂0. `noise` is ε of the sample's shape.
     pub fn ddim_sample(&self, sampler: Sampler, noise: &Tensor, mut model: impl FnMut(&Tensor, usize) -> Tensor) -> Tensor {
-        let ts = sampler.timesteps(self.steps);
-        let start = ts[0];
+        let steps = sampler.steps(self.steps);
         // x_init = q_sample(0, t_start, ε) = √(1−ᾱ)·ε.
-        let mut x = noise * (1.0 - self.alphas_cumprod[start]).sqrt();
-        for (i, &t) in ts.iter().enumerate() {
+        let mut x = noise * (1.0 - self.alphas_cumprod[steps[0].0]).sqrt();
+        for (t, prev) in steps {
             let x0 = model(&x, t);
-            let prev = ts.get(i + 1).copied();
-            x = match sampler {
-                // The reference steps t → t−1; its last step (t = 0) returns x̂0 (ᾱ_prev = 1).
-                Sampler::Reference { .. } => self.ddim_step(&x, &x0, t, if t == 0 { None } else { Some(t - 1) }),
-                Sampler::Strided { .. } => self.ddim_step(&x, &x0, t, prev),
-            };
+            x = self.ddim_step(&x, &x0, t, prev);
         }
         x
     }

@@ -7,7 +7,7 @@ use tch::{Device, Kind, Tensor};
 use crate::condition::{channel_mean_sq, ConditionNet};
 use crate::config::PolicyConfig;
 use crate::decoder::OnlineDecoder;
-use crate::diffusion::Schedule;
+use crate::diffusion::{Sampler, Schedule};
 use crate::vqvae::VqVae;
 
 /// Trainable parameter count of a var store (non-trainable buffers such as the codebook excluded).
@@ -47,6 +47,10 @@ pub struct Stage2Model {
     pub ring_condition: bool,
     /// Training-time history noise (std), see `TrainConfig::history_noise`.
     pub history_noise: f64,
+    /// The inference sampler, run in training when `TrainConfig::decode_samples` is set.
+    pub decode_samples: Option<Sampler>,
+    /// The residual variant's factor on its sampled residual (`Stage2Config::residual_scale`).
+    pub residual_scale: f64,
 }
 
 /// A stage-2 training batch, normalised (spec §4.2): latents (B, Lw, code) GT codebook vectors, pose
@@ -86,6 +90,9 @@ impl Stage2Model {
             regression_head: cfg.stage2.regression_head,
             ring_condition: cfg.stage2.ring_condition,
             history_noise: cfg.train.history_noise,
+            decode_samples: (cfg.train.decode_samples && !cfg.stage2.regression_head)
+                .then(|| Sampler::of(cfg.stage2.sampler, cfg.stage2.sample_steps)),
+            residual_scale: cfg.stage2.residual_scale,
         }
     }
 
@@ -107,7 +114,15 @@ impl Stage2Model {
         let ring4 = self.ring_condition.then(|| b.ring.slice(1, 0, 4 * l, 4));
         let cond_valid = b.mask.narrow(1, 0, l);
         let p = self.network.condition(&cond_lat, &oppo4, ctrl4.as_ref(), ring4.as_ref(), Some(&cond_valid), train);
-        let target = b.latents.narrow(1, 1, l);
+        let latent = b.latents.narrow(1, 1, l);
+        let tmask = b.mask.narrow(1, 1, l);
+        // The residual variant diffuses z − μ(P); μ learns the latent by regression and is held fixed in the
+        // residual's target, so the diffusion loss moves the spread, not the mean.
+        let mean = self.network.mean(&p);
+        let target = match &mean {
+            Some(m) => &latent - m.detach(),
+            None => latent.shallow_clone(),
+        };
         let (x_t, t) = if self.regression_head {
             (target.zeros_like(), Tensor::zeros([bs], (Kind::Int64, dev)))
         } else {
@@ -115,9 +130,15 @@ impl Stage2Model {
             let eps = noise.map(|n| n.shallow_clone()).unwrap_or_else(|| target.randn_like());
             (self.schedule.q_sample(&target, &t, &eps), t)
         };
-        let x0 = self.network.head(&x_t, &t, &p);
-        let tmask = b.mask.narrow(1, 1, l);
-        let diff = (channel_mean_sq(&x0, &target) * &tmask).mean(Kind::Float);
+        let head_x0 = self.network.head(&x_t, &t, &p);
+        let mut diff = (channel_mean_sq(&head_x0, &target) * &tmask).mean(Kind::Float);
+        let x0 = match &mean {
+            Some(m) => {
+                diff = diff + (channel_mean_sq(m, &latent) * &tmask).mean(Kind::Float);
+                m + head_x0
+            }
+            None => head_x0,
+        };
 
         // Decoder samples k = 0..l−1: past frames 4k..4k+3, Z_k, Ẑ_{k+1} → frames 4k+4..4k+7.
         let code = b.latents.size()[2];
@@ -133,7 +154,12 @@ impl Stage2Model {
         }
         let ctrl_in = b.ctrl.as_ref().map(|c| frames(c, 0));
         let z_prev = cond_lat.reshape([n, code]);
-        let z_new = x0.reshape([n, code]);
+        // Held-out losses too decode the sample (their seed is fixed), so they measure what is trained.
+        let z_new = match self.decode_samples {
+            Some(sampler) => self.sample(sampler, &p, mean.as_ref()),
+            None => x0,
+        }
+        .reshape([n, code]);
         let (pose_out, root_out) = self.decoder.forward(&pose_in, &root_in, ctrl_in.as_ref(), &z_prev, &z_new, train);
         let pmask = b.pose_mask.narrow(1, 4, 4 * l);
         let pose_t = frames(&b.pose, 4);
@@ -143,6 +169,38 @@ impl Stage2Model {
         let pose = lp.mean(Kind::Float);
         let root = lr.mean(Kind::Float);
         Stage2Losses { total: &diff + &pose + &root, diff, pose, root }
+    }
+}
+
+impl Stage2Model {
+    /// The latent the sampler draws for the condition P (B, L, d), as `Policy` samples it at inference, for
+    /// `TrainConfig::decode_samples`: the DDIM steps run with gradients through each, so the pose losses
+    /// reach the head and the condition through the sample. In f64, as `Policy` folds the affine head's
+    /// chain: fifty steps of a poorly trained head can leave f32's range.
+    pub(crate) fn sample(&self, sampler: Sampler, p: &Tensor, mean: Option<&Tensor>) -> Tensor {
+        let (bs, l, _) = p.size3().expect("P (B, L, d)");
+        let dev = p.device();
+        let eps = Tensor::randn([bs, l, self.network.code_dim as i64], (Kind::Float, dev)).to_kind(Kind::Double);
+        let net = &self.network;
+        let p64 = p.to_kind(Kind::Double);
+        let fused = net.head_is_affine().then(|| {
+            let h = net.fuse();
+            crate::condition::FusedHead { a_t: h.a_t.to_kind(Kind::Double), b_t: h.b_t.to_kind(Kind::Double), c: h.c.to_kind(Kind::Double) }
+        });
+        // The affine head's P-dependent part is the same at every step: computed once.
+        let offset = fused.as_ref().map(|f| f.offset(&p64));
+        let z = self.schedule.ddim_sample(sampler, &eps, |x, t| {
+            let temb = net.time_embedding(&Tensor::from_slice(&[t as i64]).to_device(dev)).unsqueeze(1);
+            match (&fused, &offset) {
+                (Some(f), Some(o)) => f.apply(x, &(o + temb.to_kind(Kind::Double).matmul(&f.b_t))),
+                _ => net.head_with_temb(&x.to_kind(Kind::Float), &(p + temb)).to_kind(Kind::Double),
+            }
+        });
+        let z = z.to_kind(Kind::Float);
+        match mean {
+            Some(m) => m + z * self.residual_scale,
+            None => z,
+        }
     }
 }
 

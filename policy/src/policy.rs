@@ -135,45 +135,18 @@ impl Policy {
 
     /// (t, t_prev) pairs of the sampler.
     fn steps(&self) -> Vec<(usize, Option<usize>)> {
-        let n = self.temb.len();
-        self.temb
-            .iter()
-            .enumerate()
-            .map(|(i, (t, _))| {
-                let prev = match self.sampler {
-                    Sampler::Reference { .. } => t.checked_sub(1),
-                    Sampler::Strided { .. } => (i + 1 < n).then(|| self.temb[i + 1].0),
-                };
-                (*t, prev)
-            })
-            .collect()
+        self.sampler.steps(self.stage2.schedule.steps)
     }
 
     /// The DDIM chain as one affine map, in f64: x = ε·M + q·N + k with q = P·B; returns (M, B·N, k).
     fn collapse(&self) -> (Tensor, Tensor, Tensor) {
         tch::no_grad(|| {
             let f = |t: &Tensor| t.to_device(Device::Cpu).to_kind(Kind::Double);
-            let (a, b, c) = (f(&self.fused_head.a_t), f(&self.fused_head.b_t), f(&self.fused_head.c));
-            let code = a.size()[0];
-            let eye = Tensor::eye(code, (Kind::Double, Device::Cpu));
-            let sch = &self.stage2.schedule;
-            let s = (1.0 - sch.alpha_bar(self.temb[0].0)).sqrt();
-            let mut m = &eye * s;
-            let mut n = Tensor::zeros([code, code], (Kind::Double, Device::Cpu));
-            let mut k = Tensor::zeros([1, code], (Kind::Double, Device::Cpu));
-            for (i, (t, prev)) in self.steps().into_iter().enumerate() {
-                let ab = sch.alpha_bar(t);
-                let abp = prev.map_or(1.0, |p| sch.alpha_bar(p));
-                let r = (1.0 / ab - 1.0).sqrt();
-                let u = abp.sqrt() - (1.0 - abp).sqrt() / r;
-                let v = (1.0 - abp).sqrt() / (ab.sqrt() * r);
-                let g = &a * u + &eye * v;
-                let d_t = f(&self.temb[i].1).matmul(&b) + &c;
-                m = m.matmul(&g);
-                n = n.matmul(&g) + &eye * u;
-                k = k.matmul(&g) + d_t * u;
-            }
-            let bn = b.matmul(&n);
+            let h = &self.fused_head;
+            let head = FusedHead { a_t: f(&h.a_t), b_t: f(&h.b_t), c: f(&h.c) };
+            let temb: Vec<Tensor> = self.temb.iter().map(|(_, e)| f(e)).collect();
+            let (m, n, k) = head.collapse(&self.stage2.schedule, &self.steps(), &temb);
+            let bn = head.b_t.matmul(&n);
             let to = |t: Tensor| t.to_kind(Kind::Float).to_device(self.device);
             (to(m), to(bn), to(k))
         })
@@ -488,7 +461,16 @@ impl Policy {
     }
 
     /// DDIM on the last position only (the head has no attention, so the other positions do not matter).
-    fn sample_latent(&self, p_last: &Tensor, b: i64, code: i64, noise: Option<Tensor>) -> Tensor {
+    pub(crate) fn sample_latent(&self, p_last: &Tensor, b: i64, code: i64, noise: Option<Tensor>) -> Tensor {
+        let z = self.sample_head(p_last, b, code, noise);
+        match self.stage2.network.mean(p_last) {
+            Some(m) => m + z * self.cfg.stage2.residual_scale,
+            None => z,
+        }
+    }
+
+    /// What the head samples: the latent, or the residual variant's residual around its mean.
+    fn sample_head(&self, p_last: &Tensor, b: i64, code: i64, noise: Option<Tensor>) -> Tensor {
         let sch = &self.stage2.schedule;
         let noise = noise.unwrap_or_else(|| Tensor::randn([b, 1, code], (Kind::Float, self.device)));
         if self.stage2.regression_head {

@@ -522,3 +522,129 @@ mod head_tests {
         });
     }
 }
+
+#[cfg(test)]
+mod residual_tests {
+    use super::*;
+    use super::test_support::train_tiny;
+    use crate::policy::Policy;
+    use ringside_motion::features::{AGENT_DIM, OPPONENT_DIM, ROOT_INFO_DIM};
+    use tch::Kind;
+
+    #[test]
+    fn the_residual_head_samples_its_mean_plus_a_scaled_residual() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        let mut cfg = PolicyConfig::tiny();
+        cfg.stage2.residual_head = true;
+        let (dir, bout, s) = train_tiny(&cfg, 240, 40);
+        assert!(s.last_loss.is_finite() && s.last_loss < s.first_loss, "{} -> {}", s.first_loss, s.last_loss);
+        let mut p = Policy::load(dir.path(), Device::Cpu).unwrap();
+        assert!(p.cfg.stage2.residual_head && p.stage2.network.mean_head.is_some());
+        let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
+        let (ga, _) = p.two_agent(&a[..4], &b[..4], 20).unwrap();
+        assert!(ga.iter().all(|q| q.check_values("gen").is_ok()));
+
+        let code = p.cfg.vq.code_dim;
+        let lat: Vec<f32> = (0..code).map(|i| (i as f32 * 0.37).sin()).collect();
+        let (oppo, pose, root) = (vec![0.1f32; OPPONENT_DIM], vec![0.0f32; 4 * AGENT_DIM], vec![0.0f32; 4 * ROOT_INFO_DIM]);
+        // The mean head's output for this condition, computed directly.
+        let mean: Vec<f32> = tch::no_grad(|| {
+            let l = Tensor::from_slice(&lat).view([1, 1, code as i64]);
+            let o = Tensor::from_slice(&oppo).view([1, 1, OPPONENT_DIM as i64]);
+            let c = p.stage2.network.condition(&l, &o, None, None, None, false);
+            Vec::<f32>::try_from(p.stage2.network.mean(&c).unwrap().flatten(0, -1).to_kind(Kind::Float)).unwrap()
+        });
+        let sample = |p: &Policy, seed: i64| {
+            tch::manual_seed(seed);
+            p.predict_raw(1, 1, &lat, &oppo, &pose, &root).unwrap().pop().unwrap().latent
+        };
+        let gap = |x: &[f32], y: &[f32]| x.iter().zip(y).map(|(a, b)| (a - b).abs()).fold(0f32, f32::max);
+        // Scale 1: draws differ with the noise and sit around the mean.
+        let (s1, s2) = (sample(&p, 1), sample(&p, 2));
+        assert!(gap(&s1, &s2) > 1e-4, "the residual does not depend on the noise");
+        assert!(gap(&s1, &mean) > 1e-4);
+        // Scale 0: the mean head alone, whatever the noise.
+        p.cfg.stage2.residual_scale = 0.0;
+        let (z1, z2) = (sample(&p, 1), sample(&p, 2));
+        assert!(gap(&z1, &mean) < 1e-5 && gap(&z2, &mean) < 1e-5, "{} {}", gap(&z1, &mean), gap(&z2, &mean));
+        // Half: halfway between the mean and the full draw of the same noise.
+        p.cfg.stage2.residual_scale = 0.5;
+        let h1 = sample(&p, 1);
+        let mid: Vec<f32> = s1.iter().zip(&mean).map(|(s, m)| 0.5 * (s + m)).collect();
+        assert!(gap(&h1, &mid) < 1e-4, "{}", gap(&h1, &mid));
+    }
+
+    #[test]
+    fn residual_and_regression_heads_exclude_each_other() {
+        let mut cfg = PolicyConfig::tiny();
+        cfg.stage2.residual_head = true;
+        cfg.stage2.regression_head = true;
+        assert!(cfg.validate().unwrap_err().to_string().contains("residual_head"));
+        cfg.stage2.regression_head = false;
+        cfg.stage2.residual_scale = f64::NAN;
+        assert!(cfg.validate().unwrap_err().to_string().contains("residual_scale"));
+    }
+}
+
+#[cfg(test)]
+mod decode_sample_tests {
+    use super::*;
+    use super::test_support::train_tiny;
+    use crate::data;
+    use crate::model::Stage2Model;
+    use crate::policy::Policy;
+
+    #[test]
+    fn training_on_sampled_latents_decodes_the_sampler_output_and_trains() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        let mut cfg = PolicyConfig::tiny();
+        cfg.train.decode_samples = true;
+        let (dir, bout, s) = train_tiny(&cfg, 240, 40);
+        assert!(s.last_loss.is_finite() && s.last_loss < s.first_loss, "{} -> {}", s.first_loss, s.last_loss);
+        let p = Policy::load(dir.path(), Device::Cpu).unwrap();
+        assert!(p.cfg.train.decode_samples && p.stage2.decode_samples.is_some());
+        let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
+        let (ga, _) = p.two_agent(&a[..4], &b[..4], 20).unwrap();
+        assert!(ga.iter().all(|q| q.check_values("gen").is_ok()));
+
+        // The same weights, batch, t and noise: the pose loss differs only because the decoder reads the
+        // sampler's latent instead of x̂0, and the diffusion loss is the same.
+        let mut ds = Dataset::default();
+        ds.add_bout("synthetic", &bout, 30.0).unwrap();
+        let mut seqs = data::normalise(&ds.train, &p.norms);
+        data::attach_latents(&mut seqs, &p.vq.net, Device::Cpu);
+        let mut rng = step_rng(3, 0);
+        let batch = data::stage2_batch(&seqs, 4, cfg.stage2.block_size, cfg.vq.code_dim, false, &mut rng, Device::Cpu).unwrap();
+        let n = batch.latents.size()[0];
+        let t = Tensor::from_slice(&vec![500i64; n as usize]);
+        let noise = batch.latents.narrow(1, 1, batch.latents.size()[1] - 1).randn_like();
+        let mut plain = Stage2Model::new(&p.cfg, Device::Cpu);
+        plain.vs.copy(&p.stage2.vs).unwrap();
+        plain.decode_samples = None;
+        let (with, without) = tch::no_grad(|| {
+            // Evaluation mode (no dropout, no history noise): only the decoder's latent differs.
+            tch::manual_seed(11);
+            let w = p.stage2.losses(&batch, Some(&t), Some(&noise), false);
+            tch::manual_seed(11);
+            let o = plain.losses(&batch, Some(&t), Some(&noise), false);
+            ((scalar(&w.diff), scalar(&w.pose)), (scalar(&o.diff), scalar(&o.pose)))
+        });
+        assert!([with.0, with.1, without.0, without.1].iter().all(|v| v.is_finite()), "{with:?} {without:?}");
+        assert!((with.0 - without.0).abs() < 1e-6, "diffusion terms {} vs {}", with.0, without.0);
+        assert!((with.1 - without.1).abs() > 1e-6, "pose terms equal: {} and {}", with.1, without.1);
+
+        // What training decodes is what inference samples: the same condition and noise, the same latent.
+        let d = cfg.stage2.condition.d_model as i64;
+        let code = cfg.vq.code_dim as i64;
+        let cond = Tensor::randn([1, 1, d], (tch::Kind::Float, Device::Cpu));
+        let sampler = p.stage2.decode_samples.unwrap();
+        let (trained, inferred) = tch::no_grad(|| {
+            tch::manual_seed(5);
+            let a = p.stage2.sample(sampler, &cond, None);
+            tch::manual_seed(5);
+            (a, p.sample_latent(&cond, 1, code, None))
+        });
+        let e = f64::try_from((&trained - &inferred).abs().max()).unwrap();
+        assert!(e < 1e-4, "training's sample differs from inference's by {e}");
+    }
+}
