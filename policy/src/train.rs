@@ -423,6 +423,18 @@ pub(crate) mod test_support {
         let s = train_policy(cfg, &ds, &o).unwrap();
         (dir, bout, s)
     }
+
+    /// [`train_tiny`] on 240 frames, checked: the loss fell, the model loads, and a 20-frame two-agent run
+    /// from the bout's first frames is finite.
+    pub fn trained_policy(cfg: &PolicyConfig, steps: usize) -> (tempfile::TempDir, Bout, crate::policy::Policy) {
+        let (dir, bout, s) = train_tiny(cfg, 240, steps);
+        assert!(s.last_loss.is_finite() && s.last_loss < s.first_loss, "{} -> {}", s.first_loss, s.last_loss);
+        let p = crate::policy::Policy::load(dir.path(), Device::Cpu).unwrap();
+        let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
+        let (ga, _) = p.two_agent(&a[..4], &b[..4], 20).unwrap();
+        assert!(ga.iter().all(|q| q.check_values("gen").is_ok()));
+        (dir, bout, p)
+    }
 }
 
 #[cfg(test)]
@@ -526,7 +538,7 @@ mod head_tests {
 #[cfg(test)]
 mod residual_tests {
     use super::*;
-    use super::test_support::train_tiny;
+    use super::test_support::trained_policy;
     use crate::policy::Policy;
     use ringside_motion::features::{AGENT_DIM, OPPONENT_DIM, ROOT_INFO_DIM};
     use tch::Kind;
@@ -536,13 +548,8 @@ mod residual_tests {
         let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
         let mut cfg = PolicyConfig::tiny();
         cfg.stage2.residual_head = true;
-        let (dir, bout, s) = train_tiny(&cfg, 240, 40);
-        assert!(s.last_loss.is_finite() && s.last_loss < s.first_loss, "{} -> {}", s.first_loss, s.last_loss);
-        let mut p = Policy::load(dir.path(), Device::Cpu).unwrap();
+        let (_dir, _, mut p) = trained_policy(&cfg, 40);
         assert!(p.cfg.stage2.residual_head && p.stage2.network.mean_head.is_some());
-        let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
-        let (ga, _) = p.two_agent(&a[..4], &b[..4], 20).unwrap();
-        assert!(ga.iter().all(|q| q.check_values("gen").is_ok()));
 
         let code = p.cfg.vq.code_dim;
         let lat: Vec<f32> = (0..code).map(|i| (i as f32 * 0.37).sin()).collect();
@@ -589,23 +596,17 @@ mod residual_tests {
 #[cfg(test)]
 mod decode_sample_tests {
     use super::*;
-    use super::test_support::train_tiny;
+    use super::test_support::trained_policy;
     use crate::data;
     use crate::model::Stage2Model;
-    use crate::policy::Policy;
 
     #[test]
     fn training_on_sampled_latents_decodes_the_sampler_output_and_trains() {
         let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
         let mut cfg = PolicyConfig::tiny();
         cfg.train.decode_samples = true;
-        let (dir, bout, s) = train_tiny(&cfg, 240, 40);
-        assert!(s.last_loss.is_finite() && s.last_loss < s.first_loss, "{} -> {}", s.first_loss, s.last_loss);
-        let p = Policy::load(dir.path(), Device::Cpu).unwrap();
+        let (_dir, bout, p) = trained_policy(&cfg, 40);
         assert!(p.cfg.train.decode_samples && p.stage2.decode_samples.is_some());
-        let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
-        let (ga, _) = p.two_agent(&a[..4], &b[..4], 20).unwrap();
-        assert!(ga.iter().all(|q| q.check_values("gen").is_ok()));
 
         // The same weights, batch, t and noise: the pose loss differs only because the decoder reads the
         // sampler's latent instead of x̂0, and the diffusion loss is the same.
