@@ -175,8 +175,8 @@ impl Stage2Model {
 impl Stage2Model {
     /// The latent the sampler draws for the condition P (B, L, d), as `Policy` samples it at inference, for
     /// `TrainConfig::decode_samples`: the DDIM steps run with gradients through each, so the pose losses
-    /// reach the head and the condition through the sample. In f64, as `Policy` folds the affine head's
-    /// chain: fifty steps of a poorly trained head can leave f32's range.
+    /// reach the head and the condition through the sample. In f64, the precision in which `Policy` folds the
+    /// affine head's chain, so that training decodes what inference samples.
     pub(crate) fn sample(&self, sampler: Sampler, p: &Tensor, mean: Option<&Tensor>) -> Tensor {
         let (bs, l, _) = p.size3().expect("P (B, L, d)");
         let dev = p.device();
