@@ -196,7 +196,11 @@ impl Stage2Model {
                 _ => net.head_with_temb(&x.to_kind(Kind::Float), &(p + temb)).to_kind(Kind::Double),
             }
         });
-        let z = z.to_kind(Kind::Float);
+        self.around_mean(z.to_kind(Kind::Float), mean)
+    }
+
+    /// A sampled latent: the head's draw, or for the residual variant its mean plus the scaled residual.
+    pub(crate) fn around_mean(&self, z: Tensor, mean: Option<&Tensor>) -> Tensor {
         match mean {
             Some(m) => m + z * self.residual_scale,
             None => z,

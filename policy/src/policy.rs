@@ -463,10 +463,7 @@ impl Policy {
     /// DDIM on the last position only (the head has no attention, so the other positions do not matter).
     pub(crate) fn sample_latent(&self, p_last: &Tensor, b: i64, code: i64, noise: Option<Tensor>) -> Tensor {
         let z = self.sample_head(p_last, b, code, noise);
-        match self.stage2.network.mean(p_last) {
-            Some(m) => m + z * self.cfg.stage2.residual_scale,
-            None => z,
-        }
+        self.stage2.around_mean(z, self.stage2.network.mean(p_last).as_ref())
     }
 
     /// What the head samples: the latent, or the residual variant's residual around its mean.

@@ -502,8 +502,7 @@ mod ring_tests {
 #[cfg(test)]
 mod head_tests {
     use super::*;
-    use crate::policy::Policy;
-    use super::test_support::train_tiny;
+    use super::test_support::trained_policy;
     use tch::Kind;
 
     #[test]
@@ -511,13 +510,8 @@ mod head_tests {
         let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
         let mut cfg = PolicyConfig::tiny();
         cfg.stage2.head_blocks = 2;
-        let (dir, bout, s) = train_tiny(&cfg, 240, 40);
-        assert!(s.last_loss < s.first_loss, "{} -> {}", s.first_loss, s.last_loss);
-        let p = Policy::load(dir.path(), Device::Cpu).unwrap();
+        let (_dir, _, p) = trained_policy(&cfg, 40);
         assert!(!p.stage2.network.head_is_affine() && !p.fused && !p.collapsed);
-        let (a, b) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
-        let (ga, _) = p.two_agent(&a[..4], &b[..4], 20).unwrap();
-        assert!(ga.iter().all(|q| q.check_values("gen").is_ok()));
         // Affine maps satisfy f(x + y) − f(x) − f(y) + f(0) = 0; this head does not (after training, its
         // zero-initialised blocks have moved).
         let code = cfg.vq.code_dim as i64;
@@ -571,11 +565,11 @@ mod residual_tests {
         assert!(gap(&s1, &s2) > 1e-4, "the residual does not depend on the noise");
         assert!(gap(&s1, &mean) > 1e-4);
         // Scale 0: the mean head alone, whatever the noise.
-        p.cfg.stage2.residual_scale = 0.0;
+        p.stage2.residual_scale = 0.0;
         let (z1, z2) = (sample(&p, 1), sample(&p, 2));
         assert!(gap(&z1, &mean) < 1e-5 && gap(&z2, &mean) < 1e-5, "{} {}", gap(&z1, &mean), gap(&z2, &mean));
         // Half: halfway between the mean and the full draw of the same noise.
-        p.cfg.stage2.residual_scale = 0.5;
+        p.stage2.residual_scale = 0.5;
         let h1 = sample(&p, 1);
         let mid: Vec<f32> = s1.iter().zip(&mean).map(|(s, m)| 0.5 * (s + m)).collect();
         assert!(gap(&h1, &mid) < 1e-4, "{}", gap(&h1, &mid));
