@@ -82,6 +82,10 @@ pub struct TrainArgs {
     /// Steps between held-out evaluations and checkpoints (default: the preset's).
     #[arg(long)]
     pub eval_every: Option<usize>,
+    /// When the output is not a terminal (a log): a line every this many steps with the loss, the pace and
+    /// the time left (0 = only the evaluations).
+    #[arg(long, default_value_t = 50)]
+    pub log_every: usize,
     /// Learning rate (default: the preset's).
     #[arg(long)]
     pub lr: Option<f64>,
@@ -143,6 +147,7 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
     o.device = dev;
     o.progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
     o.verbose = true;
+    o.log_every = a.log_every;
     o.eval_every = a.eval_every;
     o.batch = a.batch;
     o.vq_dir = a.vqvae.clone();

@@ -36,6 +36,9 @@ pub struct TrainOptions {
     pub vq_dir: Option<PathBuf>,
     /// Print one line per evaluation even without a progress bar.
     pub verbose: bool,
+    /// Without a progress bar (a log, not a terminal): one line every this many steps with the loss, the
+    /// pace and the time left, so a log shows the run moving between evaluations (0 = none).
+    pub log_every: usize,
 }
 
 impl TrainOptions {
@@ -51,6 +54,7 @@ impl TrainOptions {
             batch: None,
             vq_dir: None,
             verbose: false,
+            log_every: 0,
         }
     }
 }
@@ -87,6 +91,30 @@ fn note(pb: &ProgressBar, opts: &TrainOptions, line: String) {
     if opts.progress {
         pb.println(line);
     } else if opts.verbose {
+        eprintln!("{line}");
+    }
+}
+
+/// The progress line a log gets every `every` steps when there is no progress bar: step `done` of `total`,
+/// this run having started at `start` `elapsed_s` seconds ago.
+fn heartbeat_line(what: &str, done: usize, total: usize, start: usize, elapsed_s: f64, running: f64, every: usize) -> Option<String> {
+    if every == 0 || done % every != 0 || done == total || done <= start {
+        return None;
+    }
+    let pace = elapsed_s / (done - start) as f64;
+    let left = pace * (total - done) as f64;
+    Some(format!(
+        "{what} step {done}/{total}: loss {running:.4}, {pace:.2} s/step, about {}m{:02}s left",
+        (left / 60.0).floor() as u64,
+        (left % 60.0).floor() as u64
+    ))
+}
+
+fn heartbeat(opts: &TrainOptions, what: &str, done: usize, start: usize, t0: &Instant, running: f64) {
+    if opts.progress || !opts.verbose {
+        return;
+    }
+    if let Some(line) = heartbeat_line(what, done, opts.steps, start, t0.elapsed().as_secs_f64(), running, opts.log_every) {
         eprintln!("{line}");
     }
 }
@@ -164,6 +192,7 @@ pub fn train_vqvae(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> R
         pb.set_message(format!("loss {running:.4} ppl {:.0}", o.perplexity));
         pb.inc(1);
         let done = step + 1;
+        heartbeat(opts, "vqvae", done, start, &t0, running);
         if done % 10 == 0 || done == opts.steps {
             state.train_loss.push((done, running));
         }
@@ -267,6 +296,7 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
         pb.set_message(format!("loss {running:.4} (diff {:.4} pose {:.4} root {:.4})", scalar(&l.diff), scalar(&l.pose), scalar(&l.root)));
         pb.inc(1);
         let done = step + 1;
+        heartbeat(opts, "policy", done, start, &t0, running);
         if done % 10 == 0 || done == opts.steps {
             state.train_loss.push((done, running));
         }
@@ -292,6 +322,17 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
 mod tests {
     use super::*;
     use crate::testutil::synthetic_bout;
+
+    #[test]
+    fn a_log_gets_a_progress_line_every_n_steps_with_the_time_left() {
+        // Resumed at 1000, 100 steps in 50 s: 0.5 s a step, 900 steps (7 min 30 s) to go.
+        let line = heartbeat_line("policy", 1100, 2000, 1000, 50.0, 0.4123, 50).unwrap();
+        assert_eq!(line, "policy step 1100/2000: loss 0.4123, 0.50 s/step, about 7m30s left");
+        assert!(heartbeat_line("policy", 1125, 2000, 1000, 50.0, 0.4, 50).is_none(), "off the interval");
+        assert!(heartbeat_line("policy", 2000, 2000, 1000, 50.0, 0.4, 50).is_none(), "the last step has its summary");
+        assert!(heartbeat_line("policy", 1100, 2000, 1000, 50.0, 0.4, 0).is_none(), "0 turns it off");
+        assert!(heartbeat_line("policy", 1000, 2000, 1000, 0.0, 0.4, 50).is_none(), "no pace before a step is done");
+    }
 
     fn one_bout() -> Dataset {
         let mut ds = Dataset::default();
