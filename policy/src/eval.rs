@@ -27,6 +27,9 @@ pub struct ModeMetrics {
     pub gt_jitter: f64,
     pub gt_foot_slide_cm: f64,
     pub gt_root_orient_pct: f64,
+    /// Per-frame, per-transition and per-clip FID of each of the K samples (the first is the `fid_*` above):
+    /// their spread says how much of a difference between two models one sample can tell.
+    pub fid_samples: Vec<[f64; 3]>,
 }
 
 #[derive(Clone, Debug, Default, Serialize)]
@@ -74,7 +77,9 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
     let fps = policy.cfg.train.fps;
     let mut rep = EvalReport::default();
     for mode in 0..2 {
-        let (mut gt_f, mut pd_f, mut gt_t, mut pd_t, mut gt_c, mut pd_c) = (vec![], vec![], vec![], vec![], vec![], vec![]);
+        let (mut gt_f, mut gt_t, mut gt_c) = (vec![], vec![], vec![]);
+        // The predicted features of each sample: per-frame, per-transition, per-clip.
+        let mut pd: Vec<[Vec<Vec<f64>>; 3]> = (0..k.max(1)).map(|_| [vec![], vec![], vec![]]).collect();
         let (mut jit, mut fs, mut ro, mut apds) = (vec![], vec![], vec![], vec![]);
         let (mut gjit, mut gfs, mut gro) = (vec![], vec![], vec![]);
         for (_, a, o) in test.iter().filter(|(_, a, _)| a.len() >= 40) {
@@ -89,18 +94,23 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
                     policy.two_agent(&a[..4], &o[..4], n - 4)?
                 };
                 let (pa, po) = (&pa[..n], &po[..n]);
+                let [pd_f, pd_t, pd_c] = &mut pd[s];
+                let first = pd_f.len();
+                if mode == 0 {
+                    pd_f.extend(perframe_feature(pa));
+                    pd_t.extend(pertrans_feature(pa, fps));
+                    pd_c.extend(perclip_feature(pa));
+                } else {
+                    pd_f.extend(twoagent_perframe_feature(pa, po)?);
+                    pd_t.extend(twoagent_pertrans_feature(pa, po, fps)?);
+                    pd_c.extend(twoagent_perclip_feature(pa, po)?);
+                }
                 if s == 0 {
                     if mode == 0 {
-                        pd_f.extend(perframe_feature(pa));
-                        pd_t.extend(pertrans_feature(pa, fps));
-                        pd_c.extend(perclip_feature(pa));
                         gt_f.extend(perframe_feature(a));
                         gt_t.extend(pertrans_feature(a, fps));
                         gt_c.extend(perclip_feature(a));
                     } else {
-                        pd_f.extend(twoagent_perframe_feature(pa, po)?);
-                        pd_t.extend(twoagent_pertrans_feature(pa, po, fps)?);
-                        pd_c.extend(twoagent_perclip_feature(pa, po)?);
                         gt_f.extend(twoagent_perframe_feature(a, o)?);
                         gt_t.extend(twoagent_pertrans_feature(a, o, fps)?);
                         gt_c.extend(twoagent_perclip_feature(a, o)?);
@@ -118,16 +128,19 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
                     ro.push(root_orient(pa, po)?);
                     gro.push(root_orient(a, o)?);
                 }
-                samples.push(if mode == 0 { perframe_feature(pa) } else { twoagent_perframe_feature(pa, po)? });
+                samples.push(pd[s][0][first..].to_vec());
             }
             if samples.len() >= 2 {
                 apds.push(apd(&samples)?);
             }
         }
+        let fid_samples: Vec<[f64; 3]> =
+            pd.iter().map(|[f, t, c]| [fid(&gt_f, f), fid(&gt_t, t), fid(&gt_c, c)]).collect();
         let m = ModeMetrics {
-            fid_perframe: fid(&gt_f, &pd_f),
-            fid_pertrans: fid(&gt_t, &pd_t),
-            fid_perclip: fid(&gt_c, &pd_c),
+            fid_perframe: fid_samples[0][0],
+            fid_pertrans: fid_samples[0][1],
+            fid_perclip: fid_samples[0][2],
+            fid_samples,
             jitter: mean(&jit),
             foot_slide_cm: mean(&fs),
             root_orient_pct: 100.0 * mean(&ro),
@@ -246,4 +259,27 @@ pub fn evaluate_sparse(sparse: &Policy, reactive: &Policy, test: &[(String, Vec<
         }
     };
     Ok(SparseReport { reactive: avg(&parts[0]), two_agent: avg(&parts[1]), uncontrolled: avg(&parts[2]) })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::PolicyConfig;
+    use crate::train::test_support::trained_policy;
+
+    #[test]
+    fn each_of_the_k_samples_gets_its_fids_and_the_first_is_the_reported_one() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        let (_dir, bout, p) = trained_policy(&PolicyConfig::tiny(), 40);
+        let (a, o) = (&bout.fighters[0].poses, &bout.fighters[1].poses);
+        let test = vec![("synthetic".to_string(), a[..80].to_vec(), o[..80].to_vec())];
+        let rep = evaluate(&p, &test, 2, 8).unwrap();
+        for (name, m) in [("reactive", &rep.reactive), ("two-agent", &rep.two_agent)] {
+            assert_eq!(m.fid_samples.len(), 2, "{name}");
+            assert_eq!(m.fid_samples[0], [m.fid_perframe, m.fid_pertrans, m.fid_perclip], "{name}");
+            assert!(m.fid_samples.iter().flatten().all(|f| f.is_finite() && *f >= 0.0), "{name}: {:?}", m.fid_samples);
+            assert_ne!(m.fid_samples[0], m.fid_samples[1], "{name}: two draws, two FIDs");
+            assert!(m.apd > 0.0, "{name}: APD {}", m.apd);
+        }
+    }
 }
