@@ -77,9 +77,22 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
     let fps = policy.cfg.train.fps;
     let mut rep = EvalReport::default();
     for mode in 0..2 {
-        let (mut gt_f, mut gt_t, mut gt_c) = (vec![], vec![], vec![]);
-        // The predicted features of each sample: per-frame, per-transition, per-clip.
+        // The FID features of the data and of each sample: per-frame, per-transition, per-clip.
+        let mut gt: [Vec<Vec<f64>>; 3] = [vec![], vec![], vec![]];
         let mut pd: Vec<[Vec<Vec<f64>>; 3]> = (0..k.max(1)).map(|_| [vec![], vec![], vec![]]).collect();
+        let features = |x: &[Pose], y: &[Pose], into: &mut [Vec<Vec<f64>>; 3]| -> Result<()> {
+            let [f, t, c] = into;
+            if mode == 0 {
+                f.extend(perframe_feature(x));
+                t.extend(pertrans_feature(x, fps));
+                c.extend(perclip_feature(x));
+            } else {
+                f.extend(twoagent_perframe_feature(x, y)?);
+                t.extend(twoagent_pertrans_feature(x, y, fps)?);
+                c.extend(twoagent_perclip_feature(x, y)?);
+            }
+            Ok(())
+        };
         let (mut jit, mut fs, mut ro, mut apds) = (vec![], vec![], vec![], vec![]);
         let (mut gjit, mut gfs, mut gro) = (vec![], vec![], vec![]);
         for (_, a, o) in test.iter().filter(|(_, a, _)| a.len() >= 40) {
@@ -94,27 +107,10 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
                     policy.two_agent(&a[..4], &o[..4], n - 4)?
                 };
                 let (pa, po) = (&pa[..n], &po[..n]);
-                let [pd_f, pd_t, pd_c] = &mut pd[s];
-                let first = pd_f.len();
-                if mode == 0 {
-                    pd_f.extend(perframe_feature(pa));
-                    pd_t.extend(pertrans_feature(pa, fps));
-                    pd_c.extend(perclip_feature(pa));
-                } else {
-                    pd_f.extend(twoagent_perframe_feature(pa, po)?);
-                    pd_t.extend(twoagent_pertrans_feature(pa, po, fps)?);
-                    pd_c.extend(twoagent_perclip_feature(pa, po)?);
-                }
+                let first = pd[s][0].len();
+                features(pa, po, &mut pd[s])?;
                 if s == 0 {
-                    if mode == 0 {
-                        gt_f.extend(perframe_feature(a));
-                        gt_t.extend(pertrans_feature(a, fps));
-                        gt_c.extend(perclip_feature(a));
-                    } else {
-                        gt_f.extend(twoagent_perframe_feature(a, o)?);
-                        gt_t.extend(twoagent_pertrans_feature(a, o, fps)?);
-                        gt_c.extend(twoagent_perclip_feature(a, o)?);
-                    }
+                    features(a, o, &mut gt)?;
                     jit.extend(jitter(&pos(pa), fps));
                     fs.extend(foot_slide(&pos(pa)));
                     gjit.extend(jitter(&pos(a), fps));
@@ -135,7 +131,7 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
             }
         }
         let fid_samples: Vec<[f64; 3]> =
-            pd.iter().map(|[f, t, c]| [fid(&gt_f, f), fid(&gt_t, t), fid(&gt_c, c)]).collect();
+            pd.iter().map(|[f, t, c]| [fid(&gt[0], f), fid(&gt[1], t), fid(&gt[2], c)]).collect();
         let m = ModeMetrics {
             fid_perframe: fid_samples[0][0],
             fid_pertrans: fid_samples[0][1],
