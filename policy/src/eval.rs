@@ -3,7 +3,7 @@
 //! data's), staying near the start (largest distance of a root from the initial centre).
 
 use ringside_motion::metrics::{
-    apd, foot_slide, frechet_distance, jitter, mean, perclip_feature, perframe_feature, pertrans_feature, root_orient,
+    apd, foot_slide, frechet_distance, frechet_distances, jitter, mean, perclip_feature, perframe_feature, pertrans_feature, root_orient,
     twoagent_perclip_feature, twoagent_perframe_feature, twoagent_pertrans_feature,
 };
 use ringside_motion::root::root_frames;
@@ -68,8 +68,11 @@ fn root_speed(p: &[Pose], fps: f64) -> Vec<f64> {
     r.windows(2).map(|w| (w[1].position - w[0].position).length() * fps).collect()
 }
 
-fn fid(gt: &[Vec<f64>], pd: &[Vec<f64>]) -> f64 {
-    frechet_distance(gt, pd).unwrap_or(f64::NAN)
+/// The FIDs of each sample's feature set to the data's, NaN where one cannot be computed; the data's
+/// covariance is decomposed once for all the samples, or, when one of them fails, each pair on its own.
+fn fids(gt: &[Vec<f64>], samples: &[&[Vec<f64>]]) -> Vec<f64> {
+    frechet_distances(gt, samples)
+        .unwrap_or_else(|_| samples.iter().map(|s| frechet_distance(gt, s).unwrap_or(f64::NAN)).collect())
 }
 
 /// `test` holds (name, agent, opponent) held-out pose sequences at the model rate; `k` samples for APD.
@@ -130,8 +133,10 @@ pub fn evaluate(policy: &Policy, test: &[(String, Vec<Pose>, Vec<Pose>)], k: usi
                 apds.push(apd(&samples)?);
             }
         }
+        let per_feature: Vec<Vec<f64>> =
+            (0..3).map(|i| fids(&gt[i], &pd.iter().map(|p| &p[i][..]).collect::<Vec<_>>())).collect();
         let fid_samples: Vec<[f64; 3]> =
-            pd.iter().map(|[f, t, c]| [fid(&gt[0], f), fid(&gt[1], t), fid(&gt[2], c)]).collect();
+            (0..pd.len()).map(|s| [per_feature[0][s], per_feature[1][s], per_feature[2][s]]).collect();
         let m = ModeMetrics {
             fid_perframe: fid_samples[0][0],
             fid_pertrans: fid_samples[0][1],

@@ -157,31 +157,8 @@ impl FeatureStats {
     /// Statistics of `features` (one row per sample). Errors on fewer than 2 rows, rows of different or zero
     /// length, or non-finite values. Memory is O(D²): rows are accumulated in chunks.
     pub fn from_features(features: &[Vec<f64>]) -> Result<Self> {
-        let invalid = |reason: String| MotionError::Invalid { what: "FID features".into(), reason };
+        let (mean, d) = checked_mean(features)?;
         let n = features.len();
-        if n < 2 {
-            return Err(invalid(format!("needs at least 2 samples, got {n}")));
-        }
-        let d = features[0].len();
-        if d == 0 {
-            return Err(invalid("features are empty".into()));
-        }
-        let mut mean = DVector::<f64>::zeros(d);
-        for (i, row) in features.iter().enumerate() {
-            if row.len() != d {
-                return Err(invalid(format!("row {i} has {} values, row 0 has {d}", row.len())));
-            }
-            if let Some(k) = row.iter().position(|v| !v.is_finite()) {
-                return Err(MotionError::NonFinite {
-                    what: "FID features".into(),
-                    field: format!("row {i}, value {k}"),
-                });
-            }
-            for (m, v) in mean.iter_mut().zip(row) {
-                *m += v;
-            }
-        }
-        mean /= n as f64;
         const CHUNK: usize = 512;
         let mut cov = DMatrix::<f64>::zeros(d, d);
         for chunk in features.chunks(CHUNK) {
@@ -195,15 +172,73 @@ impl FeatureStats {
     }
 }
 
+/// The mean of a feature set and its row length, after the checks of [`FeatureStats::from_features`].
+fn checked_mean(features: &[Vec<f64>]) -> Result<(DVector<f64>, usize)> {
+    let invalid = |reason: String| MotionError::Invalid { what: "FID features".into(), reason };
+    let n = features.len();
+    if n < 2 {
+        return Err(invalid(format!("needs at least 2 samples, got {n}")));
+    }
+    let d = features[0].len();
+    if d == 0 {
+        return Err(invalid("features are empty".into()));
+    }
+    let mut mean = DVector::<f64>::zeros(d);
+    for (i, row) in features.iter().enumerate() {
+        if row.len() != d {
+            return Err(invalid(format!("row {i} has {} values, row 0 has {d}", row.len())));
+        }
+        if let Some(k) = row.iter().position(|v| !v.is_finite()) {
+            return Err(MotionError::NonFinite { what: "FID features".into(), field: format!("row {i}, value {k}") });
+        }
+        for (m, v) in mean.iter_mut().zip(row) {
+            *m += v;
+        }
+    }
+    mean /= n as f64;
+    Ok((mean, d))
+}
+
 /// Fréchet distance between two feature sets (one row per sample; spec §6.1):
 /// ‖μ₁ − μ₂‖² + Tr(Σ₁ + Σ₂ − 2(Σ₁Σ₂)^{1/2}) with unbiased covariances.
 ///
-/// Errors ([`MotionError::Invalid`]) on fewer than 2 rows in either set or mismatched feature sizes. Cost is
-/// O(N·D² + D³) (two symmetric eigen-decompositions of D × D); see [`frechet_distance_stats`].
+/// Errors ([`MotionError::Invalid`]) on fewer than 2 rows in either set or mismatched feature sizes. When both
+/// sets have at least D rows the cost is O(N·D² + D³) (see [`frechet_distance_stats`]); when one has fewer rows
+/// than D its covariance has rank below D, and the distance is computed from the centred rows instead, in
+/// O(N₁·N₂·D + min(N)²·max(N)) (see [`frechet_distance_rows`]): the same value, without D × D decompositions.
 pub fn frechet_distance(feats_a: &[Vec<f64>], feats_b: &[Vec<f64>]) -> Result<f64> {
+    let d = feats_a.first().map_or(0, Vec::len);
+    if feats_a.len().min(feats_b.len()) < d {
+        if let Some(fd) = frechet_distance_rows(feats_a, feats_b)? {
+            return Ok(fd);
+        }
+    }
     let a = FeatureStats::from_features(feats_a)?;
     let b = FeatureStats::from_features(feats_b)?;
     frechet_distance_stats(&a, &b)
+}
+
+/// The Fréchet distance of one reference set (the data) to each of several sets (samples of a model), the
+/// reference's covariance decomposed once instead of once per set: element k is
+/// `frechet_distance(reference, others[k])`, up to rounding.
+pub fn frechet_distances(reference: &[Vec<f64>], others: &[&[Vec<f64>]]) -> Result<Vec<f64>> {
+    let d = reference.first().map_or(0, Vec::len);
+    if others.iter().any(|o| reference.len().min(o.len()) < d) {
+        return others.iter().map(|o| frechet_distance(reference, o)).collect();
+    }
+    let a = FeatureStats::from_features(reference)?;
+    let factor = SqrtFactor::of(&a.cov);
+    others
+        .iter()
+        .map(|o| {
+            let b = FeatureStats::from_features(o)?;
+            check_same_dims(&a, &b)?;
+            match factor.as_ref().and_then(|f| f.trace_sqrt_product(&b.cov)) {
+                Some(tr) => Ok(distance_from_parts(&a, &b, tr)),
+                None => frechet_distance_stats(&a, &b),
+            }
+        })
+        .collect()
 }
 
 /// Fréchet distance from precomputed statistics (e.g. GT statistics reused across evaluations).
@@ -214,48 +249,103 @@ pub fn frechet_distance(feats_a: &[Vec<f64>], feats_b: &[Vec<f64>]) -> Result<f6
 /// to drop. As in the reference, if that fails (non-convergence or a non-finite result) it is retried with
 /// 1e-6·I added to both covariances, while Tr(Σ₁) + Tr(Σ₂) keep the unshifted matrices.
 pub fn frechet_distance_stats(a: &FeatureStats, b: &FeatureStats) -> Result<f64> {
+    check_same_dims(a, b)?;
     let d = a.mean.len();
-    if b.mean.len() != d || a.cov.shape() != (d, d) || b.cov.shape() != (d, d) {
-        return Err(MotionError::Invalid {
-            what: "Fréchet distance".into(),
-            reason: format!("feature sizes differ: {} and {}", d, b.mean.len()),
-        });
-    }
-    let diff = &a.mean - &b.mean;
-    let tr_sqrt = match trace_sqrt_product(&a.cov, &b.cov) {
+    let tr_sqrt = match SqrtFactor::of(&a.cov).and_then(|f| f.trace_sqrt_product(&b.cov)) {
         Some(t) => t,
         None => {
             let offset = DMatrix::<f64>::identity(d, d) * 1e-6;
-            trace_sqrt_product(&(&a.cov + &offset), &(&b.cov + &offset)).ok_or_else(|| MotionError::Invalid {
-                what: "Fréchet distance".into(),
-                reason: "the covariance square root did not converge or is not finite".into(),
-            })?
+            SqrtFactor::of(&(&a.cov + &offset))
+                .and_then(|f| f.trace_sqrt_product(&(&b.cov + &offset)))
+                .ok_or_else(|| MotionError::Invalid {
+                    what: "Fréchet distance".into(),
+                    reason: "the covariance square root did not converge or is not finite".into(),
+                })?
         }
     };
-    Ok(diff.dot(&diff) + a.cov.trace() + b.cov.trace() - 2.0 * tr_sqrt)
+    Ok(distance_from_parts(a, b, tr_sqrt))
 }
 
-/// Tr((Σ₁Σ₂)^{1/2}) for symmetric PSD Σ₁, Σ₂; `None` when an eigen-decomposition fails or the result is not finite.
-fn trace_sqrt_product(s1: &DMatrix<f64>, s2: &DMatrix<f64>) -> Option<f64> {
-    if !s1.iter().chain(s2.iter()).all(|v| v.is_finite()) {
-        return None;
+/// Fréchet distance from the centred rows, for sets with fewer rows than features. With X₁, X₂ the centred
+/// rows (N × D) and Σᵢ = XᵢᵀXᵢ/(Nᵢ − 1), the nonzero eigenvalues of Σ₁Σ₂ are those of (X₁X₂ᵀ)(X₁X₂ᵀ)ᵀ/((N₁ − 1)(N₂ − 1)),
+/// so Tr((Σ₁Σ₂)^{1/2}) is the sum of the singular values of X₁X₂ᵀ/√((N₁ − 1)(N₂ − 1)), and Tr(Σᵢ) = ‖Xᵢ‖²/(Nᵢ − 1).
+/// The same errors as [`frechet_distance`]; `Ok(None)` when the SVD does not converge (the caller falls back).
+pub fn frechet_distance_rows(feats_a: &[Vec<f64>], feats_b: &[Vec<f64>]) -> Result<Option<f64>> {
+    let (ma, xa) = centred_rows(feats_a)?;
+    let (mb, xb) = centred_rows(feats_b)?;
+    if ma.len() != mb.len() {
+        return Err(sizes_differ(ma.len(), mb.len()));
     }
-    let n = s1.nrows();
-    let max_iter = 1000 + 100 * n;
-    let e1 = SymmetricEigen::try_new(s1.clone(), f64::EPSILON, max_iter)?;
-    // B = V·diag(√λ): Σ₁^{1/2} = B·Vᵀ, and Bᵀ·Σ₂·B = Vᵀ·(Σ₁^{1/2}Σ₂Σ₁^{1/2})·V has the same eigenvalues.
-    let mut b = e1.eigenvectors;
-    for (k, mut col) in b.column_iter_mut().enumerate() {
-        col *= e1.eigenvalues[k].max(0.0).sqrt();
+    let (na, nb) = ((xa.nrows() - 1) as f64, (xb.nrows() - 1) as f64);
+    let cross = (&xa * xb.transpose()) / (na * nb).sqrt();
+    let max_iter = 1000 + 100 * cross.nrows().max(cross.ncols());
+    let Some(svd) = nalgebra::SVD::try_new(cross, false, false, f64::EPSILON, max_iter) else {
+        return Ok(None);
+    };
+    let tr_sqrt: f64 = svd.singular_values.iter().sum();
+    let diff = &ma - &mb;
+    let fd = diff.dot(&diff) + xa.norm_squared() / na + xb.norm_squared() / nb - 2.0 * tr_sqrt;
+    Ok(fd.is_finite().then_some(fd))
+}
+
+fn check_same_dims(a: &FeatureStats, b: &FeatureStats) -> Result<()> {
+    let d = a.mean.len();
+    if b.mean.len() != d || a.cov.shape() != (d, d) || b.cov.shape() != (d, d) {
+        return Err(sizes_differ(d, b.mean.len()));
     }
-    let m = b.tr_mul(&(s2 * &b));
-    let m = (&m + m.transpose()) * 0.5;
-    if !m.iter().all(|v| v.is_finite()) {
-        return None;
+    Ok(())
+}
+
+fn sizes_differ(a: usize, b: usize) -> MotionError {
+    MotionError::Invalid { what: "Fréchet distance".into(), reason: format!("feature sizes differ: {a} and {b}") }
+}
+
+fn distance_from_parts(a: &FeatureStats, b: &FeatureStats, tr_sqrt: f64) -> f64 {
+    let diff = &a.mean - &b.mean;
+    diff.dot(&diff) + a.cov.trace() + b.cov.trace() - 2.0 * tr_sqrt
+}
+
+/// The mean and the centred rows (N × D) of a feature set, checked as [`FeatureStats::from_features`] checks.
+fn centred_rows(features: &[Vec<f64>]) -> Result<(DVector<f64>, DMatrix<f64>)> {
+    let (mean, d) = checked_mean(features)?;
+    let x = DMatrix::from_fn(features.len(), d, |r, c| features[r][c] - mean[c]);
+    Ok((mean, x))
+}
+
+/// B = V·diag(√max(λ, 0)) of a symmetric PSD Σ₁ = V·diag(λ)·Vᵀ, so that Σ₁^{1/2} = B·Vᵀ.
+struct SqrtFactor(DMatrix<f64>);
+
+impl SqrtFactor {
+    /// `None` when the eigen-decomposition fails or Σ₁ is not finite.
+    fn of(s1: &DMatrix<f64>) -> Option<Self> {
+        if !s1.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let max_iter = 1000 + 100 * s1.nrows();
+        let e1 = SymmetricEigen::try_new(s1.clone(), f64::EPSILON, max_iter)?;
+        let mut b = e1.eigenvectors;
+        for (k, mut col) in b.column_iter_mut().enumerate() {
+            col *= e1.eigenvalues[k].max(0.0).sqrt();
+        }
+        Some(SqrtFactor(b))
     }
-    let e2 = SymmetricEigen::try_new(m, f64::EPSILON, max_iter)?;
-    let tr: f64 = e2.eigenvalues.iter().map(|l| l.max(0.0).sqrt()).sum();
-    tr.is_finite().then_some(tr)
+
+    /// Tr((Σ₁Σ₂)^{1/2}): Bᵀ·Σ₂·B = Vᵀ·(Σ₁^{1/2}Σ₂Σ₁^{1/2})·V has the eigenvalues of Σ₁Σ₂, and only those are
+    /// needed (no eigenvectors). `None` when Σ₂ or the result is not finite.
+    fn trace_sqrt_product(&self, s2: &DMatrix<f64>) -> Option<f64> {
+        if !s2.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let b = &self.0;
+        let m = b.tr_mul(&(s2 * b));
+        let m = (&m + m.transpose()) * 0.5;
+        if !m.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        // Finite input, and with no iteration cap the symmetric QR of nalgebra returns (it cannot give None).
+        let tr: f64 = m.symmetric_eigenvalues().iter().map(|l| l.max(0.0).sqrt()).sum();
+        tr.is_finite().then_some(tr)
+    }
 }
 
 #[cfg(test)]
@@ -508,6 +598,52 @@ mod tests {
         assert_eq!(s.mean.as_slice(), &[1.0, 1.0]);
         assert!((s.cov[(0, 0)] - 1.0).abs() < 1e-12 && (s.cov[(1, 1)] - 3.0).abs() < 1e-12);
         assert!(s.cov[(0, 1)].abs() < 1e-12);
+    }
+
+    #[test]
+    fn fewer_rows_than_features_gives_the_distance_of_the_covariance_route() {
+        // Ranks 19 and 24 in 30 dimensions: the rows' route must give what the D × D decompositions give.
+        let mut rng = Rng(13);
+        let a = rng.rows(20, 30);
+        let b: Vec<Vec<f64>> = rng.rows(25, 30).into_iter().map(|r| r.into_iter().map(|x| 2.0 * x + 0.3).collect()).collect();
+        let (sa, sb) = (FeatureStats::from_features(&a).unwrap(), FeatureStats::from_features(&b).unwrap());
+        let by_cov = frechet_distance_stats(&sa, &sb).unwrap();
+        let by_rows = frechet_distance_rows(&a, &b).unwrap().expect("the SVD converges");
+        // The covariance route takes square roots of the rounding left in the null space (√1e-14 each), so
+        // the two agree to about 1e-9 of the value, not to 1e-15.
+        assert!((by_rows - by_cov).abs() < 1e-8 * by_cov.abs(), "{by_rows} vs {by_cov}");
+        assert!(by_cov > 1.0, "the sets differ: {by_cov}");
+        assert_eq!(frechet_distance(&a, &b).unwrap(), by_rows);
+        // Exactly known: the same rows shifted by s are at ‖s‖², and the rows' route has no such rounding.
+        let shift: Vec<f64> = (0..30).map(|k| 0.1 * k as f64 - 1.0).collect();
+        let moved: Vec<Vec<f64>> = a.iter().map(|r| r.iter().zip(&shift).map(|(x, s)| x + s).collect()).collect();
+        let expect: f64 = shift.iter().map(|s| s * s).sum();
+        let got = frechet_distance(&a, &moved).unwrap();
+        assert!((got - expect).abs() < 1e-10 * expect, "{got} vs {expect}");
+        // Its errors are those of the covariance route.
+        let short = rng.rows(5, 29);
+        assert!(matches!(frechet_distance(&a, &short), Err(MotionError::Invalid { .. })));
+        let mut nan = rng.rows(5, 30);
+        nan[2][7] = f64::INFINITY;
+        assert!(matches!(frechet_distance(&a, &nan), Err(MotionError::NonFinite { .. })));
+    }
+
+    #[test]
+    fn distances_to_one_reference_match_the_pairwise_distances() {
+        let mut rng = Rng(17);
+        let reference = rng.rows(300, 6);
+        let near = rng.rows(200, 6);
+        let far: Vec<Vec<f64>> = rng.rows(250, 6).into_iter().map(|r| r.into_iter().map(|x| 3.0 * x - 1.0).collect()).collect();
+        let got = frechet_distances(&reference, &[&near, &far]).unwrap();
+        for (g, other) in got.iter().zip([&near, &far]) {
+            let want = frechet_distance(&reference, other).unwrap();
+            assert!((g - want).abs() < 1e-10 * want.max(1.0), "{g} vs {want}");
+        }
+        assert!(got[1] > got[0] + 1.0, "{got:?}");
+        // A set with fewer rows than features goes the rows' route, and the result is still pairwise.
+        let few = rng.rows(4, 6);
+        let got = frechet_distances(&reference, &[&near, &few]).unwrap();
+        assert!((got[1] - frechet_distance(&reference, &few).unwrap()).abs() < 1e-12, "{got:?}");
     }
 
     #[test]

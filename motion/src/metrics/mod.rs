@@ -24,7 +24,7 @@ mod fid;
 mod quality;
 
 pub use fid::{
-    frechet_distance, frechet_distance_stats, perclip_feature, perframe_feature, pertrans_feature,
+    frechet_distance, frechet_distance_rows, frechet_distance_stats, frechet_distances, perclip_feature, perframe_feature, pertrans_feature,
     twoagent_perclip_feature, twoagent_perframe_feature, twoagent_pertrans_feature, FeatureStats, PERCLIP_DIM,
     PERCLIP_HALF_WINDOW, PERCLIP_OFFSETS, PERFRAME_DIM, PERTRANS_DIM,
 };
