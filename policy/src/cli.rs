@@ -71,9 +71,13 @@ pub struct TrainArgs {
     /// Continue from the checkpoint in --out.
     #[arg(long)]
     pub resume: bool,
-    /// Stage 2: directory of the trained VQ-VAE (default: --out).
+    /// Stage 2: directory of the trained VQ-VAE (default: --init, else --out).
     #[arg(long)]
     pub vqvae: Option<PathBuf>,
+    /// Stage 2: fine-tune this trained model (its weights and normalisation statistics, a fresh optimiser,
+    /// steps counted from 0) instead of starting from random weights; the flags must build the same networks.
+    #[arg(long, conflicts_with = "resume")]
+    pub init: Option<PathBuf>,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Batch size (default: the preset's).
@@ -113,6 +117,9 @@ fn device(d: DeviceArg) -> anyhow::Result<Device> {
 }
 
 pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
+    if a.init.is_some() && matches!(a.stage, Stage::Vqvae) {
+        bail!("--init: fine-tuning is for stage 2 (`ringside train policy`); stage 1 starts from random weights");
+    }
     crate::set_threads(a.threads);
     let mut cfg = PolicyConfig::preset(&a.preset)?;
     if a.sparse {
@@ -151,6 +158,7 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
     o.eval_every = a.eval_every;
     o.batch = a.batch;
     o.vq_dir = a.vqvae.clone();
+    o.init = a.init.clone();
     let s = match a.stage {
         Stage::Vqvae => train_vqvae(&cfg, &data, &o)?,
         Stage::Policy => train_policy(&cfg, &data, &o)?,

@@ -32,8 +32,11 @@ pub struct TrainOptions {
     pub eval_every: Option<usize>,
     /// Override of the config's batch size.
     pub batch: Option<usize>,
-    /// Stage 2: directory of the trained VQ-VAE (default: `out`).
+    /// Stage 2: directory of the trained VQ-VAE (default: `init`, else `out`).
     pub vq_dir: Option<PathBuf>,
+    /// Stage 2: start from this model's weights and normalisation statistics (a fine-tune) with a fresh
+    /// optimiser and step 0, instead of a random initialisation; the config must build the same networks.
+    pub init: Option<PathBuf>,
     /// Print one line per evaluation even without a progress bar.
     pub verbose: bool,
     /// Without a progress bar (a log, not a terminal): one line every this many steps with the loss, the
@@ -53,6 +56,7 @@ impl TrainOptions {
             eval_every: None,
             batch: None,
             vq_dir: None,
+            init: None,
             verbose: false,
             log_every: 0,
         }
@@ -241,7 +245,10 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
     let out = &opts.out;
     std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
     let dev = opts.device;
-    let vq_dir = opts.vq_dir.clone().unwrap_or_else(|| out.clone());
+    if opts.resume && opts.init.is_some() {
+        return Err(PolicyError::Data("policy: resume and init exclude each other (a resumed run keeps its own weights)".into()));
+    }
+    let vq_dir = opts.vq_dir.clone().or_else(|| opts.init.clone()).unwrap_or_else(|| out.clone());
     let (vq_cfg, vq) = load_vq(&vq_dir, dev)?;
     let (cfg, norms, mut state) = if opts.resume {
         (load_config(out)?, Norms::load(out)?, TrainState::load(out, "policy")?)
@@ -249,9 +256,16 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
         let mut c = cfg.clone();
         c.vq = vq_cfg.vq.clone();
         c.validate()?;
-        let mut norms = Norms::fit(&data.train)?;
-        // Xnorm is the VQ-VAE's (shared by both stages, spec §2.6).
-        norms.pose = Norms::load(&vq_dir)?.pose;
+        // A fine-tune keeps the statistics its weights learned on, even on other data.
+        let norms = match &opts.init {
+            Some(init) => Norms::load(init)?,
+            None => {
+                let mut n = Norms::fit(&data.train)?;
+                // Xnorm is the VQ-VAE's (shared by both stages, spec §2.6).
+                n.pose = Norms::load(&vq_dir)?.pose;
+                n
+            }
+        };
         if vq_dir != *out {
             std::fs::copy(vq_dir.join(VQ_FILE), out.join(VQ_FILE)).map_err(|e| PolicyError::io(out.join(VQ_FILE), e))?;
         }
@@ -268,6 +282,8 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
     if opts.resume {
         load_vars(&mut model.vs, &out.join(POLICY_FILE))?;
         opt.load(&out.join("policy.optim.safetensors"))?;
+    } else if let Some(init) = &opts.init {
+        load_vars(&mut model.vs, &init.join(POLICY_FILE))?;
     }
     let batch = opts.batch.unwrap_or(cfg.train.policy_batch);
     let eval_every = opts.eval_every.unwrap_or(cfg.train.eval_every).max(1);
@@ -369,6 +385,32 @@ mod tests {
         let s3 = train_policy(&cfg, &ds, &o3).unwrap();
         assert_eq!(s3.state.step, 410);
         assert!(s3.state.held_out.len() > s2.state.held_out.len());
+
+        // A fine-tune starts from the trained weights (its first losses are the trained model's, not a
+        // random one's), counts its own steps and keeps the statistics the weights learned on.
+        let tuned = tempfile::tempdir().unwrap();
+        let mut o4 = TrainOptions::new(tuned.path(), 5);
+        o4.device = Device::Cpu;
+        o4.init = Some(dir.path().to_path_buf());
+        let s4 = train_policy(&cfg, &ds, &o4).unwrap();
+        assert_eq!(s4.state.step, 5);
+        assert!(s4.first_loss * 5.0 < s2.first_loss, "fine-tune starts at {} (random weights: {})", s4.first_loss, s2.first_loss);
+        for f in ["pose_series.npy", "oppo_pose.npy", "root_info.npy", VQ_FILE] {
+            let same = std::fs::read(dir.path().join(f)).unwrap() == std::fs::read(tuned.path().join(f)).unwrap();
+            assert!(same, "{f} differs from the initial model's");
+        }
+        // Networks the weights do not fit, and a resume that would also load its own, are refused.
+        let mut ring = cfg.clone();
+        ring.stage2.ring_condition = true;
+        let other = tempfile::tempdir().unwrap();
+        let mut o5 = TrainOptions::new(other.path(), 5);
+        o5.device = Device::Cpu;
+        o5.init = Some(dir.path().to_path_buf());
+        let e = train_policy(&ring, &ds, &o5).err().unwrap().to_string();
+        assert!(e.contains("policy.safetensors") && e.contains("lacks"), "{e}");
+        o5.resume = true;
+        let e = train_policy(&cfg, &ds, &o5).err().unwrap().to_string();
+        assert!(e.contains("resume and init"), "{e}");
     }
 }
 
