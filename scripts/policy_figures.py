@@ -17,7 +17,7 @@ def load(p):
         return None
 
 
-def curves(out, png):
+def curves(out, png, model):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -26,18 +26,21 @@ def curves(out, png):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for ax, (title, runs) in zip(axes, [
         ("stage 1: VQ-VAE", [("vq", "vqvae", "VQ-VAE")]),
-        ("stage 2", [("diffusion", "policy", "diffusion head"), ("regression", "policy", "regression baseline")]),
+        ("stage 2", [("diffusion", "policy", "diffusion head"), ("regression", "policy", "regression baseline")]
+         + ([(model, "policy", f"{model} (from the diffusion head's last step)")] if model != "diffusion" else [])),
     ]):
         for d, stage, label in runs:
             s = load(out / d / f"{stage}.train.json")
             if not s:
                 continue
+            # A fine-tune counts its own steps from 0: drawn where its initial model stopped.
+            base = (load(out / "diffusion" / "policy.train.json") or {}).get("step", 0) if d == model != "diffusion" else 0
             tr = s.get("train_loss", [])
             if tr:
-                ax.plot([x[0] for x in tr], [x[1] for x in tr], lw=1, alpha=0.6, label=f"{label}: train (EMA)")
+                ax.plot([base + x[0] for x in tr], [x[1] for x in tr], lw=1, alpha=0.6, label=f"{label}: train (EMA)")
             ho = s.get("held_out", [])
             if ho:
-                ax.plot([x[0] for x in ho], [x[1] for x in ho], "o-", label=f"{label}: held-out")
+                ax.plot([base + x[0] for x in ho], [x[1] for x in ho], "o-", label=f"{label}: held-out")
         ax.set_title(title)
         ax.set_xlabel("step")
         ax.set_ylabel("loss")
@@ -56,21 +59,26 @@ def main():
                     help="an earlier diffusion checkpoint (a folder in OUT), shown beside the final one")
     ap.add_argument("--regression-at", default=None,
                     help="the regression baseline's checkpoint at the same steps as --baseline-of (a folder in OUT)")
+    ap.add_argument("--model", default="diffusion",
+                    help="the new model (a folder in OUT): `diffusion`, or `finetuned` when the recipe fine-tunes it")
     a = ap.parse_args()
     out = a.out
     png = a.png or out / "learning_curves.png"
-    curves(out, png)
+    curves(out, png, a.model)
     figs = {"learning_curves": str(png)}
-    for d, stage in [("vq", "vqvae"), ("diffusion", "policy"), ("regression", "policy")]:
+    for d, stage in [("vq", "vqvae"), ("diffusion", "policy"), ("regression", "policy")] + (
+            [(a.model, "policy")] if a.model != "diffusion" else []):
         s = load(out / d / f"{stage}.train.json")
         if s:
             figs[f"{d}_training"] = {"steps": s["step"], "wall_s": s["wall_s"], "held_out": s["held_out"],
                                      "components": s.get("last_components")}
-    models = ["diffusion"] + ([a.baseline_of] if a.baseline_of else []) + ["regression"] + (
+    models = [a.model] + (["diffusion"] if a.model != "diffusion" else []) + ([a.baseline_of] if a.baseline_of else []) + ["regression"] + (
         [a.regression_at] if a.regression_at else [])
     ev = {m: load(out / m / "eval.json") for m in models}
     figs["held_out"] = ev
     steps = {m: (load(out / m / "policy.train.json") or {}).get("step") for m in models}
+    if a.model != "diffusion" and steps.get(a.model) is not None and steps.get("diffusion") is not None:
+        steps[a.model] += steps["diffusion"]  # a fine-tune counts from 0: its total is on top of its initial model's
     if all(ev.values()):
         cols = [(mode, m) for mode in ("reactive", "two_agent") for m in models]
         print("| | " + " | ".join(f"{mode.replace('_', '-')}: {m} ({steps[m]} steps)" for mode, m in cols) + " |")
@@ -79,10 +87,10 @@ def main():
                 ("jitter (GT {gt_jitter:.1f})", lambda m: f"{m['jitter']:.1f}"),
                 ("FS cm (GT {gt_foot_slide_cm:.2f})", lambda m: f"{m['foot_slide_cm']:.2f}"),
                 ("RO (GT {gt_root_orient_pct:.1f} %)", lambda m: f"{m['root_orient_pct']:.1f} %"),
-                ("APD", lambda m: f"{m['apd']:.2f}")]
+                ("APD", lambda m: "-" if m["apd"] is None else f"{m['apd']:.2f}")]  # None: one sample (EVAL_K=1)
         for name, f in rows:
             cells = [f(ev[m][mode]) for mode, m in cols]
-            print(f"| {name.format(**ev['diffusion']['reactive'])} | " + " | ".join(cells) + " |")
+            print(f"| {name.format(**ev[a.model]['reactive'])} | " + " | ".join(cells) + " |")
         for m in models:
             lt = ev[m]["long_term"]
             print(f"\nlong-term (1800 frames, two-agent, {m}): inside the ring {lt['inside_ring_pct']:.1f} % of frames, "

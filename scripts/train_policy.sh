@@ -17,6 +17,10 @@
 #      (KEEP_AT="4000 5000" keeps the diffusion head's checkpoints at those steps too, as $OUT/diffusion_at$N,
 #      and ranks them with $OUT/diffusion by the main job on seeds $SELECT_SEEDS (default 10-19), into
 #      $OUT/selection.json: how the default's $STEPS was chosen, see the model card),
+#   3b. with FINETUNE_STEPS > 0, a fine-tune of $OUT/diffusion ($OUT/finetuned, `--init`, a fresh optimiser)
+#      for that many steps on both sets with $FINETUNE_FLAGS (the decoder on sampled latents), and the
+#      baseline on through the same steps (its $STEPS checkpoint kept as $OUT/regression_at$STEPS); the
+#      fine-tuned model is then the new model below,
 #   4. held-out metrics of the four (`evaluate`, $OUT/*/eval.json),
 #   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json),
 #   6. the model card's figures: $OUT/figures.md, figures.json and learning_curves.png.
@@ -40,6 +44,8 @@ THREADS=${THREADS:-2}
 HEAD_BLOCKS=${HEAD_BLOCKS:-0}
 POLICY_FLAGS=${POLICY_FLAGS:---ring --history-noise 0.05 --head-blocks $HEAD_BLOCKS}
 SKIP_BOUTS=${SKIP_BOUTS:-0}
+FINETUNE_STEPS=${FINETUNE_STEPS:-0}
+FINETUNE_FLAGS=${FINETUNE_FLAGS:---decode-samples}
 
 [ -x target/release/ringside ] || cargo build --release -q
 RS=./target/release/ringside
@@ -107,7 +113,30 @@ if [ -n "$KEEP_AT" ] && [ ! -f "$OUT/selection.json" ]; then
 fi
 stage2 "$OUT/regression" "" --regression
 
-for m in diffusion "diffusion_at$REG_STEPS" regression "regression_at$REG_STEPS"; do
+MODEL=diffusion
+if [ "$FINETUNE_STEPS" -gt 0 ]; then
+  MODEL=finetuned
+  both=(--data "$DATA" --data "$ROPE_DATA")
+  have=$(done_steps "$OUT/finetuned/policy.train.json")
+  if [ "$have" -ge "$FINETUNE_STEPS" ]; then
+    echo "== fine-tune $OUT/finetuned: done ($have steps)"
+  elif [ "$have" -gt 0 ]; then
+    # shellcheck disable=SC2086
+    train policy "$OUT/finetuned" "$FINETUNE_STEPS" "${both[@]}" $POLICY_FLAGS $FINETUNE_FLAGS
+  else
+    echo "== fine-tune $OUT/diffusion -> $OUT/finetuned: $FINETUNE_STEPS steps ($FINETUNE_FLAGS)"
+    rm -rf "$OUT/finetuned"
+    # shellcheck disable=SC2086
+    $RS train policy --preset small --steps "$FINETUNE_STEPS" --eval-every "$EVAL_EVERY" --out "$OUT/finetuned" \
+      --device "$DEVICE" --threads "$THREADS" --init "$OUT/diffusion" --vqvae "$OUT/vq" "${both[@]}" $POLICY_FLAGS $FINETUNE_FLAGS
+  fi
+  # The baseline through the same number of steps on the same data.
+  keep "$OUT/regression" "$STEPS"
+  # shellcheck disable=SC2086
+  train policy "$OUT/regression" "$((STEPS + FINETUNE_STEPS))" "${both[@]}" --vqvae "$OUT/vq" $POLICY_FLAGS --regression
+fi
+
+for m in "$MODEL" diffusion "diffusion_at$REG_STEPS" regression "regression_at$REG_STEPS"; do
   [ -d "$OUT/$m" ] || continue
   if [ ! -f "$OUT/$m/eval.json" ] || [ "$OUT/$m/eval.json" -ot "$OUT/$m/policy.safetensors" ]; then
     echo "== held-out metrics: $m"
@@ -120,11 +149,11 @@ if [ "$SKIP_BOUTS" != 1 ]; then
   mkdir -p "$OUT/bouts"
   for seed in 0 1 2 3 4; do
     echo "== main job, seed $seed"
-    $RS bout --model "$OUT/diffusion" --seed "$seed" --out "$OUT/bouts/policy_$seed.npz" --json > "$OUT/bouts/policy_$seed.json"
-    $RS bout --model "$OUT/diffusion" --blue scripted --seed "$seed" --out "$OUT/bouts/scripted_$seed.npz" --json > "$OUT/bouts/scripted_$seed.json"
+    $RS bout --model "$OUT/$MODEL" --seed "$seed" --out "$OUT/bouts/policy_$seed.npz" --json > "$OUT/bouts/policy_$seed.json"
+    $RS bout --model "$OUT/$MODEL" --blue scripted --seed "$seed" --out "$OUT/bouts/scripted_$seed.npz" --json > "$OUT/bouts/scripted_$seed.json"
   done
 fi
 echo "== figures"
-.venv/bin/python scripts/policy_figures.py "$OUT" --baseline-of "diffusion_at$REG_STEPS" \
+.venv/bin/python scripts/policy_figures.py "$OUT" --model "$MODEL" --baseline-of "diffusion_at$REG_STEPS" \
   --regression-at "regression_at$REG_STEPS" | tee "$OUT/figures.md"
 echo "== done: $OUT"
