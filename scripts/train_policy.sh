@@ -117,19 +117,14 @@ MODEL=diffusion
 if [ "$FINETUNE_STEPS" -gt 0 ]; then
   MODEL=finetuned
   both=(--data "$DATA" --data "$ROPE_DATA")
-  have=$(done_steps "$OUT/finetuned/policy.train.json")
-  if [ "$have" -ge "$FINETUNE_STEPS" ]; then
-    echo "== fine-tune $OUT/finetuned: done ($have steps)"
-  elif [ "$have" -gt 0 ]; then
-    # shellcheck disable=SC2086
-    train policy "$OUT/finetuned" "$FINETUNE_STEPS" "${both[@]}" $POLICY_FLAGS $FINETUNE_FLAGS
-  else
-    echo "== fine-tune $OUT/diffusion -> $OUT/finetuned: $FINETUNE_STEPS steps ($FINETUNE_FLAGS)"
+  # The first call starts from the diffusion head's weights; a later one resumes the fine-tune.
+  init=()
+  if [ "$(done_steps "$OUT/finetuned/policy.train.json")" -eq 0 ]; then
     rm -rf "$OUT/finetuned"
-    # shellcheck disable=SC2086
-    $RS train policy --preset small --steps "$FINETUNE_STEPS" --eval-every "$EVAL_EVERY" --out "$OUT/finetuned" \
-      --device "$DEVICE" --threads "$THREADS" --init "$OUT/diffusion" --vqvae "$OUT/vq" "${both[@]}" $POLICY_FLAGS $FINETUNE_FLAGS
+    init=(--init "$OUT/diffusion")
   fi
+  # shellcheck disable=SC2086
+  train policy "$OUT/finetuned" "$FINETUNE_STEPS" "${both[@]}" --vqvae "$OUT/vq" $POLICY_FLAGS $FINETUNE_FLAGS "${init[@]}"
   # The baseline through the same number of steps on the same data.
   keep "$OUT/regression" "$STEPS"
   # shellcheck disable=SC2086
