@@ -243,11 +243,11 @@ fn stage2_eval(model: &Stage2Model, test: &[NormSequence], cfg: &PolicyConfig, d
 /// `policy.safetensors` (+ optimiser and train state), the merged config and the norms to `opts.out`.
 pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> Result<TrainSummary> {
     let out = &opts.out;
-    std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
-    let dev = opts.device;
     if opts.resume && opts.init.is_some() {
         return Err(PolicyError::Data("policy: resume and init exclude each other (a resumed run keeps its own weights)".into()));
     }
+    std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
+    let dev = opts.device;
     let vq_dir = opts.vq_dir.clone().or_else(|| opts.init.clone()).unwrap_or_else(|| out.clone());
     let (vq_cfg, vq) = load_vq(&vq_dir, dev)?;
     let (cfg, norms, mut state) = if opts.resume {
@@ -266,11 +266,6 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
                 n
             }
         };
-        if vq_dir != *out {
-            std::fs::copy(vq_dir.join(VQ_FILE), out.join(VQ_FILE)).map_err(|e| PolicyError::io(out.join(VQ_FILE), e))?;
-        }
-        save_config(out, &c)?;
-        norms.save(out)?;
         (c, norms, TrainState { stage: "policy".into(), seed: opts.seed, ..Default::default() })
     };
     let mut train = data::normalise(&data.train, &norms);
@@ -284,6 +279,15 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
         opt.load(&out.join("policy.optim.safetensors"))?;
     } else if let Some(init) = &opts.init {
         load_vars(&mut model.vs, &init.join(POLICY_FILE))?;
+    }
+    if !opts.resume {
+        // Written once the inputs (and a fine-tune's weights) are known to fit, so a refused run leaves
+        // --out as it was.
+        if vq_dir != *out {
+            std::fs::copy(vq_dir.join(VQ_FILE), out.join(VQ_FILE)).map_err(|e| PolicyError::io(out.join(VQ_FILE), e))?;
+        }
+        save_config(out, &cfg)?;
+        norms.save(out)?;
     }
     let batch = opts.batch.unwrap_or(cfg.train.policy_batch);
     let eval_every = opts.eval_every.unwrap_or(cfg.train.eval_every).max(1);
@@ -408,6 +412,7 @@ mod tests {
         o5.init = Some(dir.path().to_path_buf());
         let e = train_policy(&ring, &ds, &o5).err().unwrap().to_string();
         assert!(e.contains("policy.safetensors") && e.contains("lacks"), "{e}");
+        assert_eq!(std::fs::read_dir(other.path()).unwrap().count(), 0, "a refused fine-tune writes nothing");
         o5.resume = true;
         let e = train_policy(&cfg, &ds, &o5).err().unwrap().to_string();
         assert!(e.contains("resume and init"), "{e}");
