@@ -16,6 +16,9 @@ use crate::error::{PolicyError, Result};
 pub const CONFIG_FILE: &str = "config.json";
 pub const VQ_FILE: &str = "vqvae.safetensors";
 pub const POLICY_FILE: &str = "policy.safetensors";
+/// A run with a weight average (`TrainConfig::weight_ema_decay`): its live weights, for resuming; the
+/// average is `POLICY_FILE`.
+pub const RAW_POLICY_FILE: &str = "policy.raw.safetensors";
 
 /// Writes `config.json` atomically.
 pub fn save_config(dir: &Path, cfg: &PolicyConfig) -> Result<()> {

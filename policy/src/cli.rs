@@ -62,6 +62,10 @@ pub struct TrainArgs {
     /// Beyond the paper: the online decoder learns on the latents the sampler draws, not on x̂0.
     #[arg(long, conflicts_with = "regression")]
     pub decode_samples: bool,
+    /// Stage 2, beyond the paper: save (and evaluate) an exponential moving average of the weights with this
+    /// decay (e.g. 0.995) instead of the last step's; the live weights go to `policy.raw.safetensors`.
+    #[arg(long)]
+    pub ema: Option<f64>,
     /// Total optimisation steps (a resumed run continues up to this number).
     #[arg(long)]
     pub steps: usize,
@@ -135,6 +139,15 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
     }
     if let Some(lr) = a.lr {
         cfg.train.lr = lr;
+    }
+    if let Some(d) = a.ema {
+        if matches!(a.stage, Stage::Vqvae) {
+            bail!("--ema: the weight average is for stage 2 (`ringside train policy`)");
+        }
+        if a.resume {
+            bail!("--ema: a resumed run keeps the average setting it started with (its config.json)");
+        }
+        cfg.train.weight_ema_decay = d;
     }
     let dev = device(a.device)?;
     let data = Dataset::load_all(&a.data, cfg.train.fps)?;

@@ -130,6 +130,11 @@ pub struct TrainConfig {
     /// so it learns on what it decodes at inference. `false` is the paper's training.
     #[serde(default)]
     pub decode_samples: bool,
+    /// Beyond the paper: the decay of an exponential moving average of the stage-2 weights, updated after
+    /// every optimiser step, which the run saves (and evaluates) as the model (`crate::ema`); 0 keeps the
+    /// last step's weights as the paper does.
+    #[serde(default)]
+    pub weight_ema_decay: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -187,6 +192,7 @@ impl PolicyConfig {
                 fps: 30.0,
                 history_noise: 0.0,
                 decode_samples: false,
+                weight_ema_decay: 0.0,
             },
         }
     }
@@ -285,6 +291,9 @@ impl PolicyConfig {
         }
         if !(self.train.history_noise.is_finite() && self.train.history_noise >= 0.0) {
             return bad(format!("train.history_noise {} must be finite and at least 0", self.train.history_noise));
+        }
+        if !(self.train.weight_ema_decay.is_finite() && (0.0..1.0).contains(&self.train.weight_ema_decay)) {
+            return bad(format!("train.weight_ema_decay {} must be in [0, 1)", self.train.weight_ema_decay));
         }
         if self.stage2.block_size < 2 {
             return bad("stage2.block_size must be at least 2".into());

@@ -13,6 +13,7 @@ pub mod config;
 pub mod data;
 pub mod decoder;
 pub mod diffusion;
+pub mod ema;
 pub mod error;
 pub mod eval;
 pub mod history;

@@ -12,7 +12,8 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use tch::{Device, Reduction, Tensor};
 
-use crate::checkpoint::{load_config, load_vars, save_config, save_vars, TrainState, POLICY_FILE, VQ_FILE};
+use crate::checkpoint::{load_config, load_vars, save_config, save_vars, TrainState, POLICY_FILE, RAW_POLICY_FILE, VQ_FILE};
+use crate::ema::WeightAverage;
 use crate::config::PolicyConfig;
 use crate::data::{self, Dataset, NormSequence, Norms};
 use crate::error::{PolicyError, Result};
@@ -274,11 +275,18 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
     data::attach_latents(&mut test, &vq.net, dev);
     let mut model = Stage2Model::new(&cfg, dev);
     let mut opt = AdamW::new(&model.vs, cfg.train.lr, cfg.train.weight_decay);
+    let averaged = cfg.train.weight_ema_decay > 0.0;
     if opts.resume {
-        load_vars(&mut model.vs, &out.join(POLICY_FILE))?;
+        // With an average, policy.safetensors is the average and the live weights are kept apart.
+        let live = if averaged { RAW_POLICY_FILE } else { POLICY_FILE };
+        load_vars(&mut model.vs, &out.join(live))?;
         opt.load(&out.join("policy.optim.safetensors"))?;
     } else if let Some(init) = &opts.init {
         load_vars(&mut model.vs, &init.join(POLICY_FILE))?;
+    }
+    let mut average = averaged.then(|| WeightAverage::new(&model.vs, cfg.train.weight_ema_decay));
+    if let (Some(avg), true) = (average.as_mut(), opts.resume) {
+        avg.load(&out.join(POLICY_FILE))?;
     }
     if !opts.resume {
         // Written once the inputs (and a fine-tune's weights) are known to fit, so a refused run leaves
@@ -307,6 +315,9 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
         l.total.backward();
         opt.clip_grad_norm(cfg.train.policy_clip);
         opt.step();
+        if let Some(avg) = average.as_mut() {
+            avg.update();
+        }
         let v = scalar(&l.total);
         if !v.is_finite() {
             return Err(PolicyError::Data(format!("policy: training loss became {v} at step {step}")));
@@ -321,14 +332,25 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
             state.train_loss.push((done, running));
         }
         if done % eval_every == 0 || done == opts.steps {
-            if let Some((h, d, p, r)) = stage2_eval(&model, &test, &cfg, dev) {
+            // The held-out figures are of the weights the run ships: the average where there is one.
+            let held = match average.as_mut() {
+                Some(avg) => avg.with_average(|| stage2_eval(&model, &test, &cfg, dev)),
+                None => stage2_eval(&model, &test, &cfg, dev),
+            };
+            if let Some((h, d, p, r)) = held {
                 state.held_out.push((done, h));
                 state.last_components = vec![("diff".into(), d), ("pose".into(), p), ("root".into(), r)];
                 note(&pb, opts, format!("policy step {done}: train {running:.4}  held-out {h:.4} (diff {d:.4}, pose {p:.4}, root {r:.4})"));
             }
             state.step = done;
             state.wall_s = wall0 + t0.elapsed().as_secs_f64();
-            save_vars(&model.vs, &out.join(POLICY_FILE))?;
+            match average.as_mut() {
+                Some(avg) => {
+                    save_vars(&model.vs, &out.join(RAW_POLICY_FILE))?;
+                    avg.with_average(|| save_vars(&model.vs, &out.join(POLICY_FILE)))?;
+                }
+                None => save_vars(&model.vs, &out.join(POLICY_FILE))?,
+            }
             opt.save(&out.join("policy.optim.safetensors"))?;
             state.save(out)?;
         }
@@ -416,6 +438,57 @@ mod tests {
         o5.resume = true;
         let e = train_policy(&cfg, &ds, &o5).err().unwrap().to_string();
         assert!(e.contains("resume and init"), "{e}");
+    }
+
+    #[test]
+    fn a_weight_average_ships_as_the_model_and_resumes_bit_for_bit() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        crate::set_threads(2);
+        let ds = one_bout();
+        let mut cfg = PolicyConfig::tiny();
+        cfg.train.lr = 3e-3;
+        cfg.train.weight_ema_decay = 0.9;
+        let run = |steps: &[usize]| {
+            // A fresh run's initial weights come from libtorch's global generator (a new process starts it
+            // at one fixed seed); both runs here start it at the same state.
+            tch::manual_seed(7);
+            let dir = tempfile::tempdir().unwrap();
+            let mut o = TrainOptions::new(dir.path(), 20);
+            o.device = Device::Cpu;
+            o.eval_every = Some(10);
+            train_vqvae(&cfg, &ds, &o).unwrap();
+            for (i, &n) in steps.iter().enumerate() {
+                o.steps = n;
+                o.resume = i > 0;
+                train_policy(&cfg, &ds, &o).unwrap();
+            }
+            dir
+        };
+        let whole = run(&[20]);
+        let resumed = run(&[10, 20]);
+        let read = |d: &tempfile::TempDir, f: &str| std::fs::read(d.path().join(f)).unwrap();
+        let same_raw = read(&whole, RAW_POLICY_FILE) == read(&resumed, RAW_POLICY_FILE);
+        let same_avg = read(&whole, POLICY_FILE) == read(&resumed, POLICY_FILE);
+        assert!(same_raw && same_avg, "resumed: the live weights the same {same_raw}, the average the same {same_avg}");
+        // The shipped weights are the average, not the last step's, and they load as a policy.
+        let avg = Tensor::read_safetensors(whole.path().join(POLICY_FILE)).unwrap();
+        let raw: std::collections::HashMap<String, Tensor> =
+            Tensor::read_safetensors(whole.path().join(RAW_POLICY_FILE)).unwrap().into_iter().collect();
+        let moved: f64 = avg.iter().map(|(n, t)| f64::try_from((t - &raw[n]).abs().sum(tch::Kind::Double)).unwrap()).sum();
+        assert!(moved > 1e-3, "average equals the live weights ({moved})");
+        crate::policy::Policy::load(whole.path(), Device::Cpu).unwrap();
+        // Turning the average off for a fine-tune of it ships its last step again (one file).
+        let tuned = tempfile::tempdir().unwrap();
+        let mut plain = cfg.clone();
+        plain.train.weight_ema_decay = 0.0;
+        let mut o = TrainOptions::new(tuned.path(), 2);
+        o.device = Device::Cpu;
+        o.init = Some(whole.path().to_path_buf());
+        train_policy(&plain, &ds, &o).unwrap();
+        assert!(!tuned.path().join(RAW_POLICY_FILE).exists());
+        let mut bad = cfg.clone();
+        bad.train.weight_ema_decay = 1.0;
+        assert!(bad.validate().unwrap_err().to_string().contains("weight_ema_decay"));
     }
 }
 
