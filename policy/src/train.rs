@@ -74,6 +74,13 @@ pub struct TrainSummary {
     pub last_loss: f64,
 }
 
+/// Starts libtorch's global generator (the networks' initial weights, and anything drawn before the first
+/// step) at the run's seed, so the same seed gives the same run however many ran before it in the process,
+/// and another seed another initialisation.
+fn seed_generator(seed: u64) {
+    tch::manual_seed(seed as i64);
+}
+
 fn step_rng(seed: u64, step: usize) -> Pcg64 {
     Pcg64::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (step as u64).wrapping_add(1))
 }
@@ -141,6 +148,7 @@ fn scalar(t: &Tensor) -> f64 {
 /// Stage 1 on `data`; writes config, norms, `vqvae.safetensors` (+ optimiser and train state) to `opts.out`.
 pub fn train_vqvae(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> Result<TrainSummary> {
     let out = &opts.out;
+    seed_generator(opts.seed);
     std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
     let (cfg, norms, mut state) = if opts.resume {
         (load_config(out)?, Norms::load(out)?, TrainState::load(out, "vqvae")?)
@@ -248,6 +256,7 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
         return Err(PolicyError::Data("policy: resume and init exclude each other (a resumed run keeps its own weights)".into()));
     }
     std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
+    seed_generator(opts.seed);
     let dev = opts.device;
     let vq_dir = opts.vq_dir.clone().or_else(|| opts.init.clone()).unwrap_or_else(|| out.clone());
     let (vq_cfg, vq) = load_vq(&vq_dir, dev)?;
@@ -441,7 +450,7 @@ mod tests {
     }
 
     #[test]
-    fn a_weight_average_ships_as_the_model_and_resumes_bit_for_bit() {
+    fn a_weight_average_ships_as_the_model_and_a_seed_gives_one_run_bit_for_bit() {
         let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
         crate::set_threads(2);
         let ds = one_bout();
@@ -449,9 +458,6 @@ mod tests {
         cfg.train.lr = 3e-3;
         cfg.train.weight_ema_decay = 0.9;
         let run = |steps: &[usize]| {
-            // A fresh run's initial weights come from libtorch's global generator (a new process starts it
-            // at one fixed seed); both runs here start it at the same state.
-            tch::manual_seed(7);
             let dir = tempfile::tempdir().unwrap();
             let mut o = TrainOptions::new(dir.path(), 20);
             o.device = Device::Cpu;
@@ -477,6 +483,19 @@ mod tests {
         let moved: f64 = avg.iter().map(|(n, t)| f64::try_from((t - &raw[n]).abs().sum(tch::Kind::Double)).unwrap()).sum();
         assert!(moved > 1e-3, "average equals the live weights ({moved})");
         crate::policy::Policy::load(whole.path(), Device::Cpu).unwrap();
+        // Another seed starts from other weights.
+        let other = tempfile::tempdir().unwrap();
+        let mut o = TrainOptions::new(other.path(), 1);
+        o.device = Device::Cpu;
+        o.seed = 1;
+        o.vq_dir = Some(whole.path().to_path_buf());
+        train_policy(&cfg, &ds, &o).unwrap();
+        let seed0 = tempfile::tempdir().unwrap();
+        let mut o0 = o.clone();
+        o0.out = seed0.path().to_path_buf();
+        o0.seed = 0;
+        train_policy(&cfg, &ds, &o0).unwrap();
+        assert!(read(&other, RAW_POLICY_FILE) != read(&seed0, RAW_POLICY_FILE), "seeds 0 and 1 gave the same weights");
         // Turning the average off for a fine-tune of it ships its last step again (one file).
         let tuned = tempfile::tempdir().unwrap();
         let mut plain = cfg.clone();
