@@ -4,6 +4,7 @@
 #
 #   bash scripts/train_policy.sh            # CPU or the CUDA GPU libtorch sees (DEVICE=auto)
 #   OUT=out/train VQ_STEPS=3000 REG_STEPS=2000 ROPE_FROM=4000 STEPS=4500 bash scripts/train_policy.sh
+#   SEED=1 OUT=out/train_seed1 bash scripts/train_policy.sh   # another training seed of every stage
 #
 # Every stage writes checkpoints into $OUT as it goes; run the same command again after an interruption
 # and each stage continues from its last checkpoint (a finished stage is skipped). Stages:
@@ -39,6 +40,8 @@ KEEP_AT=${KEEP_AT:-}
 EVAL_EVERY=${EVAL_EVERY:-500}
 DEVICE=${DEVICE:-auto}
 THREADS=${THREADS:-2}
+# The training seed (`ringside train --seed`: the initial weights, the batches, dropout and the noise).
+SEED=${SEED:-0}
 # Beyond the paper (see the model card): the ring condition, noise on the conditioning history and a
 # nonlinear diffusion head (HEAD_BLOCKS=0 is the paper's affine head).
 HEAD_BLOCKS=${HEAD_BLOCKS:-0}
@@ -78,7 +81,7 @@ train() { # stage dir steps extra-args...
   [ "$have" -gt 0 ] && resume=(--resume)
   echo "== $stage $dir: steps $have -> $steps"
   $RS train "$stage" --preset small --steps "$steps" --eval-every "$EVAL_EVERY" \
-    --out "$dir" --device "$DEVICE" --threads "$THREADS" "${resume[@]}" "$@"
+    --out "$dir" --device "$DEVICE" --threads "$THREADS" --seed "$SEED" "${resume[@]}" "$@"
 }
 
 train vqvae "$OUT/vq" "$VQ_STEPS" --data "$DATA"

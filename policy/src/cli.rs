@@ -82,6 +82,7 @@ pub struct TrainArgs {
     /// steps counted from 0) instead of starting from random weights; the flags must build the same networks.
     #[arg(long, conflicts_with = "resume")]
     pub init: Option<PathBuf>,
+    /// Training seed: the initial weights, the batches, dropout and the training noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Batch size (default: the preset's).
