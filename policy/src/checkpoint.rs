@@ -1,7 +1,7 @@
 //! Checkpoints: a model directory holding `config.json`, `vqvae.safetensors` (stage 1),
 //! `policy.safetensors` (stage 2), the normalisation statistics as (2, C) `.npy` (`pose_series.npy`,
 //! `oppo_pose.npy`, `root_info.npy`, `ctrl_info.npy`), and for resuming `*.optim.safetensors` and
-//! `*.train.json`. Files are written to a temporary name and renamed. Loading checks every tensor's name
+//! `*.train.json` (and, for a run with a weight average, its live weights `policy.raw.safetensors`). Files are written to a temporary name and renamed. Loading checks every tensor's name
 //! and shape against the config and says which file and which tensor is at fault.
 
 use std::collections::HashMap;
