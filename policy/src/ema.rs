@@ -5,13 +5,8 @@
 //! A run with an average ships it as `policy.safetensors` and keeps the live weights for resuming in
 //! `policy.raw.safetensors`.
 
-use std::collections::HashMap;
-use std::path::Path;
-
 use tch::nn::VarStore;
 use tch::Tensor;
-
-use crate::error::{PolicyError, Result};
 
 pub struct WeightAverage {
     pub decay: f64,
@@ -68,23 +63,6 @@ impl WeightAverage {
             }
         });
     }
-
-    /// Loads the shadow from a weights file (a resumed run's `policy.safetensors`), checking names and shapes.
-    pub fn load(&mut self, path: &Path) -> Result<()> {
-        let named = Tensor::read_safetensors(path)
-            .map_err(|e| PolicyError::checkpoint(path, format!("unreadable weight average: {e}")))?;
-        let map: HashMap<String, Tensor> = named.into_iter().collect();
-        tch::no_grad(|| {
-            for ((n, _, _), s) in self.live.iter().zip(self.shadow.iter_mut()) {
-                let src = map.get(n).ok_or_else(|| PolicyError::checkpoint(path, format!("weight average lacks `{n}`")))?;
-                if src.size() != s.size() {
-                    return Err(PolicyError::checkpoint(path, format!("`{n}` has shape {:?}, expected {:?}", src.size(), s.size())));
-                }
-                s.copy_(&src.to_kind(s.kind()).to_device(s.device()));
-            }
-            Ok(())
-        })
-    }
 }
 
 #[cfg(test)]
@@ -112,21 +90,5 @@ mod tests {
         // The live weights are back after the average was used.
         assert_eq!(Vec::<f32>::try_from(&w).unwrap(), vec![3.0, -3.0]);
         assert!(w.requires_grad());
-    }
-
-    #[test]
-    fn a_saved_average_loads_back_and_a_wrong_file_is_named() {
-        let dir = tempfile::tempdir().unwrap();
-        let vs = VarStore::new(Device::Cpu);
-        let w = vs.root().var_copy("w", &Tensor::from_slice(&[1.0f32, 2.0]));
-        let path = dir.path().join("avg.safetensors");
-        Tensor::write_safetensors(&[("w", &Tensor::from_slice(&[5.0f32, 6.0]))], &path).unwrap();
-        let mut avg = WeightAverage::new(&vs, 0.9);
-        avg.load(&path).unwrap();
-        let seen = avg.with_average(|| Vec::<f32>::try_from(&w).unwrap());
-        assert_eq!(seen, vec![5.0, 6.0]);
-        Tensor::write_safetensors(&[("v", &Tensor::from_slice(&[5.0f32]))], &path).unwrap();
-        let e = avg.load(&path).unwrap_err().to_string();
-        assert!(e.contains("avg.safetensors") && e.contains("lacks `w`"), "{e}");
     }
 }

@@ -286,16 +286,16 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
     let mut opt = AdamW::new(&model.vs, cfg.train.lr, cfg.train.weight_decay);
     let averaged = cfg.train.weight_ema_decay > 0.0;
     if opts.resume {
-        // With an average, policy.safetensors is the average and the live weights are kept apart.
-        let live = if averaged { RAW_POLICY_FILE } else { POLICY_FILE };
-        load_vars(&mut model.vs, &out.join(live))?;
+        load_vars(&mut model.vs, &out.join(POLICY_FILE))?;
         opt.load(&out.join("policy.optim.safetensors"))?;
     } else if let Some(init) = &opts.init {
         load_vars(&mut model.vs, &init.join(POLICY_FILE))?;
     }
+    // The average starts at the weights loaded so far: a resumed run's saved average (policy.safetensors),
+    // whose live weights, kept apart, are loaded after it.
     let mut average = averaged.then(|| WeightAverage::new(&model.vs, cfg.train.weight_ema_decay));
-    if let (Some(avg), true) = (average.as_mut(), opts.resume) {
-        avg.load(&out.join(POLICY_FILE))?;
+    if averaged && opts.resume {
+        load_vars(&mut model.vs, &out.join(RAW_POLICY_FILE))?;
     }
     if !opts.resume {
         // Written once the inputs (and a fine-tune's weights) are known to fit, so a refused run leaves
