@@ -57,14 +57,14 @@ pub struct TrainArgs {
     #[arg(long, conflicts_with = "regression")]
     pub residual_head: bool,
     /// Stage 2: noise (std) on the conditioning history during training (0: the paper's training).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_zero)]
     pub history_noise: Option<f64>,
     /// Beyond the paper: the online decoder learns on the latents the sampler draws, not on x̂0.
     #[arg(long, conflicts_with = "regression")]
     pub decode_samples: bool,
     /// Stage 2, beyond the paper: save (and evaluate) an exponential moving average of the weights with this
     /// decay (e.g. 0.995) instead of the last step's; the live weights go to `policy.raw.safetensors`.
-    #[arg(long)]
+    #[arg(long, value_parser = a_decay)]
     pub ema: Option<f64>,
     /// Total optimisation steps (a resumed run continues up to this number).
     #[arg(long)]
@@ -96,7 +96,7 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 50)]
     pub log_every: usize,
     /// Learning rate (default: the preset's).
-    #[arg(long)]
+    #[arg(long, value_parser = above_zero)]
     pub lr: Option<f64>,
     #[arg(long, value_enum, default_value = "auto")]
     pub device: DeviceArg,
@@ -106,6 +106,28 @@ pub struct TrainArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+// The flags' own checks, so that a bad value is refused with the flag's name before anything is read or made
+// (the config check after them names config.json's fields, which a run's own config file is checked by).
+fn finite(v: &str) -> Result<f64, String> {
+    match v.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err(format!("{v} is not finite")),
+        Err(_) => Err(format!("{v:?} is not a number")),
+    }
+}
+
+fn at_least_zero(v: &str) -> Result<f64, String> {
+    Some(finite(v)?).filter(|&x| x >= 0.0).ok_or_else(|| format!("{v} is below 0"))
+}
+
+fn above_zero(v: &str) -> Result<f64, String> {
+    Some(finite(v)?).filter(|&x| x > 0.0).ok_or_else(|| format!("{v} must be above 0"))
+}
+
+fn a_decay(v: &str) -> Result<f64, String> {
+    Some(finite(v)?).filter(|x| (0.0..1.0).contains(x)).ok_or_else(|| format!("{v} is not in [0, 1)"))
 }
 
 fn device(d: DeviceArg) -> anyhow::Result<Device> {

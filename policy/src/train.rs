@@ -149,12 +149,13 @@ fn scalar(t: &Tensor) -> f64 {
 pub fn train_vqvae(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> Result<TrainSummary> {
     let out = &opts.out;
     seed_generator(opts.seed);
-    std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
     let (cfg, norms, mut state) = if opts.resume {
         (load_config(out)?, Norms::load(out)?, TrainState::load(out, "vqvae")?)
     } else {
+        // Checked before the folder is made: a refused run leaves nothing behind.
         cfg.validate()?;
         let norms = Norms::fit(&data.train)?;
+        std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
         save_config(out, cfg)?;
         norms.save(out)?;
         (cfg.clone(), norms, TrainState { stage: "vqvae".into(), seed: opts.seed, ..Default::default() })
@@ -255,7 +256,6 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
     if opts.resume && opts.init.is_some() {
         return Err(PolicyError::Data("policy: resume and init exclude each other (a resumed run keeps its own weights)".into()));
     }
-    std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
     seed_generator(opts.seed);
     let dev = opts.device;
     let vq_dir = opts.vq_dir.clone().or_else(|| opts.init.clone()).unwrap_or_else(|| out.clone());
@@ -276,6 +276,8 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
                 n
             }
         };
+        // Made only once the config and the statistics are good: a refused run leaves nothing behind.
+        std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
         (c, norms, TrainState { stage: "policy".into(), seed: opts.seed, ..Default::default() })
     };
     let mut train = data::normalise(&data.train, &norms);
@@ -508,6 +510,13 @@ mod tests {
         let mut bad = cfg.clone();
         bad.train.weight_ema_decay = 1.0;
         assert!(bad.validate().unwrap_err().to_string().contains("weight_ema_decay"));
+        // A refused run makes no folder.
+        let mut o = TrainOptions::new(tuned.path().join("refused"), 2);
+        o.device = Device::Cpu;
+        o.vq_dir = Some(whole.path().to_path_buf());
+        let e = train_policy(&bad, &ds, &o).unwrap_err().to_string();
+        assert!(e.contains("weight_ema_decay"), "{e}");
+        assert!(!tuned.path().join("refused").exists(), "a refused run left its folder");
     }
 }
 

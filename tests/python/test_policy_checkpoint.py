@@ -99,3 +99,9 @@ def test_train_cli_rejects_bad_input(tmp_path):
     r = subprocess.run([str(CLI), "train", "policy", "--data", str(one), "--steps", "1", "--out", str(tmp_path / "p"), "--preset", "tiny"],
                        capture_output=True, text=True)
     assert r.returncode != 0 and "config.json" in r.stderr
+    # A bad flag value is refused with the flag's name before anything is made at --out.
+    for flag, value in [("--ema", "1"), ("--ema", "nan"), ("--history-noise", "-0.1"), ("--lr", "inf"), ("--lr", "0")]:
+        r = subprocess.run([str(CLI), "train", "policy", "--data", str(one), "--steps", "1", "--out", str(tmp_path / "bad"),
+                            "--preset", "tiny", f"{flag}={value}"], capture_output=True, text=True)
+        assert r.returncode != 0 and flag in r.stderr and value in r.stderr, (flag, value, r.stderr)
+        assert not (tmp_path / "bad").exists(), (flag, value)
