@@ -17,6 +17,14 @@ def load(p):
         return None
 
 
+def start_step(out, d, model):
+    """Where run `d` starts on the step axis: a fine-tune (the --model that is not `diffusion`) counts its own
+    steps from 0, so it starts where its initial model, the diffusion head, stopped; every other run at 0."""
+    if d != model or model == "diffusion":
+        return 0
+    return (load(out / "diffusion" / "policy.train.json") or {}).get("step", 0)
+
+
 def curves(out, png, model):
     import matplotlib
 
@@ -33,8 +41,7 @@ def curves(out, png, model):
             s = load(out / d / f"{stage}.train.json")
             if not s:
                 continue
-            # A fine-tune counts its own steps from 0: drawn where its initial model stopped.
-            base = (load(out / "diffusion" / "policy.train.json") or {}).get("step", 0) if d == model != "diffusion" else 0
+            base = start_step(out, d, model)
             tr = s.get("train_loss", [])
             if tr:
                 ax.plot([base + x[0] for x in tr], [x[1] for x in tr], lw=1, alpha=0.6, label=f"{label}: train (EMA)")
@@ -77,8 +84,7 @@ def main():
     ev = {m: load(out / m / "eval.json") for m in models}
     figs["held_out"] = ev
     steps = {m: (load(out / m / "policy.train.json") or {}).get("step") for m in models}
-    if a.model != "diffusion" and steps.get(a.model) is not None and steps.get("diffusion") is not None:
-        steps[a.model] += steps["diffusion"]  # a fine-tune counts from 0: its total is on top of its initial model's
+    steps = {m: None if n is None else n + start_step(out, m, a.model) for m, n in steps.items()}
     if all(ev.values()):
         cols = [(mode, m) for mode in ("reactive", "two_agent") for m in models]
         print("| | " + " | ".join(f"{mode.replace('_', '-')}: {m} ({steps[m]} steps)" for mode, m in cols) + " |")
