@@ -276,8 +276,6 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
                 n
             }
         };
-        // Made only once the config and the statistics are good: a refused run leaves nothing behind.
-        std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
         (c, norms, TrainState { stage: "policy".into(), seed: opts.seed, ..Default::default() })
     };
     let mut train = data::normalise(&data.train, &norms);
@@ -300,8 +298,9 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
         load_vars(&mut model.vs, &out.join(RAW_POLICY_FILE))?;
     }
     if !opts.resume {
-        // Written once the inputs (and a fine-tune's weights) are known to fit, so a refused run leaves
-        // --out as it was.
+        // Made and written once the config, the statistics and a fine-tune's weights are known to fit, so a
+        // refused run leaves --out as it was (or absent).
+        std::fs::create_dir_all(out).map_err(|e| PolicyError::io(out, e))?;
         if vq_dir != *out {
             std::fs::copy(vq_dir.join(VQ_FILE), out.join(VQ_FILE)).map_err(|e| PolicyError::io(out.join(VQ_FILE), e))?;
         }
@@ -440,12 +439,12 @@ mod tests {
         let mut ring = cfg.clone();
         ring.stage2.ring_condition = true;
         let other = tempfile::tempdir().unwrap();
-        let mut o5 = TrainOptions::new(other.path(), 5);
+        let mut o5 = TrainOptions::new(other.path().join("fine-tune"), 5);
         o5.device = Device::Cpu;
         o5.init = Some(dir.path().to_path_buf());
         let e = train_policy(&ring, &ds, &o5).err().unwrap().to_string();
         assert!(e.contains("policy.safetensors") && e.contains("lacks"), "{e}");
-        assert_eq!(std::fs::read_dir(other.path()).unwrap().count(), 0, "a refused fine-tune writes nothing");
+        assert!(!other.path().join("fine-tune").exists(), "a refused fine-tune made its folder");
         o5.resume = true;
         let e = train_policy(&cfg, &ds, &o5).err().unwrap().to_string();
         assert!(e.contains("resume and init"), "{e}");
