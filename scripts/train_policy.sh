@@ -5,14 +5,17 @@
 #   bash scripts/train_policy.sh            # CPU or the CUDA GPU libtorch sees (DEVICE=auto)
 #   OUT=out/train VQ_STEPS=3000 REG_STEPS=2000 ROPE_FROM=4000 STEPS=4500 bash scripts/train_policy.sh
 #   SEED=1 OUT=out/train_seed1 bash scripts/train_policy.sh   # another training seed of every stage
+#   POLICY_SEED=2 STEPS=4000 DIFFUSION_FLAGS=--decode-samples OUT=out/candidate bash scripts/train_policy.sh
+#       # the recipe of the candidate in checkpoints/decode_samples_seed2_at4000 (not the default: the model card)
 #
 # Every stage writes checkpoints into $OUT as it goes; run the same command again after an interruption
 # and each stage continues from its last checkpoint (a finished stage is skipped). Stages:
 #   1. the sparring set ($DATA; made with `ringside synth` when missing) and the rope set ($ROPE_DATA:
 #      short bouts started off-centre, near the ropes and in the corners),
 #   2. the VQ-VAE ($OUT/vq, on $DATA),
-#   3. stage 2 with the diffusion head ($OUT/diffusion: $ROPE_FROM steps on $DATA, its checkpoint at
-#      $REG_STEPS kept as $OUT/diffusion_at$REG_STEPS, then on to $STEPS on $DATA and $ROPE_DATA together)
+#   3. stage 2 with the diffusion head ($OUT/diffusion, with $DIFFUSION_FLAGS: $ROPE_FROM steps on $DATA, its
+#      checkpoint at $REG_STEPS kept as $OUT/diffusion_at$REG_STEPS, then on to $STEPS on $DATA and $ROPE_DATA
+#      together; with STEPS = ROPE_FROM the rope set is not used)
 #      and the regression baseline ($OUT/regression, the same steps, data and checkpoint kept), trained the
 #      same way on the same VQ-VAE, so the two heads are compared at the same number of steps on the same data
 #      (KEEP_AT="4000 5000" keeps the diffusion head's checkpoints at those steps too, as $OUT/diffusion_at$N,
@@ -40,12 +43,18 @@ KEEP_AT=${KEEP_AT:-}
 EVAL_EVERY=${EVAL_EVERY:-500}
 DEVICE=${DEVICE:-auto}
 THREADS=${THREADS:-2}
-# The training seed (`ringside train --seed`: the initial weights, the batches, dropout and the noise).
+# The training seeds (`ringside train --seed`: the initial weights, the batches, dropout and the noise): SEED
+# for the VQ-VAE, POLICY_SEED (default SEED) for both stage-2 heads, so that heads of several seeds can share
+# one VQ-VAE.
 SEED=${SEED:-0}
+POLICY_SEED=${POLICY_SEED:-$SEED}
 # Beyond the paper (see the model card): the ring condition, noise on the conditioning history and a
 # nonlinear diffusion head (HEAD_BLOCKS=0 is the paper's affine head).
 HEAD_BLOCKS=${HEAD_BLOCKS:-0}
 POLICY_FLAGS=${POLICY_FLAGS:---ring --history-noise 0.05 --head-blocks $HEAD_BLOCKS}
+# The diffusion head's own flags, which the baseline does not get (`--decode-samples`: the decoder trained on
+# sampled latents, the model card's section of that name; empty: the paper's training, the default's).
+DIFFUSION_FLAGS=${DIFFUSION_FLAGS:-}
 SKIP_BOUTS=${SKIP_BOUTS:-0}
 FINETUNE_STEPS=${FINETUNE_STEPS:-0}
 FINETUNE_FLAGS=${FINETUNE_FLAGS:---decode-samples}
@@ -71,7 +80,8 @@ done_steps() {
 }
 
 train() { # stage dir steps extra-args...
-  local stage=$1 dir=$2 steps=$3; shift 3
+  local stage=$1 dir=$2 steps=$3 seed=$SEED; shift 3
+  [ "$stage" = policy ] && seed=$POLICY_SEED
   local state="$dir/$stage.train.json" resume=()
   local have; have=$(done_steps "$state")
   if [ "$have" -ge "$steps" ]; then
@@ -81,7 +91,7 @@ train() { # stage dir steps extra-args...
   [ "$have" -gt 0 ] && resume=(--resume)
   echo "== $stage $dir: steps $have -> $steps"
   $RS train "$stage" --preset small --steps "$steps" --eval-every "$EVAL_EVERY" \
-    --out "$dir" --device "$DEVICE" --threads "$THREADS" --seed "$SEED" "${resume[@]}" "$@"
+    --out "$dir" --device "$DEVICE" --threads "$THREADS" --seed "$seed" "${resume[@]}" "$@"
 }
 
 train vqvae "$OUT/vq" "$VQ_STEPS" --data "$DATA"
@@ -105,7 +115,8 @@ stage2() { # dir keep-steps extra-args...
     if [ "$t" -eq "$REG_STEPS" ] || [[ " $kept " == *" $t "* ]]; then keep "$dir" "$t"; fi
   done
 }
-stage2 "$OUT/diffusion" "$KEEP_AT"
+# shellcheck disable=SC2086
+stage2 "$OUT/diffusion" "$KEEP_AT" $DIFFUSION_FLAGS
 if [ -n "$KEEP_AT" ] && [ ! -f "$OUT/selection.json" ]; then
   echo "== checkpoint choice by the main job on seeds ${SELECT_SEEDS:-10-19} (not the reported 0-4)"
   models=()
