@@ -98,6 +98,10 @@ pub struct TrainArgs {
     /// Learning rate (default: the preset's).
     #[arg(long, value_parser = above_zero)]
     pub lr: Option<f64>,
+    /// Stage 2, beyond the paper: the learning rate falls from --lr to this one on a half cosine over the
+    /// run's --steps (recorded in config.json, so a resumed run keeps the schedule); without it it is constant.
+    #[arg(long, value_parser = at_least_zero)]
+    pub lr_final: Option<f64>,
     #[arg(long, value_enum, default_value = "auto")]
     pub device: DeviceArg,
     /// libtorch intra-op threads.
@@ -160,8 +164,21 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
     if let Some(n) = a.history_noise {
         cfg.train.history_noise = n;
     }
+    if a.resume && (a.lr.is_some() || a.lr_final.is_some()) {
+        bail!("--lr, --lr-final with --resume: a resumed run keeps the learning rate and schedule it started with (its config.json)");
+    }
     if let Some(lr) = a.lr {
         cfg.train.lr = lr;
+    }
+    if let Some(f) = a.lr_final {
+        if matches!(a.stage, Stage::Vqvae) {
+            bail!("--lr-final: the learning-rate schedule is for stage 2 (`ringside train policy`)");
+        }
+        if f > cfg.train.lr {
+            bail!("--lr-final {f} is above the learning rate {} it falls from (--lr)", cfg.train.lr);
+        }
+        cfg.train.lr_final = f;
+        cfg.train.lr_cosine_steps = a.steps;
     }
     if let Some(d) = a.ema {
         if matches!(a.stage, Stage::Vqvae) {

@@ -135,6 +135,25 @@ pub struct TrainConfig {
     /// last step's weights as the paper does.
     #[serde(default)]
     pub weight_ema_decay: f64,
+    /// Beyond the paper (which keeps `lr` constant): over a stage-2 run's first `lr_cosine_steps` steps the
+    /// learning rate falls from `lr` to `lr_final` on a half cosine, then stays there, so that the weights
+    /// a run ends on are not one draw of a noisy walk; 0 keeps `lr` constant.
+    #[serde(default)]
+    pub lr_cosine_steps: usize,
+    /// The learning rate the cosine ends on (unused while `lr_cosine_steps` is 0).
+    #[serde(default)]
+    pub lr_final: f64,
+}
+
+impl TrainConfig {
+    /// The learning rate of the optimiser step after `done` steps (counted from the run's start).
+    pub fn lr_at(&self, done: usize) -> f64 {
+        if self.lr_cosine_steps == 0 {
+            return self.lr;
+        }
+        let x = (done.min(self.lr_cosine_steps) as f64) / self.lr_cosine_steps as f64;
+        self.lr_final + (self.lr - self.lr_final) * 0.5 * (1.0 + (std::f64::consts::PI * x).cos())
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -193,6 +212,8 @@ impl PolicyConfig {
                 history_noise: 0.0,
                 decode_samples: false,
                 weight_ema_decay: 0.0,
+                lr_cosine_steps: 0,
+                lr_final: 0.0,
             },
         }
     }
@@ -295,6 +316,12 @@ impl PolicyConfig {
         if !(self.train.weight_ema_decay.is_finite() && (0.0..1.0).contains(&self.train.weight_ema_decay)) {
             return bad(format!("train.weight_ema_decay {} must be in [0, 1)", self.train.weight_ema_decay));
         }
+        if !(self.train.lr.is_finite() && self.train.lr > 0.0) {
+            return bad(format!("train.lr {} must be finite and above 0", self.train.lr));
+        }
+        if !(self.train.lr_final.is_finite() && self.train.lr_final >= 0.0 && self.train.lr_final <= self.train.lr) {
+            return bad(format!("train.lr_final {} must be finite, at least 0 and at most train.lr {}", self.train.lr_final, self.train.lr));
+        }
         if self.stage2.block_size < 2 {
             return bad("stage2.block_size must be at least 2".into());
         }
@@ -347,5 +374,33 @@ mod tests {
         assert_eq!(PolicyConfig::from_json(&v.to_string()).unwrap().stage2.sampler, SamplerKind::Strided);
         v["stage2"]["sampler"] = "fast".into();
         assert!(PolicyConfig::from_json(&v.to_string()).is_err());
+    }
+
+    #[test]
+    fn the_learning_rate_falls_on_a_half_cosine_then_holds() {
+        let mut t = PolicyConfig::small().train;
+        let lr = t.lr;
+        assert_eq!((t.lr_at(0), t.lr_at(10_000)), (lr, lr), "no schedule: constant, as the paper");
+        t.lr_cosine_steps = 100;
+        t.lr_final = 1e-5;
+        assert_eq!(t.lr_at(0), lr);
+        assert!((t.lr_at(50) - (lr + 1e-5) / 2.0).abs() < 1e-12, "half way: the mean, {}", t.lr_at(50));
+        assert!((t.lr_at(25) - (1e-5 + (lr - 1e-5) * (0.5 + 0.5 * 0.5f64.sqrt()))).abs() < 1e-12);
+        assert!((0..100).all(|i| t.lr_at(i + 1) < t.lr_at(i)), "falls at every step");
+        assert_eq!((t.lr_at(100), t.lr_at(5000)), (1e-5, 1e-5));
+        // A model written before the fields existed keeps a constant rate.
+        let mut v: serde_json::Value = serde_json::from_str(&PolicyConfig::small().to_json()).unwrap();
+        v["train"].as_object_mut().unwrap().remove("lr_cosine_steps");
+        v["train"].as_object_mut().unwrap().remove("lr_final");
+        assert_eq!(PolicyConfig::from_json(&v.to_string()).unwrap().train.lr_cosine_steps, 0);
+        // A rate that rises, or is not a number, is refused with the field's name.
+        let mut c = PolicyConfig::small();
+        c.train.lr_final = 2.0 * c.train.lr;
+        assert!(c.validate().unwrap_err().to_string().contains("train.lr_final"));
+        c.train.lr_final = f64::NAN;
+        assert!(c.validate().unwrap_err().to_string().contains("train.lr_final"));
+        c.train.lr_final = 0.0;
+        c.train.lr = f64::INFINITY;
+        assert!(c.validate().unwrap_err().to_string().contains("train.lr "));
     }
 }

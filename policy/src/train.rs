@@ -324,6 +324,7 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
         opt.zero_grad();
         l.total.backward();
         opt.clip_grad_norm(cfg.train.policy_clip);
+        opt.lr = cfg.train.lr_at(step);
         opt.step();
         if let Some(avg) = average.as_mut() {
             avg.update();
@@ -516,6 +517,22 @@ mod tests {
         let e = train_policy(&bad, &ds, &o).unwrap_err().to_string();
         assert!(e.contains("weight_ema_decay"), "{e}");
         assert!(!tuned.path().join("refused").exists(), "a refused run left its folder");
+        // The training loop steps at the schedule's rate: with the rate at 0 from the second step on, a
+        // second step leaves the weights as the first left them (AdamW's decay is lr·wd, so 0 as well),
+        // while a constant rate moves them.
+        let steps = |c: &PolicyConfig, n: usize| {
+            let d = tempfile::tempdir().unwrap();
+            let mut o = TrainOptions::new(d.path(), n);
+            o.device = Device::Cpu;
+            o.vq_dir = Some(whole.path().to_path_buf());
+            train_policy(c, &ds, &o).unwrap();
+            read(&d, POLICY_FILE)
+        };
+        let mut cosine = plain.clone();
+        cosine.train.lr_cosine_steps = 1;
+        cosine.train.lr_final = 0.0;
+        assert!(steps(&cosine, 2) == steps(&cosine, 1), "a step at rate 0 moved the weights");
+        assert!(steps(&plain, 2) != steps(&plain, 1), "a constant rate left the weights still");
     }
 }
 

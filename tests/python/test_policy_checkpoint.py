@@ -105,3 +105,9 @@ def test_train_cli_rejects_bad_input(tmp_path):
                             "--preset", "tiny", f"{flag}={value}"], capture_output=True, text=True)
         assert r.returncode != 0 and flag in r.stderr and value in r.stderr, (flag, value, r.stderr)
         assert not (tmp_path / "bad").exists(), (flag, value)
+    # A schedule that would rise, and a resumed run asked for another rate (it keeps its config's), are refused.
+    for extra, said in [(["--lr-final", "1"], "--lr-final 1"), (["--lr-final=-1"], "-1"), (["--resume", "--lr", "1e-4"], "--resume")]:
+        r = subprocess.run([str(CLI), "train", "policy", "--data", str(one), "--steps", "1", "--out", str(tmp_path / "bad"),
+                            "--preset", "tiny", *extra], capture_output=True, text=True)
+        assert r.returncode != 0 and said in r.stderr and "--lr" in r.stderr, (extra, r.stderr)
+        assert not (tmp_path / "bad").exists(), extra
