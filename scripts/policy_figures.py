@@ -17,15 +17,18 @@ def load(p):
         return None
 
 
-def start_step(out, d, model):
-    """Where run `d` starts on the step axis: a fine-tune (the --model that is not `diffusion`) counts its own
-    steps from 0, so it starts where its initial model, the diffusion head, stopped; every other run at 0."""
-    if d != model or model == "diffusion":
-        return 0
-    return (load(out / "diffusion" / "policy.train.json") or {}).get("step", 0)
+def start_step(out, d, model, baseline="regression"):
+    """Where run `d` starts on the step axis: a fine-tune (the --model that is not `diffusion`, the --baseline
+    that is not `regression`) counts its own steps from 0, so it starts where its initial model stopped (the
+    diffusion head, the regression baseline); every other run at 0."""
+    if d == model and model != "diffusion":
+        return (load(out / "diffusion" / "policy.train.json") or {}).get("step", 0)
+    if d == baseline and baseline != "regression":
+        return (load(out / "regression" / "policy.train.json") or {}).get("step", 0)
+    return 0
 
 
-def curves(out, png, model):
+def curves(out, png, model, baseline="regression"):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -35,13 +38,14 @@ def curves(out, png, model):
     for ax, (title, runs) in zip(axes, [
         ("stage 1: VQ-VAE", [("vq", "vqvae", "VQ-VAE")]),
         ("stage 2", [("diffusion", "policy", "diffusion head"), ("regression", "policy", "regression baseline")]
-         + ([(model, "policy", f"{model} (from the diffusion head's last step)")] if model != "diffusion" else [])),
+         + ([(model, "policy", f"{model} (from the diffusion head's last step)")] if model != "diffusion" else [])
+         + ([(baseline, "policy", f"{baseline} (from the baseline's last step)")] if baseline != "regression" else [])),
     ]):
         for d, stage, label in runs:
             s = load(out / d / f"{stage}.train.json")
             if not s:
                 continue
-            base = start_step(out, d, model)
+            base = start_step(out, d, model, baseline)
             tr = s.get("train_loss", [])
             if tr:
                 ax.plot([base + x[0] for x in tr], [x[1] for x in tr], lw=1, alpha=0.6, label=f"{label}: train (EMA)")
@@ -68,23 +72,26 @@ def main():
                     help="the regression baseline's checkpoint at the same steps as --baseline-of (a folder in OUT)")
     ap.add_argument("--model", default="diffusion",
                     help="the new model (a folder in OUT): `diffusion`, or `finetuned` when the recipe fine-tunes it")
+    ap.add_argument("--baseline", default="regression",
+                    help="the new model's baseline (a folder in OUT): `regression`, or `regression_finetuned` when the recipe fine-tunes both")
     a = ap.parse_args()
     out = a.out
     png = a.png or out / "learning_curves.png"
-    curves(out, png, a.model)
+    curves(out, png, a.model, a.baseline)
     figs = {"learning_curves": str(png)}
     for d, stage in [("vq", "vqvae"), ("diffusion", "policy"), ("regression", "policy")] + (
-            [(a.model, "policy")] if a.model != "diffusion" else []):
+            [(a.model, "policy")] if a.model != "diffusion" else []) + (
+            [(a.baseline, "policy")] if a.baseline != "regression" else []):
         s = load(out / d / f"{stage}.train.json")
         if s:
             figs[f"{d}_training"] = {"steps": s["step"], "wall_s": s["wall_s"], "held_out": s["held_out"],
                                      "components": s.get("last_components")}
-    models = [a.model] + (["diffusion"] if a.model != "diffusion" else []) + ([a.baseline_of] if a.baseline_of else []) + ["regression"] + (
-        [a.regression_at] if a.regression_at else [])
+    models = [a.model] + (["diffusion"] if a.model != "diffusion" else []) + ([a.baseline_of] if a.baseline_of else []) + (
+        [a.baseline] if a.baseline != "regression" else []) + ["regression"] + ([a.regression_at] if a.regression_at else [])
     ev = {m: load(out / m / "eval.json") for m in models}
     figs["held_out"] = ev
     steps = {m: (load(out / m / "policy.train.json") or {}).get("step") for m in models}
-    steps = {m: None if n is None else n + start_step(out, m, a.model) for m, n in steps.items()}
+    steps = {m: None if n is None else n + start_step(out, m, a.model, a.baseline) for m, n in steps.items()}
     if all(ev.values()):
         cols = [(mode, m) for mode in ("reactive", "two_agent") for m in models]
         print("| | " + " | ".join(f"{mode.replace('_', '-')}: {m} ({steps[m]} steps)" for mode, m in cols) + " |")

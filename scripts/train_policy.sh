@@ -7,6 +7,9 @@
 #   SEED=1 OUT=out/train_seed1 bash scripts/train_policy.sh   # another training seed of every stage
 #   POLICY_SEED=2 STEPS=4000 DIFFUSION_FLAGS=--decode-samples OUT=out/candidate bash scripts/train_policy.sh
 #       # the recipe of the candidate in checkpoints/decode_samples_seed2_at4000 (not the default: the model card)
+#   FINETUNE_STEPS=500 FINETUNE_LR=1e-4 FINETUNE_LR_FINAL=0 FINETUNE_DATA=out/rope8 FINETUNE_BOUTS=8 \
+#   POLICY_SEED=2 ROPE_FROM=4000 STEPS=4000 DIFFUSION_FLAGS=--decode-samples OUT=out/lr_fall bash scripts/train_policy.sh
+#       # that candidate's recipe and a fine-tune of both heads with a falling rate (the card's last section)
 #
 # Every stage writes checkpoints into $OUT as it goes; run the same command again after an interruption
 # and each stage continues from its last checkpoint (a finished stage is skipped). Stages:
@@ -22,9 +25,12 @@
 #      and ranks them with $OUT/diffusion by the main job on seeds $SELECT_SEEDS (default 10-19), into
 #      $OUT/selection.json: how the default's $STEPS was chosen, see the model card),
 #   3b. with FINETUNE_STEPS > 0, a fine-tune of $OUT/diffusion ($OUT/finetuned, `--init`, a fresh optimiser)
-#      for that many steps on both sets with $FINETUNE_FLAGS (the decoder on sampled latents), and the
-#      baseline on through the same steps (its $STEPS checkpoint kept as $OUT/regression_at$STEPS); the
-#      fine-tuned model is then the new model below,
+#      for that many steps on $DATA and $FINETUNE_DATA (default $ROPE_DATA) with $FINETUNE_FLAGS (the decoder
+#      on sampled latents; FINETUNE_BOUTS=N makes $FINETUNE_DATA as the rope set's first N bouts when it is
+#      missing), the learning rate $FINETUNE_LR (default the preset's) falling on a half cosine to
+#      $FINETUNE_LR_FINAL when that is set, and the baseline fine-tuned the same way from $OUT/regression
+#      ($OUT/regression_finetuned, the same steps, data and rates); the fine-tuned pair is then the new model
+#      and its baseline below,
 #   4. held-out metrics of the four (`evaluate`, $OUT/*/eval.json),
 #   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json),
 #   6. the model card's figures: $OUT/figures.md, figures.json and learning_curves.png.
@@ -58,6 +64,9 @@ DIFFUSION_FLAGS=${DIFFUSION_FLAGS:-}
 SKIP_BOUTS=${SKIP_BOUTS:-0}
 FINETUNE_STEPS=${FINETUNE_STEPS:-0}
 FINETUNE_FLAGS=${FINETUNE_FLAGS:---decode-samples}
+FINETUNE_DATA=${FINETUNE_DATA:-$ROPE_DATA}
+FINETUNE_LR=${FINETUNE_LR:-}
+FINETUNE_LR_FINAL=${FINETUNE_LR_FINAL:-}
 
 [ -x target/release/ringside ] || cargo build --release -q
 RS=./target/release/ringside
@@ -128,24 +137,35 @@ fi
 stage2 "$OUT/regression" "" --regression
 
 MODEL=diffusion
-if [ "$FINETUNE_STEPS" -gt 0 ]; then
-  MODEL=finetuned
-  both=(--data "$DATA" --data "$ROPE_DATA")
-  # The first call starts from the diffusion head's weights; a later one resumes the fine-tune.
-  init=()
-  if [ "$(done_steps "$OUT/finetuned/policy.train.json")" -eq 0 ]; then
-    rm -rf "$OUT/finetuned"
-    init=(--init "$OUT/diffusion")
+BASELINE=regression
+finetune() { # from into extra-args...: the first call starts from the trained weights, a later one resumes
+  local from=$1 into=$2 start=(); shift 2
+  if [ "$(done_steps "$into/policy.train.json")" -eq 0 ]; then
+    rm -rf "$into"
+    start=(--init "$from")
+    [ -n "$FINETUNE_LR" ] && start+=(--lr "$FINETUNE_LR")
+    [ -n "$FINETUNE_LR_FINAL" ] && start+=(--lr-final "$FINETUNE_LR_FINAL")
   fi
   # shellcheck disable=SC2086
-  train policy "$OUT/finetuned" "$FINETUNE_STEPS" "${both[@]}" --vqvae "$OUT/vq" $POLICY_FLAGS $FINETUNE_FLAGS "${init[@]}"
-  # The baseline through the same number of steps on the same data.
-  keep "$OUT/regression" "$STEPS"
+  train policy "$into" "$FINETUNE_STEPS" --data "$DATA" --data "$FINETUNE_DATA" --vqvae "$OUT/vq" $POLICY_FLAGS "$@" "${start[@]}"
+}
+if [ "$FINETUNE_STEPS" -gt 0 ]; then
+  if [ ! -f "$FINETUNE_DATA/manifest.json" ]; then
+    if [ -z "${FINETUNE_BOUTS:-}" ]; then
+      echo "FINETUNE_DATA=$FINETUNE_DATA: no bout set there (set FINETUNE_BOUTS=N to make the rope set's first N bouts)" >&2
+      exit 2
+    fi
+    echo "== fine-tune set: the rope set's first $FINETUNE_BOUTS bouts -> $FINETUNE_DATA"
+    $RS synth --bouts "$FINETUNE_BOUTS" --seconds 20 --seed 1 --start-offset 1.3 --out "$FINETUNE_DATA"
+  fi
+  MODEL=finetuned
+  BASELINE=regression_finetuned
   # shellcheck disable=SC2086
-  train policy "$OUT/regression" "$((STEPS + FINETUNE_STEPS))" "${both[@]}" --vqvae "$OUT/vq" $POLICY_FLAGS --regression
+  finetune "$OUT/diffusion" "$OUT/finetuned" $FINETUNE_FLAGS
+  finetune "$OUT/regression" "$OUT/regression_finetuned" --regression
 fi
 
-for m in "$MODEL" diffusion "diffusion_at$REG_STEPS" regression "regression_at$REG_STEPS"; do
+for m in "$MODEL" diffusion "diffusion_at$REG_STEPS" "$BASELINE" regression "regression_at$REG_STEPS"; do
   [ -d "$OUT/$m" ] || continue
   if [ ! -f "$OUT/$m/eval.json" ] || [ "$OUT/$m/eval.json" -ot "$OUT/$m/policy.safetensors" ]; then
     echo "== held-out metrics: $m"
@@ -163,6 +183,6 @@ if [ "$SKIP_BOUTS" != 1 ]; then
   done
 fi
 echo "== figures"
-.venv/bin/python scripts/policy_figures.py "$OUT" --model "$MODEL" --baseline-of "diffusion_at$REG_STEPS" \
+.venv/bin/python scripts/policy_figures.py "$OUT" --model "$MODEL" --baseline "$BASELINE" --baseline-of "diffusion_at$REG_STEPS" \
   --regression-at "regression_at$REG_STEPS" | tee "$OUT/figures.md"
 echo "== done: $OUT"
