@@ -72,13 +72,17 @@ FINETUNE_LR_FINAL=${FINETUNE_LR_FINAL:-}
 RS=./target/release/ringside
 mkdir -p "$OUT"
 
+# The rope set's bouts (`synth` draws bout k from the seed and k alone, so N bouts are the first N of any larger set).
+rope_set() { # bouts dir
+  $RS synth --bouts "$1" --seconds 20 --seed 1 --start-offset 1.3 --out "$2"
+}
 if [ ! -f "$DATA/manifest.json" ]; then
   echo "== sparring set: $BOUTS bouts of 60 s -> $DATA"
   $RS synth --bouts "$BOUTS" --seconds 60 --seed 0 --out "$DATA"
 fi
 if [ ! -f "$ROPE_DATA/manifest.json" ]; then
   echo "== rope set: $BOUTS bouts of 20 s started off-centre -> $ROPE_DATA"
-  $RS synth --bouts "$BOUTS" --seconds 20 --seed 1 --start-offset 1.3 --out "$ROPE_DATA"
+  rope_set "$BOUTS" "$ROPE_DATA"
 fi
 
 # Steps already done by a stage (0 when it never started).
@@ -156,7 +160,7 @@ if [ "$FINETUNE_STEPS" -gt 0 ]; then
       exit 2
     fi
     echo "== fine-tune set: the rope set's first $FINETUNE_BOUTS bouts -> $FINETUNE_DATA"
-    $RS synth --bouts "$FINETUNE_BOUTS" --seconds 20 --seed 1 --start-offset 1.3 --out "$FINETUNE_DATA"
+    rope_set "$FINETUNE_BOUTS" "$FINETUNE_DATA"
   fi
   MODEL=finetuned
   BASELINE=regression_finetuned
