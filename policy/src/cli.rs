@@ -9,6 +9,7 @@ use tch::Device;
 
 use crate::bench::{self, BenchOptions};
 use crate::bench_train::{self, TrainBenchOptions};
+use crate::checkpoint::load_config;
 use crate::config::PolicyConfig;
 use crate::data::Dataset;
 use crate::train::{train_policy, train_vqvae, TrainOptions};
@@ -37,9 +38,9 @@ pub struct TrainArgs {
     /// A directory of two-fighter bout .npz files (or one file); repeat to train on several sets.
     #[arg(long, required = true)]
     pub data: Vec<PathBuf>,
-    /// Network sizes: `paper` (spec §3) or `small` (CPU-trainable).
-    #[arg(long, default_value = "small")]
-    pub preset: String,
+    /// Network sizes: `paper` (spec §3) or `small` (CPU-trainable) [default: small; a resumed run: its own].
+    #[arg(long)]
+    pub preset: Option<String>,
     /// The sparse-control variant (head and hands signals).
     #[arg(long)]
     pub sparse: bool,
@@ -50,9 +51,10 @@ pub struct TrainArgs {
     /// fighter's root frame).
     #[arg(long)]
     pub ring: bool,
-    /// Beyond the paper: residual SiLU blocks in the diffusion head (0: the paper's affine head).
-    #[arg(long, default_value_t = 0)]
-    pub head_blocks: usize,
+    /// Beyond the paper: residual SiLU blocks in the diffusion head (0: the paper's affine head) [default: the
+    /// preset's, 0].
+    #[arg(long)]
+    pub head_blocks: Option<usize>,
     /// Beyond the paper: a regression mean head and the diffusion on the residual around it (CorrDiff).
     #[arg(long, conflicts_with = "regression")]
     pub residual_head: bool,
@@ -72,7 +74,8 @@ pub struct TrainArgs {
     /// Model directory (config.json, safetensors, normalisation .npy).
     #[arg(long)]
     pub out: PathBuf,
-    /// Continue from the checkpoint in --out.
+    /// Continue from the checkpoint in --out, with the networks and training settings of its config.json (a
+    /// flag that disagrees with them is refused; --data and --steps may change).
     #[arg(long)]
     pub resume: bool,
     /// Stage 2: directory of the trained VQ-VAE (default: --init, else --out).
@@ -134,6 +137,45 @@ fn a_decay(v: &str) -> Result<f64, String> {
     Some(finite(v)?).filter(|x| (0.0..1.0).contains(x)).ok_or_else(|| format!("{v} is not in [0, 1)"))
 }
 
+/// A resumed run is built from its own config.json, so a flag given with `--resume` that says otherwise would
+/// be ignored without a word (a run resumed with `--regression` would go on training the diffusion head).
+/// Flags left out keep the run's settings.
+fn refuse_flags_against_run(a: &TrainArgs, run: &PolicyConfig) -> anyhow::Result<()> {
+    let s = &run.stage2;
+    let mut conflicts: Vec<String> = Vec::new();
+    let mut check = |given: bool, flag: String, field: &str, value: String| {
+        if given {
+            conflicts.push(format!("{flag} (config.json {field} is {value})"));
+        }
+    };
+    if let Some(p) = &a.preset {
+        check(*p != run.preset, format!("--preset {p}"), "preset", format!("{:?}", run.preset));
+    }
+    if matches!(a.stage, Stage::Policy) {
+        check(a.sparse && s.ctrl_dim.is_none(), "--sparse".into(), "stage2.ctrl_dim", "null".into());
+        check(a.regression && !s.regression_head, "--regression".into(), "stage2.regression_head", "false".into());
+        check(a.ring && !s.ring_condition, "--ring".into(), "stage2.ring_condition", "false".into());
+        check(a.residual_head && !s.residual_head, "--residual-head".into(), "stage2.residual_head", "false".into());
+        check(a.decode_samples && !run.train.decode_samples, "--decode-samples".into(), "train.decode_samples", "false".into());
+        if let Some(n) = a.head_blocks {
+            check(n != s.head_blocks, format!("--head-blocks {n}"), "stage2.head_blocks", s.head_blocks.to_string());
+        }
+        if let Some(x) = a.history_noise {
+            let had = run.train.history_noise;
+            check(x != had, format!("--history-noise {x}"), "train.history_noise", had.to_string());
+        }
+    }
+    if !conflicts.is_empty() {
+        bail!(
+            "--resume: the run in {} was started otherwise: {}; a resumed run keeps the networks and training it started \
+             with: leave the flag out, or train into a new --out",
+            a.out.display(),
+            conflicts.join(", ")
+        );
+    }
+    Ok(())
+}
+
 fn device(d: DeviceArg) -> anyhow::Result<Device> {
     Ok(match d {
         DeviceArg::Auto => Device::cuda_if_available(),
@@ -152,13 +194,15 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
         bail!("--init: fine-tuning is for stage 2 (`ringside train policy`); stage 1 starts from random weights");
     }
     crate::set_threads(a.threads);
-    let mut cfg = PolicyConfig::preset(&a.preset)?;
+    let mut cfg = PolicyConfig::preset(a.preset.as_deref().unwrap_or("small"))?;
     if a.sparse {
         cfg = cfg.with_sparse();
     }
     cfg.stage2.regression_head = a.regression;
     cfg.stage2.ring_condition = a.ring;
-    cfg.stage2.head_blocks = a.head_blocks;
+    if let Some(n) = a.head_blocks {
+        cfg.stage2.head_blocks = n;
+    }
     cfg.stage2.residual_head = a.residual_head;
     cfg.train.decode_samples = a.decode_samples;
     if let Some(n) = a.history_noise {
@@ -188,6 +232,9 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
             bail!("--ema: a resumed run keeps the average setting it started with (its config.json)");
         }
         cfg.train.weight_ema_decay = d;
+    }
+    if a.resume {
+        refuse_flags_against_run(&a, &load_config(&a.out)?)?;
     }
     let dev = device(a.device)?;
     let data = Dataset::load_all(&a.data, cfg.train.fps)?;

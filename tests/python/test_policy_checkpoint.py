@@ -111,3 +111,25 @@ def test_train_cli_rejects_bad_input(tmp_path):
                             "--preset", "tiny", *extra], capture_output=True, text=True)
         assert r.returncode != 0 and said in r.stderr and "--lr" in r.stderr, (extra, r.stderr)
         assert not (tmp_path / "bad").exists(), extra
+
+
+def test_resume_refuses_flags_the_run_was_not_started_with(model_dir, tmp_path):
+    import shutil
+    run = tmp_path / "run"
+    shutil.copytree(model_dir, run)
+    data = model_dir.parent / "data"
+    before = {p.name: p.read_bytes() for p in run.iterdir()}
+    # The fixture's run is the diffusion head without the ring condition; each flag below would build or train
+    # another model than the one its checkpoint holds.
+    for extra, field in [(["--regression"], "stage2.regression_head"), (["--ring"], "stage2.ring_condition"),
+                         (["--head-blocks", "2"], "stage2.head_blocks"), (["--preset", "small"], "preset"),
+                         (["--history-noise", "0.3"], "train.history_noise")]:
+        r = subprocess.run([str(CLI), "train", "policy", "--data", str(data), "--steps", "14", "--out", str(run),
+                            "--device", "cpu", "--resume", *extra], capture_output=True, text=True)
+        assert r.returncode != 0 and extra[0] in r.stderr and field in r.stderr and str(run) in r.stderr, (extra, r.stderr)
+    assert {p.name: p.read_bytes() for p in run.iterdir()} == before
+    # Flags that agree, or none, resume it.
+    r = subprocess.run([str(CLI), "train", "policy", "--data", str(data), "--steps", "14", "--out", str(run),
+                        "--device", "cpu", "--resume", "--preset", "tiny", "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["steps"] == 14
