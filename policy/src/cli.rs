@@ -74,6 +74,10 @@ pub struct TrainArgs {
     /// Model directory (config.json, safetensors, normalisation .npy).
     #[arg(long)]
     pub out: PathBuf,
+    /// A fine-tune (--init) that trains only the variables whose names start with PREFIX (for example
+    /// `network.embed_ring`, the ring condition's layer); every other weight keeps its --init value.
+    #[arg(long, value_name = "PREFIX")]
+    pub train_only: Option<String>,
     /// Continue from the checkpoint in --out, with the networks and training settings of its config.json (a
     /// flag that disagrees with them is refused; --data and --steps may change).
     #[arg(long)]
@@ -160,6 +164,10 @@ fn refuse_flags_against_run(a: &TrainArgs, run: &PolicyConfig) -> anyhow::Result
         if let Some(n) = a.head_blocks {
             check(n != s.head_blocks, format!("--head-blocks {n}"), "stage2.head_blocks", s.head_blocks.to_string());
         }
+        if let Some(p) = &a.train_only {
+            let had = run.train.train_only.as_deref().map_or("absent".to_string(), |h| format!("{h:?}"));
+            check(run.train.train_only.as_deref() != Some(p.as_str()), format!("--train-only {p}"), "train.train_only", had);
+        }
         if let Some(x) = a.history_noise {
             let had = run.train.history_noise;
             check(x != had, format!("--history-noise {x}"), "train.history_noise", had.to_string());
@@ -232,6 +240,15 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
             bail!("--ema: a resumed run keeps the average setting it started with (its config.json)");
         }
         cfg.train.weight_ema_decay = d;
+    }
+    if let Some(p) = &a.train_only {
+        if matches!(a.stage, Stage::Vqvae) {
+            bail!("--train-only: training some weights alone is for stage 2 (`ringside train policy`)");
+        }
+        if a.init.is_none() && !a.resume {
+            bail!("--train-only {p}: it is for a fine-tune (--init DIR): from random weights the rest would stay random");
+        }
+        cfg.train.train_only = Some(p.clone());
     }
     if a.resume {
         refuse_flags_against_run(&a, &load_config(&a.out)?)?;

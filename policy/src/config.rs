@@ -143,6 +143,11 @@ pub struct TrainConfig {
     /// The learning rate the cosine ends on (unused while `lr_cosine_steps` is 0).
     #[serde(default)]
     pub lr_final: f64,
+    /// Beyond the paper, for a fine-tune: only the stage-2 variables whose names start with this prefix
+    /// learn (for example `network.embed_ring`, the ring condition's layer); every other weight stays as
+    /// `--init` gave it. Absent: every weight learns.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train_only: Option<String>,
 }
 
 impl TrainConfig {
@@ -214,6 +219,7 @@ impl PolicyConfig {
                 weight_ema_decay: 0.0,
                 lr_cosine_steps: 0,
                 lr_final: 0.0,
+                train_only: None,
             },
         }
     }

@@ -249,6 +249,27 @@ fn stage2_eval(model: &Stage2Model, test: &[NormSequence], cfg: &PolicyConfig, d
     })
 }
 
+/// Stops every variable of `vs` whose name does not start with `prefix` from learning: without a gradient the
+/// optimiser skips it, weight decay included, so it keeps its loaded value to the bit.
+fn freeze_all_but(vs: &tch::nn::VarStore, prefix: &str) -> Result<()> {
+    let vars = vs.variables();
+    if !vars.keys().any(|n| n.starts_with(prefix)) {
+        let mut names: Vec<&String> = vars.keys().collect();
+        names.sort();
+        let some: Vec<&str> = names.iter().take(4).map(|s| s.as_str()).collect();
+        return Err(PolicyError::Data(format!(
+            "train.train_only {prefix:?}: no variable of the model starts with it (they are named like {})",
+            some.join(", ")
+        )));
+    }
+    for (name, t) in vars {
+        if !name.starts_with(prefix) {
+            let _ = t.set_requires_grad(false);
+        }
+    }
+    Ok(())
+}
+
 /// Stage 2 on `data` with the frozen VQ-VAE of `opts.vq_dir` (default `opts.out`); writes
 /// `policy.safetensors` (+ optimiser and train state), the merged config and the norms to `opts.out`.
 pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> Result<TrainSummary> {
@@ -290,6 +311,9 @@ pub fn train_policy(cfg: &PolicyConfig, data: &Dataset, opts: &TrainOptions) -> 
         opt.load(&out.join("policy.optim.safetensors"))?;
     } else if let Some(init) = &opts.init {
         load_vars(&mut model.vs, &init.join(POLICY_FILE))?;
+    }
+    if let Some(prefix) = &cfg.train.train_only {
+        freeze_all_but(&model.vs, prefix)?;
     }
     // The average starts at the weights loaded so far: a resumed run's saved average (policy.safetensors),
     // whose live weights, kept apart, are loaded after it.
@@ -436,6 +460,30 @@ mod tests {
             let same = std::fs::read(dir.path().join(f)).unwrap() == std::fs::read(tuned.path().join(f)).unwrap();
             assert!(same, "{f} differs from the initial model's");
         }
+        // A fine-tune of one layer moves that layer alone; a prefix that names nothing is refused before
+        // anything is written.
+        let part = tempfile::tempdir().unwrap();
+        let mut only = cfg.clone();
+        only.train.train_only = Some("network.embed_oppo".into());
+        let mut o6 = TrainOptions::new(part.path().join("one-layer"), 5);
+        o6.device = Device::Cpu;
+        o6.init = Some(dir.path().to_path_buf());
+        train_policy(&only, &ds, &o6).unwrap();
+        let weights = |d: &Path| Tensor::read_safetensors(d.join(POLICY_FILE)).unwrap();
+        let before: std::collections::HashMap<String, Tensor> = weights(dir.path()).into_iter().collect();
+        let mut moved = Vec::new();
+        for (name, t) in weights(&part.path().join("one-layer")) {
+            if !t.equal(&before[&name]) {
+                moved.push(name);
+            }
+        }
+        moved.sort();
+        assert_eq!(moved, ["network.embed_oppo.bias", "network.embed_oppo.weight"]);
+        only.train.train_only = Some("network.no_such_layer".into());
+        o6.out = part.path().join("refused");
+        let e = train_policy(&only, &ds, &o6).err().unwrap().to_string();
+        assert!(e.contains("train.train_only") && e.contains("no_such_layer") && e.contains("network."), "{e}");
+        assert!(!o6.out.exists(), "a refused fine-tune made its folder");
         // Networks the weights do not fit, and a resume that would also load its own, are refused.
         let mut ring = cfg.clone();
         ring.stage2.ring_condition = true;

@@ -111,6 +111,12 @@ def test_train_cli_rejects_bad_input(tmp_path):
                             "--preset", "tiny", *extra], capture_output=True, text=True)
         assert r.returncode != 0 and said in r.stderr and "--lr" in r.stderr, (extra, r.stderr)
         assert not (tmp_path / "bad").exists(), extra
+    # One layer alone is trained only in a fine-tune of stage 2.
+    for stage, said in [("policy", "--init"), ("vqvae", "stage 2")]:
+        r = subprocess.run([str(CLI), "train", stage, "--data", str(one), "--steps", "1", "--out", str(tmp_path / "bad"),
+                            "--preset", "tiny", "--train-only", "network.embed_ring"], capture_output=True, text=True)
+        assert r.returncode != 0 and "--train-only" in r.stderr and said in r.stderr, (stage, r.stderr)
+        assert not (tmp_path / "bad").exists(), stage
 
 
 def test_resume_refuses_flags_the_run_was_not_started_with(model_dir, tmp_path):
@@ -123,7 +129,8 @@ def test_resume_refuses_flags_the_run_was_not_started_with(model_dir, tmp_path):
     # another model than the one its checkpoint holds.
     for extra, field in [(["--regression"], "stage2.regression_head"), (["--ring"], "stage2.ring_condition"),
                          (["--head-blocks", "2"], "stage2.head_blocks"), (["--preset", "small"], "preset"),
-                         (["--history-noise", "0.3"], "train.history_noise")]:
+                         (["--history-noise", "0.3"], "train.history_noise"),
+                         (["--train-only", "network.embed_ring"], "train.train_only")]:
         r = subprocess.run([str(CLI), "train", "policy", "--data", str(data), "--steps", "14", "--out", str(run),
                             "--device", "cpu", "--resume", *extra], capture_output=True, text=True)
         assert r.returncode != 0 and extra[0] in r.stderr and field in r.stderr and str(run) in r.stderr, (extra, r.stderr)
