@@ -9,7 +9,11 @@
 #       # the recipe of the candidate in checkpoints/decode_samples_seed2_at4000 (not the default: the model card)
 #   FINETUNE_STEPS=500 FINETUNE_LR=1e-4 FINETUNE_LR_FINAL=0 FINETUNE_DATA=out/rope8 FINETUNE_BOUTS=8 \
 #   POLICY_SEED=2 ROPE_FROM=4000 STEPS=4000 DIFFUSION_FLAGS=--decode-samples OUT=out/lr_fall bash scripts/train_policy.sh
-#       # that candidate's recipe and a fine-tune of both heads with a falling rate (the card's last section)
+#       # that candidate's recipe and a fine-tune of both heads with a falling rate (the card's section of that name)
+#   FINETUNE_STEPS=500 FINETUNE_LR=1e-3 FINETUNE_LR_FINAL=0 FINETUNE_SEED=3 \
+#   FINETUNE_BOTH_FLAGS="--train-only network.embed_ring" EVAL_EVERY=250 THREADS=1 \
+#   POLICY_SEED=2 ROPE_FROM=4000 STEPS=4000 DIFFUSION_FLAGS=--decode-samples OUT=out/ring_only bash scripts/train_policy.sh
+#       # that candidate's recipe and a fine-tune of the ring's embedding alone, on the whole rope set, in both heads
 #
 # Every stage writes checkpoints into $OUT as it goes; run the same command again after an interruption
 # and each stage continues from its last checkpoint (a finished stage is skipped). Stages:
@@ -28,8 +32,9 @@
 #      for that many steps on $DATA and $FINETUNE_DATA (default $ROPE_DATA) with $FINETUNE_FLAGS (the decoder
 #      on sampled latents; FINETUNE_BOUTS=N makes $FINETUNE_DATA as the rope set's first N bouts when it is
 #      missing), the learning rate $FINETUNE_LR (default the preset's) falling on a half cosine to
-#      $FINETUNE_LR_FINAL when that is set, and the baseline fine-tuned the same way from $OUT/regression
-#      ($OUT/regression_finetuned, the same steps, data and rates); the fine-tuned pair is then the new model
+#      $FINETUNE_LR_FINAL when that is set, the seed $FINETUNE_SEED (default $POLICY_SEED), and the baseline fine-tuned the same way from $OUT/regression
+#      ($OUT/regression_finetuned, the same steps, data, rates, seed and $FINETUNE_BOTH_FLAGS, which both heads
+#      get: `--train-only network.embed_ring` trains the ring's embedding alone); the fine-tuned pair is then the new model
 #      and its baseline below,
 #   4. held-out metrics of the four (`evaluate`, $OUT/*/eval.json),
 #   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json),
@@ -67,6 +72,8 @@ FINETUNE_FLAGS=${FINETUNE_FLAGS:---decode-samples}
 FINETUNE_DATA=${FINETUNE_DATA:-$ROPE_DATA}
 FINETUNE_LR=${FINETUNE_LR:-}
 FINETUNE_LR_FINAL=${FINETUNE_LR_FINAL:-}
+FINETUNE_SEED=${FINETUNE_SEED:-$POLICY_SEED}
+FINETUNE_BOTH_FLAGS=${FINETUNE_BOTH_FLAGS:-}
 
 [ -x target/release/ringside ] || cargo build --release -q
 RS=./target/release/ringside
@@ -94,7 +101,7 @@ done_steps() {
 
 train() { # stage dir steps extra-args...
   local stage=$1 dir=$2 steps=$3 seed=$SEED; shift 3
-  [ "$stage" = policy ] && seed=$POLICY_SEED
+  [ "$stage" = policy ] && seed=${STAGE_SEED:-$POLICY_SEED}
   local state="$dir/$stage.train.json" resume=()
   local have; have=$(done_steps "$state")
   if [ "$have" -ge "$steps" ]; then
@@ -151,7 +158,7 @@ finetune() { # from into extra-args...: the first call starts from the trained w
     [ -n "$FINETUNE_LR_FINAL" ] && start+=(--lr-final "$FINETUNE_LR_FINAL")
   fi
   # shellcheck disable=SC2086
-  train policy "$into" "$FINETUNE_STEPS" --data "$DATA" --data "$FINETUNE_DATA" --vqvae "$OUT/vq" $POLICY_FLAGS "$@" "${start[@]}"
+  STAGE_SEED=$FINETUNE_SEED train policy "$into" "$FINETUNE_STEPS" --data "$DATA" --data "$FINETUNE_DATA" --vqvae "$OUT/vq" $POLICY_FLAGS "$@" "${start[@]}"
 }
 if [ "$FINETUNE_STEPS" -gt 0 ]; then
   if [ ! -f "$FINETUNE_DATA/manifest.json" ]; then
@@ -165,8 +172,9 @@ if [ "$FINETUNE_STEPS" -gt 0 ]; then
   MODEL=finetuned
   BASELINE=regression_finetuned
   # shellcheck disable=SC2086
-  finetune "$OUT/diffusion" "$OUT/finetuned" $FINETUNE_FLAGS
-  finetune "$OUT/regression" "$OUT/regression_finetuned" --regression
+  finetune "$OUT/diffusion" "$OUT/finetuned" $FINETUNE_FLAGS $FINETUNE_BOTH_FLAGS
+  # shellcheck disable=SC2086
+  finetune "$OUT/regression" "$OUT/regression_finetuned" --regression $FINETUNE_BOTH_FLAGS
 fi
 
 for m in "$MODEL" diffusion "diffusion_at$REG_STEPS" "$BASELINE" regression "regression_at$REG_STEPS"; do
