@@ -36,3 +36,21 @@ def test_refuses_a_folder_that_is_no_model_and_a_bad_seed_list(tmp_path, ringsid
     assert r.returncode != 0 and f"{tmp_path} is not a model directory" in r.stderr
     r = run(DEFAULT, "--seeds", "ten", "--ringside", ringside_bin)
     assert r.returncode != 0 and "--seeds 'ten'" in r.stderr
+
+
+def test_scripted_reports_landed_and_taken_against_the_scripted_boxer(tmp_path, ringside_bin):
+    out = tmp_path / "selection.json"
+    r = run(DEFAULT, "--seeds", "3", "--frames", "300", "--scripted", "--ringside", ringside_bin,
+            "--bouts-dir", tmp_path / "bouts", "--json", out)
+    assert r.returncode == 0, r.stderr
+    (row,) = json.loads(out.read_text())["ranking"]
+    # The same bout played directly: the script must report red's hits as landed and blue's as taken.
+    direct = subprocess.run([str(ringside_bin), "bout", "--model", str(DEFAULT), "--seed", "3", "--frames", "300",
+                             "--blue", "scripted", "--out", str(tmp_path / "direct.npz"), "--json"],
+                            capture_output=True, text=True)
+    assert direct.returncode == 0, direct.stderr
+    bout = json.loads(direct.stdout)
+    assert (row["scripted_landed"], row["scripted_taken"]) == tuple(bout["hits"])
+    assert row["scripted_root_orient"] == bout["root_orient"]
+    assert (tmp_path / "bouts" / "model0_scripted_seed3.npz").is_file()
+    assert "against the scripted boxer" in r.stdout and f' {bout["hits"][0]} / {bout["hits"][1]} = ' in r.stdout
