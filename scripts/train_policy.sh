@@ -32,10 +32,10 @@
 #      for that many steps on $DATA and $FINETUNE_DATA (default $ROPE_DATA) with $FINETUNE_FLAGS (the decoder
 #      on sampled latents; FINETUNE_BOUTS=N makes $FINETUNE_DATA as the rope set's first N bouts when it is
 #      missing), the learning rate $FINETUNE_LR (default the preset's) falling on a half cosine to
-#      $FINETUNE_LR_FINAL when that is set, the seed $FINETUNE_SEED (default $POLICY_SEED), and the baseline fine-tuned the same way from $OUT/regression
-#      ($OUT/regression_finetuned, the same steps, data, rates, seed and $FINETUNE_BOTH_FLAGS, which both heads
-#      get: `--train-only network.embed_ring` trains the ring's embedding alone); the fine-tuned pair is then the new model
-#      and its baseline below,
+#      $FINETUNE_LR_FINAL when that is set, the seed $FINETUNE_SEED (default $POLICY_SEED), and the baseline
+#      fine-tuned the same way from $OUT/regression ($OUT/regression_finetuned, the same steps, data, rates, seed
+#      and $FINETUNE_BOTH_FLAGS, which both heads get: `--train-only network.embed_ring` trains the ring's
+#      embedding alone); the fine-tuned pair is then the new model and its baseline below,
 #   4. held-out metrics of the four (`evaluate`, $OUT/*/eval.json),
 #   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json),
 #   6. the model card's figures: $OUT/figures.md, figures.json and learning_curves.png.
