@@ -118,6 +118,12 @@ pub fn run(args: Args) -> Result<()> {
     let mut jitter = metrics::jitter(&bout.fighters[0].positions(), bout.fps);
     jitter.extend(metrics::jitter(&bout.fighters[1].positions(), bout.fps));
     let bones = BoneCheck::of(&[&a, &b]);
+    let (pos_a, pos_b) = (bout.fighters[0].positions(), bout.fighters[1].positions());
+    let fast_of = |me: &[_], them: &[_]| -> Result<f64> {
+        let n = metrics::fast_punches(me, them, bout.fps, metrics::FAST_PUNCH_SPEED_MPS)?;
+        Ok(metrics::per_minute(n, bout.frames(), bout.fps))
+    };
+    let fast = [fast_of(&pos_a, &pos_b)?, fast_of(&pos_b, &pos_a)?];
     let in_ring = frames.iter().filter(|p| p.iter().all(|q| Ring::default().excess(q.positions[HIPS], 0.0) <= 0.0)).count();
     let summary = json!({
         "out": args.out.display().to_string(), "frames": bout.frames(), "seed": args.seed,
@@ -127,7 +133,7 @@ pub fn run(args: Args) -> Result<()> {
         "penetration_volume_cm3_mean": volume.mean_volume_cm3_all_frames, "penetration_volume_frames": volume.penetrating_frames,
         "root_orient": ro, "foot_slide_cm": metrics::mean(&slide), "jitter": metrics::mean(&jitter),
         "max_bone_deviation_mm": bones.max_mm, "frames_with_a_bone_over_1mm": bones.frames_over_1mm,
-        "frames_both_roots_in_ring": in_ring,
+        "frames_both_roots_in_ring": in_ring, "fast_punches_per_min": fast,
     });
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -139,6 +145,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     println!("  hits          red {:>4}   blue {:>4}", hits[0], hits[1]);
     println!("  blocks        red {:>4}   blue {:>4}", blocks[0], blocks[1]);
+    println!("  fast punches  red {:>4.1}   blue {:>4.1}  per minute (a hand closing on the head faster than {} m/s)", fast[0], fast[1], metrics::FAST_PUNCH_SPEED_MPS);
     println!("  penetration of the written frames (measured afresh): {} frames with contact depth > 0, {} over the {:.0} cm tolerance, deepest {:.1} cm",
         pen_frames, over_frames, 100.0 * tolerance, 100.0 * worst);
     println!("  penetration volume (prisms): {} frames, mean {:.1} cm3 per frame; frames corrected: {}", volume.penetrating_frames, volume.mean_volume_cm3_all_frames, corrected);

@@ -4,7 +4,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use ringside_motion::metrics::{foot_slide, jitter, root_orient_flags};
+use ringside_motion::metrics::{fast_punches, foot_slide, jitter, root_orient_flags, FAST_PUNCH_SPEED_MPS};
 use ringside_motion::pose::joint_positions;
 use ringside_motion::Clip;
 use serde::Serialize;
@@ -41,6 +41,8 @@ pub struct Stats {
     pub thrown: [usize; 2],
     pub landed: [usize; 2],
     pub blocked: [usize; 2],
+    /// Per fighter: hand approaches on the opponent's head faster than [`FAST_PUNCH_SPEED_MPS`].
+    pub fast_punches: [usize; 2],
     pub knockdowns: [u32; 2],
 }
 
@@ -61,6 +63,7 @@ pub struct Figures {
     pub landed_per_fighter_minute: [f64; 2],
     pub thrown_per_fighter_minute: [f64; 2],
     pub blocked_per_fighter_minute: [f64; 2],
+    pub fast_punches_per_fighter_minute: [f64; 2],
     pub knockdowns: [u32; 2],
 }
 
@@ -102,8 +105,11 @@ impl Stats {
         if let Ok(flags) = root_orient_flags(&b.fighters[0], &b.fighters[1]) {
             self.ro_flagged += flags.iter().filter(|&&f| f).count();
         }
-        for poses in &b.fighters {
-            let pos = joint_positions(poses);
+        let positions = [joint_positions(&b.fighters[0]), joint_positions(&b.fighters[1])];
+        for (att, pos) in positions.iter().enumerate() {
+            if let Ok(n) = fast_punches(pos, &positions[1 - att], FPS, FAST_PUNCH_SPEED_MPS) {
+                self.fast_punches[att] += n;
+            }
             let fs = foot_slide(&pos);
             self.fs_sum_cm += fs.iter().sum::<f64>();
             self.fs_contacts += fs.len();
@@ -180,6 +186,7 @@ impl Stats {
             landed_per_fighter_minute: [per_min(self.landed[0]), per_min(self.landed[1])],
             thrown_per_fighter_minute: [per_min(self.thrown[0]), per_min(self.thrown[1])],
             blocked_per_fighter_minute: [per_min(self.blocked[0]), per_min(self.blocked[1])],
+            fast_punches_per_fighter_minute: [per_min(self.fast_punches[0]), per_min(self.fast_punches[1])],
             knockdowns: self.knockdowns,
         }
     }
@@ -288,6 +295,12 @@ pub fn table(fig: &Figures, capture: (f64, f64), generation_x: Option<f64>) -> S
             fig.thrown_per_fighter_minute[1],
             fig.blocked_per_fighter_minute[1]
         ),
+        "(info)",
+        true,
+    );
+    row(
+        &format!("fast punches per minute (> {FAST_PUNCH_SPEED_MPS} m/s; red, blue)"),
+        format!("{:.1}, {:.1}", fig.fast_punches_per_fighter_minute[0], fig.fast_punches_per_fighter_minute[1]),
         "(info)",
         true,
     );

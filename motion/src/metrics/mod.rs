@@ -7,6 +7,7 @@
 //! | Foot sliding (FS) | [`foot_slide`] | cm per frame | Toes (16, 20) only. A contact is a (frame, toe) with y < min(y over the sequence and both toes) + 0.05 m; its slide is ‖p_t − p_{t−1}‖·100, 0 at t = 0. The mean is over all contacts pooled (GT 0.97) |
 //! | Root orient (RO) | [`root_orient_flags`], [`root_orient`] | fraction of frames (×100 for %) | Heading only: R_rel = R_root1ᵀ·R_root2, f = normalised xz of its z-column; flagged when arccos(f·(0,−1)) > π/4. No clamping, so a NaN counts as not flagged (GT 24.7 %) |
 //! | APD | [`apd`] | units of the features (per-frame FID feature: 6D, dimensionless) | K samples (10 in the reference): per frame, the sum of L2 distances over the K(K−1) ordered pairs divided by K(K−1), then the mean over frames; callers average over sequences |
+//! | Fast punches | [`fast_punches`], [`per_minute`] | punches (per minute) | Beyond the paper: local maxima above [`FAST_PUNCH_SPEED_MPS`] of a hand's closing speed on the opponent's Head joint, both hands |
 //! | FID | [`frechet_distance`] on [`perframe_feature`], [`pertrans_feature`], [`perclip_feature`] (two-agent: [`twoagent_perframe_feature`] …) | squared feature units | ‖μ₁−μ₂‖² + Tr(Σ₁+Σ₂−2(Σ₁Σ₂)^{1/2}), `np.cov` (unbiased); hand-crafted features, no learned extractor |
 //!
 //! Conventions shared by every function:
@@ -21,6 +22,7 @@
 //!   when the sequences differ in length.
 
 mod fid;
+mod punching;
 mod quality;
 
 pub use fid::{
@@ -28,6 +30,7 @@ pub use fid::{
     twoagent_perclip_feature, twoagent_perframe_feature, twoagent_pertrans_feature, FeatureStats, PERCLIP_DIM,
     PERCLIP_HALF_WINDOW, PERCLIP_OFFSETS, PERFRAME_DIM, PERTRANS_DIM,
 };
+pub use punching::{fast_punches, per_minute, FAST_PUNCH_SPEED_MPS};
 pub use quality::{
     apd, foot_slide, jitter, root_orient, root_orient_flag, root_orient_flags, FOOT_CONTACT_MARGIN_M, JITTER_DIVISOR,
     ROOT_ORIENT_MAX_ANGLE,
