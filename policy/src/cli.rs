@@ -64,6 +64,13 @@ pub struct TrainArgs {
     /// Beyond the paper: the online decoder learns on the latents the sampler draws, not on x̂0.
     #[arg(long, conflicts_with = "regression")]
     pub decode_samples: bool,
+    /// Stage 2, beyond the paper: the share (0 to 1) of history chunks replaced in training by the model's own
+    /// one-step prediction of them (parallel scheduled sampling; 0: the paper's training).
+    #[arg(long, value_parser = a_share)]
+    pub scheduled_sampling: Option<f64>,
+    /// Passes of scheduled sampling, each predicting from the history the one before made [default: 1].
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pub scheduled_sampling_passes: Option<usize>,
     /// Stage 2, beyond the paper: save (and evaluate) an exponential moving average of the weights with this
     /// decay (e.g. 0.995) instead of the last step's; the live weights go to `policy.raw.safetensors`.
     #[arg(long, value_parser = a_decay)]
@@ -137,6 +144,10 @@ fn above_zero(v: &str) -> Result<f64, String> {
     Some(finite(v)?).filter(|&x| x > 0.0).ok_or_else(|| format!("{v} must be above 0"))
 }
 
+fn a_share(v: &str) -> Result<f64, String> {
+    Some(finite(v)?).filter(|x| (0.0..=1.0).contains(x)).ok_or_else(|| format!("{v} is not in [0, 1]"))
+}
+
 fn a_decay(v: &str) -> Result<f64, String> {
     Some(finite(v)?).filter(|x| (0.0..1.0).contains(x)).ok_or_else(|| format!("{v} is not in [0, 1)"))
 }
@@ -171,6 +182,14 @@ fn refuse_flags_against_run(a: &TrainArgs, run: &PolicyConfig) -> anyhow::Result
         if let Some(x) = a.history_noise {
             let had = run.train.history_noise;
             check(x != had, format!("--history-noise {x}"), "train.history_noise", had.to_string());
+        }
+        if let Some(x) = a.scheduled_sampling {
+            let had = run.train.scheduled_sampling;
+            check(x != had, format!("--scheduled-sampling {x}"), "train.scheduled_sampling", had.to_string());
+        }
+        if let Some(n) = a.scheduled_sampling_passes {
+            let had = run.train.scheduled_sampling_passes;
+            check(n != had, format!("--scheduled-sampling-passes {n}"), "train.scheduled_sampling_passes", had.to_string());
         }
     }
     if !conflicts.is_empty() {
@@ -215,6 +234,12 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
     cfg.train.decode_samples = a.decode_samples;
     if let Some(n) = a.history_noise {
         cfg.train.history_noise = n;
+    }
+    if let Some(x) = a.scheduled_sampling {
+        cfg.train.scheduled_sampling = x;
+    }
+    if let Some(n) = a.scheduled_sampling_passes {
+        cfg.train.scheduled_sampling_passes = n;
     }
     if a.resume && (a.lr.is_some() || a.lr_final.is_some()) {
         bail!("--lr, --lr-final with --resume: a resumed run keeps the learning rate and schedule it started with (its config.json)");

@@ -106,6 +106,10 @@ fn one() -> f64 {
     1.0
 }
 
+fn one_pass() -> usize {
+    1
+}
+
 /// Optimiser and batch settings of both stages (spec §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrainConfig {
@@ -130,6 +134,16 @@ pub struct TrainConfig {
     /// so it learns on what it decodes at inference. `false` is the paper's training.
     #[serde(default)]
     pub decode_samples: bool,
+    /// Beyond the paper: the share of history chunks (4 frames and their latent) that stage-2 training
+    /// replaces by the model's own one-step prediction of them (parallel scheduled sampling), so that the
+    /// policy learns to go on from a history it generated, as it does at inference. 0 is the paper's
+    /// training (the data's history only).
+    #[serde(default)]
+    pub scheduled_sampling: f64,
+    /// Passes of scheduled sampling: each predicts from the history the pass before made, so with more
+    /// than one the replaced chunks follow from chunks that are predictions too.
+    #[serde(default = "one_pass")]
+    pub scheduled_sampling_passes: usize,
     /// Beyond the paper: the decay of an exponential moving average of the stage-2 weights, updated after
     /// every optimiser step, which the run saves (and evaluates) as the model (`crate::ema`); 0 keeps the
     /// last step's weights as the paper does.
@@ -216,6 +230,8 @@ impl PolicyConfig {
                 fps: 30.0,
                 history_noise: 0.0,
                 decode_samples: false,
+                scheduled_sampling: 0.0,
+                scheduled_sampling_passes: 1,
                 weight_ema_decay: 0.0,
                 lr_cosine_steps: 0,
                 lr_final: 0.0,
@@ -315,6 +331,12 @@ impl PolicyConfig {
         }
         if !(self.stage2.residual_scale.is_finite() && self.stage2.residual_scale >= 0.0) {
             return bad(format!("stage2.residual_scale {} must be finite and at least 0", self.stage2.residual_scale));
+        }
+        if !(0.0..=1.0).contains(&self.train.scheduled_sampling) {
+            return bad(format!("train.scheduled_sampling {} must be between 0 and 1", self.train.scheduled_sampling));
+        }
+        if self.train.scheduled_sampling_passes == 0 {
+            return bad("train.scheduled_sampling_passes must be at least 1".into());
         }
         if !(self.train.history_noise.is_finite() && self.train.history_noise >= 0.0) {
             return bad(format!("train.history_noise {} must be finite and at least 0", self.train.history_noise));

@@ -49,6 +49,13 @@ pub struct Stage2Model {
     pub history_noise: f64,
     /// The inference sampler, run in training when `TrainConfig::decode_samples` is set.
     pub decode_samples: Option<Sampler>,
+    /// The inference sampler, for the one-step predictions of `TrainConfig::scheduled_sampling`.
+    pub sampler: Sampler,
+    /// The share of history chunks that training replaces by the model's own prediction
+    /// (`TrainConfig::scheduled_sampling`).
+    pub scheduled_sampling: f64,
+    /// Passes of it (`TrainConfig::scheduled_sampling_passes`).
+    pub scheduled_sampling_passes: usize,
     /// The residual variant's factor on its sampled residual (`Stage2Config::residual_scale`).
     pub residual_scale: f64,
 }
@@ -92,6 +99,9 @@ impl Stage2Model {
             history_noise: cfg.train.history_noise,
             decode_samples: (cfg.train.decode_samples && !cfg.stage2.regression_head)
                 .then(|| Sampler::of(cfg.stage2.sampler, cfg.stage2.sample_steps)),
+            sampler: Sampler::of(cfg.stage2.sampler, cfg.stage2.sample_steps),
+            scheduled_sampling: cfg.train.scheduled_sampling,
+            scheduled_sampling_passes: cfg.train.scheduled_sampling_passes,
             residual_scale: cfg.stage2.residual_scale,
         }
     }
@@ -104,16 +114,19 @@ impl Stage2Model {
         let dev = b.latents.device();
         let noisy = train && self.history_noise > 0.0;
         let mut cond_lat = b.latents.narrow(1, 0, l);
+        let (mut pose_in, mut root_in) = (chunks(&b.pose, 0, l), chunks(&b.root, 0, l));
+        if train && self.scheduled_sampling > 0.0 {
+            for _ in 0..self.scheduled_sampling_passes {
+                let history = (cond_lat, pose_in, root_in);
+                (cond_lat, pose_in, root_in) = tch::no_grad(|| self.with_own_chunks(b, &history, self.scheduled_sampling));
+            }
+        }
         if noisy {
             // In units of the latents' own spread, so one setting fits every codebook.
             let spread = tch::no_grad(|| cond_lat.std(false));
             cond_lat = &cond_lat + cond_lat.randn_like() * spread * self.history_noise;
         }
-        let oppo4 = b.oppo.slice(1, 0, 4 * l, 4);
-        let ctrl4 = b.ctrl.as_ref().map(|c| c.slice(1, 0, 4 * l, 4));
-        let ring4 = self.ring_condition.then(|| b.ring.slice(1, 0, 4 * l, 4));
-        let cond_valid = b.mask.narrow(1, 0, l);
-        let p = self.network.condition(&cond_lat, &oppo4, ctrl4.as_ref(), ring4.as_ref(), Some(&cond_valid), train);
+        let p = self.condition(b, &cond_lat, train);
         let latent = b.latents.narrow(1, 1, l);
         let tmask = b.mask.narrow(1, 1, l);
         // The residual variant diffuses z − μ(P); μ learns the latent by regression and is held fixed in the
@@ -143,11 +156,7 @@ impl Stage2Model {
         // Decoder samples k = 0..l−1: past frames 4k..4k+3, Z_k, Ẑ_{k+1} → frames 4k+4..4k+7.
         let code = b.latents.size()[2];
         let n = bs * l;
-        let frames = |x: &Tensor, start: i64| -> Tensor {
-            let c = x.size()[2];
-            x.narrow(1, start, 4 * l).reshape([n, 4, c])
-        };
-        let (mut pose_in, mut root_in) = (frames(&b.pose, 0), frames(&b.root, 0));
+        let frames = |x: &Tensor, start: i64| chunks(x, start, l);
         if noisy {
             pose_in = &pose_in + pose_in.randn_like() * self.history_noise;
             root_in = &root_in + root_in.randn_like() * self.history_noise;
@@ -172,7 +181,65 @@ impl Stage2Model {
     }
 }
 
+/// Frames `start..start + 4·l` of a (B, F, C) batch tensor as l chunks of 4: (B·l, 4, C).
+fn chunks(x: &Tensor, start: i64, l: i64) -> Tensor {
+    let (b, _, c) = x.size3().expect("(B, F, C)");
+    x.narrow(1, start, 4 * l).reshape([b * l, 4, c])
+}
+
 impl Stage2Model {
+    /// The condition P (B, L, d) of the history latents `cond_lat` (B, L, code) and the batch's opponent,
+    /// control and ring features at the same positions.
+    pub(crate) fn condition(&self, b: &Stage2Batch, cond_lat: &Tensor, train: bool) -> Tensor {
+        let l = cond_lat.size()[1];
+        let oppo4 = b.oppo.slice(1, 0, 4 * l, 4);
+        let ctrl4 = b.ctrl.as_ref().map(|c| c.slice(1, 0, 4 * l, 4));
+        let ring4 = self.ring_condition.then(|| b.ring.slice(1, 0, 4 * l, 4));
+        let cond_valid = b.mask.narrow(1, 0, l);
+        self.network.condition(cond_lat, &oppo4, ctrl4.as_ref(), ring4.as_ref(), Some(&cond_valid), train)
+    }
+
+    /// One pass of `TrainConfig::scheduled_sampling`, parallel scheduled sampling (Duckworth et al. 2019):
+    /// in evaluation mode (call it without gradients), every chunk is predicted from the history `current`
+    /// (latents (B, L, code), the decoder's past frames (B·L, 4, ·) of pose and root features; the data's on
+    /// the first pass), the latent as inference samples it and the 4 frames the decoder makes of it; then
+    /// each of the data's history chunks after the first, where it and the chunk before are real, is
+    /// replaced by that one-step prediction with probability `share`. Another pass on the result predicts
+    /// from chunks that are themselves predictions, as a longer rollout does. The targets stay the data's,
+    /// so the model learns to go on from chunks it made itself, as at inference. The frames are the
+    /// decoder's features as output, not re-derived from a reconstructed pose as `History::push_predicted`
+    /// does.
+    pub(crate) fn with_own_chunks(&self, b: &Stage2Batch, current: &(Tensor, Tensor, Tensor), share: f64) -> (Tensor, Tensor, Tensor) {
+        let (bs, lw, code) = b.latents.size3().expect("latents (B, Lw, code)");
+        let l = lw - 1;
+        let lat = b.latents.narrow(1, 0, l);
+        let (pose, root) = (chunks(&b.pose, 0, l), chunks(&b.root, 0, l));
+        let (cur_lat, cur_pose, cur_root) = current;
+        let p = self.condition(b, cur_lat, false);
+        let mean = self.network.mean(&p);
+        let z_hat = if self.regression_head {
+            let t0 = Tensor::zeros([bs], (Kind::Int64, lat.device()));
+            self.network.head(&lat.zeros_like(), &t0, &p)
+        } else {
+            self.sample(self.sampler, &p, mean.as_ref())
+        };
+        let ctrl = b.ctrl.as_ref().map(|c| chunks(c, 0, l));
+        let (pose_hat, root_hat) =
+            self.decoder.forward(cur_pose, cur_root, ctrl.as_ref(), &cur_lat.reshape([bs * l, code]), &z_hat.reshape([bs * l, code]), false);
+        let valid = b.mask.narrow(1, 0, l);
+        let prev_valid = Tensor::cat(&[valid.narrow(1, 0, 1).zeros_like(), valid.narrow(1, 0, l - 1)], 1);
+        let take = Tensor::rand([bs, l], (Kind::Float, lat.device())).lt(share).to_kind(Kind::Float) * &valid * prev_valid;
+        // Chunk c of the history is what position c − 1 predicted; chunk 0 stays the data's.
+        let mix = |data: &Tensor, own: &Tensor| -> Tensor {
+            let shape = data.size();
+            let data = data.reshape([bs, l, -1]);
+            let own = own.reshape([bs, l, -1]);
+            let shifted = Tensor::cat(&[data.narrow(1, 0, 1), own.narrow(1, 0, l - 1)], 1);
+            (&data + (shifted - &data) * take.unsqueeze(-1)).reshape(shape)
+        };
+        (mix(&lat, &z_hat), mix(&pose, &pose_hat), mix(&root, &root_hat))
+    }
+
     /// The latent the sampler draws for the condition P (B, L, d), as `Policy` samples it at inference, for
     /// `TrainConfig::decode_samples`: the DDIM steps run with gradients through each, so the pose losses
     /// reach the head and the condition through the sample. In f64, the precision in which `Policy` folds the

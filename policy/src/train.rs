@@ -896,3 +896,80 @@ mod decode_sample_tests {
         assert!(e < 1e-4, "training's sample differs from inference's by {e}");
     }
 }
+
+#[cfg(test)]
+mod scheduled_sampling_tests {
+    use super::*;
+    use super::test_support::trained_policy;
+    use crate::data;
+
+    fn max_abs(a: &Tensor, b: &Tensor) -> f64 {
+        f64::try_from((a - b).abs().max()).unwrap()
+    }
+
+    #[test]
+    fn own_chunks_keep_the_first_and_replace_the_rest_by_one_step_predictions() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        let mut cfg = PolicyConfig::tiny();
+        cfg.train.scheduled_sampling = 0.5;
+        let (_dir, bout, p) = trained_policy(&cfg, 30);
+        assert_eq!(p.cfg.train.scheduled_sampling, 0.5);
+        let mut ds = Dataset::default();
+        ds.add_bout("synthetic", &bout, 30.0).unwrap();
+        let mut seqs = data::normalise(&ds.train, &p.norms);
+        data::attach_latents(&mut seqs, &p.vq.net, Device::Cpu);
+        let mut rng = step_rng(5, 0);
+        let b = data::stage2_batch(&seqs, 4, cfg.stage2.block_size, cfg.vq.code_dim, false, &mut rng, Device::Cpu).unwrap();
+        let (bs, lw, _) = b.latents.size3().unwrap();
+        let l = lw - 1;
+        let lat = b.latents.narrow(1, 0, l);
+        let pose = b.pose.narrow(1, 0, 4 * l);
+        let dim = pose.size()[2];
+
+        // Share 0: the data's history, untouched.
+        let data_history = (lat.shallow_clone(), b.pose.narrow(1, 0, 4 * l).reshape([bs * l, 4, -1]), b.root.narrow(1, 0, 4 * l).reshape([bs * l, 4, -1]));
+        let (z0, p0, _) = tch::no_grad(|| p.stage2.with_own_chunks(&b, &data_history, 0.0));
+        assert_eq!(max_abs(&z0, &lat), 0.0);
+        assert_eq!(max_abs(&p0.reshape([bs, 4 * l, dim]), &pose), 0.0);
+
+        // Share 1: chunk 0 stays, every later real chunk is what the position before it predicts, drawn as
+        // inference draws it (the same noise gives the same latent).
+        tch::manual_seed(21);
+        let (z1, p1, r1) = tch::no_grad(|| p.stage2.with_own_chunks(&b, &data_history, 1.0));
+        tch::manual_seed(21);
+        let predicted = tch::no_grad(|| p.stage2.sample(p.stage2.sampler, &p.stage2.condition(&b, &lat, false), None));
+        assert_eq!(max_abs(&z1.narrow(1, 0, 1), &lat.narrow(1, 0, 1)), 0.0);
+        let valid = b.mask.narrow(1, 0, l);
+        let both = (valid.narrow(1, 1, l - 1) * valid.narrow(1, 0, l - 1)).unsqueeze(-1);
+        assert!(f64::try_from(both.sum(tch::Kind::Float)).unwrap() > 0.0, "no chunk to replace");
+        let replaced = (z1.narrow(1, 1, l - 1) - predicted.narrow(1, 0, l - 1)) * &both;
+        assert!(f64::try_from(replaced.abs().max()).unwrap() < 1e-5);
+        let moved = (z1.narrow(1, 1, l - 1) - lat.narrow(1, 1, l - 1)).abs() * &both;
+        assert!(f64::try_from(moved.max()).unwrap() > 1e-3, "the predicted latents equal the data's");
+        let frames = p1.reshape([bs, l, 4 * dim]);
+        let data_frames = pose.reshape([bs, l, 4 * dim]);
+        assert_eq!(max_abs(&frames.narrow(1, 0, 1), &data_frames.narrow(1, 0, 1)), 0.0);
+        let moved = (frames.narrow(1, 1, l - 1) - data_frames.narrow(1, 1, l - 1)).abs() * &both;
+        assert!(f64::try_from(moved.max()).unwrap() > 1e-3, "the decoded frames equal the data's");
+
+        // A second pass predicts from the first pass's chunks: chunk 1 follows from the data's chunk 0 in
+        // both passes (the same noise, the same latent), chunk 2 from a predicted chunk 1, so it moves.
+        tch::manual_seed(21);
+        let twice = tch::no_grad(|| p.stage2.with_own_chunks(&b, &(z1.shallow_clone(), p1.shallow_clone(), r1), 1.0));
+        tch::manual_seed(21);
+        let once = tch::no_grad(|| p.stage2.with_own_chunks(&b, &data_history, 1.0));
+        assert!(l >= 3, "the window has {l} chunks");
+        let at = |z: &Tensor, c: i64| z.narrow(1, c, 1) * valid.narrow(1, c, 1).unsqueeze(-1) * valid.narrow(1, c - 1, 1).unsqueeze(-1);
+        assert!(max_abs(&at(&twice.0, 1), &at(&once.0, 1)) < 1e-5);
+        assert!(max_abs(&at(&twice.0, 2), &at(&once.0, 2)) > 1e-4, "the second pass did not compound");
+    }
+
+    #[test]
+    fn a_share_outside_zero_to_one_is_refused() {
+        let mut cfg = PolicyConfig::tiny();
+        for bad in [-0.1, 1.5, f64::NAN] {
+            cfg.train.scheduled_sampling = bad;
+            assert!(cfg.validate().unwrap_err().to_string().contains("train.scheduled_sampling"), "{bad}");
+        }
+    }
+}
