@@ -190,8 +190,9 @@ impl Policy {
         }
     }
 
-    /// VQ code vector of the last 4 frames of `h`.
-    fn encode_latent(&self, h: &History) -> Vec<f32> {
+    /// VQ code vector of the last 4 frames of `h` (the latent the data has there, for a history of observed
+    /// frames).
+    pub fn encode_latent(&self, h: &History) -> Vec<f32> {
         let n = h.len();
         let mut buf = Vec::with_capacity(4 * AGENT_DIM);
         for f in n - 4..n {
