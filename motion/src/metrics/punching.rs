@@ -1,8 +1,7 @@
 //! Fast punches: how often a fighter's hand closes on the opponent's head quickly (beyond the paper).
 //!
 //! Hits count what lands; this counts what is thrown fast, so a bout with few hits says whether the fighters
-//! did not punch or punched and missed. A learned policy that averages its options throws slow punches: the
-//! hand drifts toward the head instead of snapping at it, and the physics' hit detector sees a touch.
+//! did not punch or punched and missed.
 
 use glam::DVec3;
 
