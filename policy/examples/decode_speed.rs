@@ -71,6 +71,8 @@ fn main() -> ExitCode {
 
 fn run(a: Args) -> Result<(), String> {
     ringside_policy::set_threads(1);
+    // The sampled steps draw from libtorch's generator: seeded, so a rerun on the same machine repeats them.
+    tch::manual_seed(0);
     let p = Policy::load(&a.model, tch::Device::Cpu).map_err(|e| format!("model: {e}"))?;
     let fps = p.cfg.train.fps;
     let ds = Dataset::load(&a.data, fps).map_err(|e| format!("data: {e}"))?;

@@ -47,9 +47,9 @@ pub struct Stage2Model {
     pub ring_condition: bool,
     /// Training-time history noise (std), see `TrainConfig::history_noise`.
     pub history_noise: f64,
-    /// The inference sampler, run in training when `TrainConfig::decode_samples` is set.
-    pub decode_samples: Option<Sampler>,
-    /// The inference sampler, for the one-step predictions of `TrainConfig::scheduled_sampling`.
+    /// `TrainConfig::decode_samples` (never for the regression head): the decoder learns on `sampler`'s draw.
+    pub decode_samples: bool,
+    /// The inference sampler, run in training for `decode_samples` and `scheduled_sampling`.
     pub sampler: Sampler,
     /// The share of history chunks that training replaces by the model's own prediction
     /// (`TrainConfig::scheduled_sampling`).
@@ -97,8 +97,7 @@ impl Stage2Model {
             regression_head: cfg.stage2.regression_head,
             ring_condition: cfg.stage2.ring_condition,
             history_noise: cfg.train.history_noise,
-            decode_samples: (cfg.train.decode_samples && !cfg.stage2.regression_head)
-                .then(|| Sampler::of(cfg.stage2.sampler, cfg.stage2.sample_steps)),
+            decode_samples: cfg.train.decode_samples && !cfg.stage2.regression_head,
             sampler: Sampler::of(cfg.stage2.sampler, cfg.stage2.sample_steps),
             scheduled_sampling: cfg.train.scheduled_sampling,
             scheduled_sampling_passes: cfg.train.scheduled_sampling_passes,
@@ -164,11 +163,7 @@ impl Stage2Model {
         let ctrl_in = b.ctrl.as_ref().map(|c| frames(c, 0));
         let z_prev = cond_lat.reshape([n, code]);
         // Held-out losses too decode the sample (their seed is fixed), so they measure what is trained.
-        let z_new = match self.decode_samples {
-            Some(sampler) => self.sample(sampler, &p, mean.as_ref()),
-            None => x0,
-        }
-        .reshape([n, code]);
+        let z_new = if self.decode_samples { self.sample(self.sampler, &p, mean.as_ref()) } else { x0 }.reshape([n, code]);
         let (pose_out, root_out) = self.decoder.forward(&pose_in, &root_in, ctrl_in.as_ref(), &z_prev, &z_new, train);
         let pmask = b.pose_mask.narrow(1, 4, 4 * l);
         let pose_t = frames(&b.pose, 4);

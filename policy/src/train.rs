@@ -853,7 +853,7 @@ mod decode_sample_tests {
         let mut cfg = PolicyConfig::tiny();
         cfg.train.decode_samples = true;
         let (_dir, bout, p) = trained_policy(&cfg, 40);
-        assert!(p.cfg.train.decode_samples && p.stage2.decode_samples.is_some());
+        assert!(p.cfg.train.decode_samples && p.stage2.decode_samples);
 
         // The same weights, batch, t and noise: the pose loss differs only because the decoder reads the
         // sampler's latent instead of x̂0, and the diffusion loss is the same.
@@ -868,7 +868,7 @@ mod decode_sample_tests {
         let noise = batch.latents.narrow(1, 1, batch.latents.size()[1] - 1).randn_like();
         let mut plain = Stage2Model::new(&p.cfg, Device::Cpu);
         plain.vs.copy(&p.stage2.vs).unwrap();
-        plain.decode_samples = None;
+        plain.decode_samples = false;
         let (with, without) = tch::no_grad(|| {
             // Evaluation mode (no dropout, no history noise): only the decoder's latent differs.
             tch::manual_seed(11);
@@ -885,7 +885,7 @@ mod decode_sample_tests {
         let d = cfg.stage2.condition.d_model as i64;
         let code = cfg.vq.code_dim as i64;
         let cond = Tensor::randn([1, 1, d], (tch::Kind::Float, Device::Cpu));
-        let sampler = p.stage2.decode_samples.unwrap();
+        let sampler = p.stage2.sampler;
         let (trained, inferred) = tch::no_grad(|| {
             tch::manual_seed(5);
             let a = p.stage2.sample(sampler, &cond, None);
