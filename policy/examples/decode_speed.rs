@@ -12,8 +12,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use ringside_motion::metrics::FAST_PUNCH_SPEED_MPS;
-use ringside_motion::skeleton::{HANDS, HEAD, HIPS};
+use ringside_motion::metrics::{closing_speeds, FAST_PUNCH_SPEED_MPS};
+use ringside_motion::pose::joint_positions;
+use ringside_motion::skeleton::{HANDS, HIPS};
 use ringside_motion::Pose;
 use ringside_policy::data::Dataset;
 use ringside_policy::{LatentChoice, Policy, Query};
@@ -33,11 +34,9 @@ struct Args {
 
 /// Closing speeds (m/s) of both hands of `a` on the head of `o` over consecutive frame pairs.
 fn closing(a: &[Pose], o: &[Pose], fps: f64, out: &mut Vec<f64>) {
-    for t in 1..a.len().min(o.len()) {
-        for h in HANDS {
-            let gap = |k: usize| -> f64 { (a[k].positions[h] - o[k].positions[HEAD]).length() };
-            out.push((gap(t - 1) - gap(t)) * fps);
-        }
+    let (a, o) = (joint_positions(a), joint_positions(o));
+    for h in HANDS {
+        out.extend(closing_speeds(&a, &o, h, fps));
     }
 }
 

@@ -113,12 +113,12 @@ pub fn run(args: Args) -> Result<()> {
     let (a, b): (Vec<Pose>, Vec<Pose>) = frames.iter().map(|p| (p[0], p[1])).unzip();
     let volume = summarize_penetration(&penetration_volumes_cm3(&a, &b)?, 0.0);
     let ro = metrics::root_orient(&a, &b)?;
-    let mut slide = metrics::foot_slide(&bout.fighters[0].positions());
-    slide.extend(metrics::foot_slide(&bout.fighters[1].positions()));
-    let mut jitter = metrics::jitter(&bout.fighters[0].positions(), bout.fps);
-    jitter.extend(metrics::jitter(&bout.fighters[1].positions(), bout.fps));
-    let bones = BoneCheck::of(&[&a, &b]);
     let (pos_a, pos_b) = (bout.fighters[0].positions(), bout.fighters[1].positions());
+    let mut slide = metrics::foot_slide(&pos_a);
+    slide.extend(metrics::foot_slide(&pos_b));
+    let mut jitter = metrics::jitter(&pos_a, bout.fps);
+    jitter.extend(metrics::jitter(&pos_b, bout.fps));
+    let bones = BoneCheck::of(&[&a, &b]);
     let fast_of = |me: &[_], them: &[_]| -> Result<f64> {
         let n = metrics::fast_punches(me, them, bout.fps, metrics::FAST_PUNCH_SPEED_MPS)?;
         Ok(metrics::per_minute(n, bout.frames(), bout.fps))

@@ -30,7 +30,7 @@ pub use fid::{
     twoagent_perclip_feature, twoagent_perframe_feature, twoagent_pertrans_feature, FeatureStats, PERCLIP_DIM,
     PERCLIP_HALF_WINDOW, PERCLIP_OFFSETS, PERFRAME_DIM, PERTRANS_DIM,
 };
-pub use punching::{fast_punches, per_minute, FAST_PUNCH_SPEED_MPS};
+pub use punching::{closing_speeds, fast_punches, per_minute, FAST_PUNCH_SPEED_MPS};
 pub use quality::{
     apd, foot_slide, jitter, root_orient, root_orient_flag, root_orient_flags, FOOT_CONTACT_MARGIN_M, JITTER_DIVISOR,
     ROOT_ORIENT_MAX_ANGLE,

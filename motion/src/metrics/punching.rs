@@ -29,14 +29,20 @@ pub fn fast_punches(attacker: &[[DVec3; J]], defender: &[[DVec3; J]], fps: f64, 
     }
     let mut count = 0;
     for hand in HANDS {
-        let gap: Vec<f64> = attacker.iter().zip(defender).map(|(a, d)| (a[hand] - d[HEAD]).length()).collect();
-        let closing: Vec<f64> = gap.windows(2).map(|w| (w[0] - w[1]) * fps).collect();
-        count += closing
+        count += closing_speeds(attacker, defender, hand, fps)
             .windows(3)
             .filter(|w| w[1] > min_speed_mps && w[1] >= w[0] && w[1] > w[2])
             .count();
     }
     Ok(count)
+}
+
+/// The closing speed (m/s) of `attacker`'s joint `hand` on `defender`'s Head joint between each pair of
+/// consecutive frames, −d‖hand − head‖/dt: one value fewer than the shorter sequence has frames; positive
+/// while the hand approaches.
+pub fn closing_speeds(attacker: &[[DVec3; J]], defender: &[[DVec3; J]], hand: usize, fps: f64) -> Vec<f64> {
+    let gap: Vec<f64> = attacker.iter().zip(defender).map(|(a, d)| (a[hand] - d[HEAD]).length()).collect();
+    gap.windows(2).map(|w| (w[0] - w[1]) * fps).collect()
 }
 
 /// Fast punches per minute of a sequence with `punches` of them over `frames` frames at `fps` (NaN for
