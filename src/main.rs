@@ -33,6 +33,8 @@ enum Command {
     Study(cli::study::Args),
     /// Write a bout as one self-contained HTML page: the capsule bodies moving, contacts and hits marked, the series beside.
     View(cli::view::Args),
+    /// Cut the stretches of bouts around their punches into bouts of their own (training data from a policy's own bouts).
+    Windows(cli::windows::Args),
     /// Generate the synthetic sparring set: N bouts of two scripted boxers on the real capture, with labels.
     #[command(disable_help_flag = true)]
     Synth(Forwarded),
@@ -64,6 +66,7 @@ fn main() -> ExitCode {
         Command::Crosscheck(a) => cli::crosscheck::run(a),
         Command::Study(a) => cli::study::run(a),
         Command::View(a) => cli::view::run(a),
+        Command::Windows(a) => cli::windows::run(a),
         Command::Synth(f) => forward("synth", f),
         Command::Train(f) => forward("train", f),
         Command::Bout(f) => forward("bout", f),

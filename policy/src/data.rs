@@ -125,7 +125,10 @@ impl Dataset {
         Ok(ds)
     }
 
+    /// Adds both roles of `bout` (each fighter as the agent against the other), or only the fighters its
+    /// metadata names in `agents` (a list of 0 and/or 1: `ringside windows` names the punchers of a window).
     pub fn add_bout(&mut self, name: &str, bout: &Bout, fps: f64) -> Result<()> {
+        let roles = agent_roles(name, &bout.metadata)?;
         let ratio = bout.fps / fps;
         // Integer ratios (120 → 30) give the reference's exact phases; other rates (100 → 30) interpolate.
         let phases = if ratio >= 1.0 { (ratio + 1e-6).floor() as usize } else { 1 };
@@ -135,7 +138,7 @@ impl Dataset {
                 .iter()
                 .map(|c| resample(c, fps, phase as f64).map(|c| c.poses))
                 .collect::<std::result::Result<_, _>>()?;
-            for role in 0..2 {
+            for &role in &roles {
                 let (a, o) = (&clips[role], &clips[1 - role]);
                 let n = a.len().min(o.len());
                 if n < 10 {
@@ -157,6 +160,18 @@ impl Dataset {
     pub fn train_frames(&self) -> usize {
         self.train.iter().map(Sequence::len).sum()
     }
+}
+
+/// The fighters of a two-fighter bout that training takes as the agent: its metadata's `agents` when present.
+fn agent_roles(name: &str, metadata: &serde_json::Value) -> Result<Vec<usize>> {
+    let Some(agents) = metadata.get("agents") else { return Ok(vec![0, 1]) };
+    let bad = || PolicyError::Data(format!("{name}: metadata `agents` is {agents}, expected a list of 0 and/or 1"));
+    let list = agents.as_array().filter(|l| !l.is_empty()).ok_or_else(bad)?;
+    let role = |v: &serde_json::Value| v.as_u64().filter(|&r| r < 2).map(|r| r as usize).ok_or_else(bad);
+    let mut roles = list.iter().map(role).collect::<Result<Vec<_>>>()?;
+    roles.sort_unstable();
+    roles.dedup();
+    Ok(roles)
 }
 
 /// The four normalisers (spec §2.6) fitted on the train sequences.
@@ -396,4 +411,35 @@ pub fn attach_latents(seqs: &mut [NormSequence], vq: &crate::vqvae::VqVae, devic
             s.latents = Vec::<f32>::try_from(z.flatten(0, -1)).expect("latents to vec");
         }
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::synthetic_bout;
+
+    #[test]
+    fn metadata_agents_choose_the_roles_and_bad_ones_name_the_bout() {
+        let mut bout = synthetic_bout(120, 30.0);
+        let roles = |bout: &Bout| {
+            let mut ds = Dataset::default();
+            ds.add_bout("w.npz", bout, 30.0).map(|_| ds.train.iter().map(|s| s.name.clone()).collect::<Vec<_>>())
+        };
+        assert_eq!(roles(&bout).unwrap(), vec!["w.npz#role0#phase0#train", "w.npz#role1#phase0#train"]);
+        bout.metadata = serde_json::json!({"agents": [1]});
+        let one = roles(&bout).unwrap();
+        assert_eq!(one, vec!["w.npz#role1#phase0#train"]);
+        let mut full = Dataset::default();
+        full.add_bout("w.npz", &synthetic_bout(120, 30.0), 30.0).unwrap();
+        let mut only = Dataset::default();
+        only.add_bout("w.npz", &bout, 30.0).unwrap();
+        assert_eq!(only.train[0].agent, full.train[1].agent, "role 1 is fighter 1 against fighter 0, as without agents");
+        bout.metadata = serde_json::json!({"agents": [1, 0, 1]});
+        assert_eq!(roles(&bout).unwrap().len(), 2);
+        for bad in [serde_json::json!([2]), serde_json::json!([]), serde_json::json!("red"), serde_json::json!([-1])] {
+            bout.metadata = serde_json::json!({ "agents": bad });
+            let e = roles(&bout).unwrap_err().to_string();
+            assert!(e.contains("w.npz") && e.contains("`agents`"), "{e}");
+        }
+    }
 }

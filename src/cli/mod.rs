@@ -10,3 +10,4 @@ pub mod report;
 pub mod study;
 pub mod study_plots;
 pub mod view;
+pub mod windows;
