@@ -36,6 +36,13 @@
 #      fine-tuned the same way from $OUT/regression ($OUT/regression_finetuned, the same steps, data, rates, seed
 #      and $FINETUNE_BOTH_FLAGS, which both heads get: `--train-only network.embed_ring` trains the ring's
 #      embedding alone); the fine-tuned pair is then the new model and its baseline below,
+#   3c. with SELF_STEPS > 0, self-imitation of the model and of its baseline, each on its own: SELF_BOUTS bouts of it
+#      in the env (seeds from SELF_FIRST_SEED, default 1000), the SELF_WINDOWS windows (spread over all) of 90
+#      frames before and 30 after each punch that landed (`ringside windows`), and a fine-tune from it of
+#      $SELF_ONLY (default `network.`, the condition transformer and the diffusion or regression head; the decoder
+#      stays) for SELF_STEPS steps on $DATA, $ROPE_DATA and those windows, the rate SELF_LR (1e-4) falling to 0,
+#      the seed SELF_SEED (default $FINETUNE_SEED), the diffusion head with SELF_FLAGS (default its fine-tune's
+#      flags); the pair is then the new model and its baseline below,
 #   4. held-out metrics of the four (`evaluate`, $OUT/*/eval.json),
 #   5. the main job with the new model over seeds 0-4 and against the scripted boxer ($OUT/bouts/*.json),
 #   6. the model card's figures: $OUT/figures.md, figures.json and learning_curves.png.
@@ -74,6 +81,14 @@ FINETUNE_LR=${FINETUNE_LR:-}
 FINETUNE_LR_FINAL=${FINETUNE_LR_FINAL:-}
 FINETUNE_SEED=${FINETUNE_SEED:-$POLICY_SEED}
 FINETUNE_BOTH_FLAGS=${FINETUNE_BOTH_FLAGS:-}
+SELF_STEPS=${SELF_STEPS:-0}
+SELF_BOUTS=${SELF_BOUTS:-60}
+SELF_FIRST_SEED=${SELF_FIRST_SEED:-1000}
+SELF_WINDOWS=${SELF_WINDOWS:-40}
+SELF_LR=${SELF_LR:-1e-4}
+SELF_ONLY=${SELF_ONLY:-network.}
+SELF_SEED=${SELF_SEED:-$FINETUNE_SEED}
+if [ "$FINETUNE_STEPS" -gt 0 ]; then SELF_FLAGS=${SELF_FLAGS:-$FINETUNE_FLAGS}; else SELF_FLAGS=${SELF_FLAGS:-$DIFFUSION_FLAGS}; fi
 
 [ -x target/release/ringside ] || cargo build --release -q
 RS=./target/release/ringside
@@ -175,6 +190,35 @@ if [ "$FINETUNE_STEPS" -gt 0 ]; then
   finetune "$OUT/diffusion" "$OUT/finetuned" $FINETUNE_FLAGS $FINETUNE_BOTH_FLAGS
   # shellcheck disable=SC2086
   finetune "$OUT/regression" "$OUT/regression_finetuned" --regression $FINETUNE_BOTH_FLAGS
+fi
+
+# Self-imitation: each head's own bouts in the env (physics `resolve`, seeds from $SELF_FIRST_SEED, never the
+# reported or selection seeds), the windows around the punches that landed (`ringside windows`), and a fine-tune of
+# the condition network ($SELF_ONLY) on them beside the sparring data: history and target from one motion.
+self_imitate() { # from into extra-args...
+  local from=$1 into=$2 start=() s last; shift 2
+  local bouts="$OUT/selfplay/${into##*/}.bouts" windows="$OUT/selfplay/${into##*/}.windows"
+  if [ "$(done_steps "$into/policy.train.json")" -eq 0 ]; then
+    mkdir -p "$bouts"
+    last=$((SELF_FIRST_SEED + SELF_BOUTS - 1))
+    echo "== own bouts of $from: seeds $SELF_FIRST_SEED-$last -> $bouts"
+    for s in $(seq "$SELF_FIRST_SEED" "$last"); do
+      [ -f "$bouts/bout_$s.npz" ] || $RS bout --model "$from" --seed "$s" --out "$bouts/bout_$s.npz" --json > "$bouts/bout_$s.json"
+    done
+    rm -rf "$windows" "$into"
+    $RS windows "$bouts" --out "$windows" --around hits --before 90 --after 30 --max "$SELF_WINDOWS"
+    start=(--init "$from" --lr "$SELF_LR" --lr-final 0 --train-only "$SELF_ONLY")
+  fi
+  # shellcheck disable=SC2086
+  STAGE_SEED=$SELF_SEED train policy "$into" "$SELF_STEPS" --data "$DATA" --data "$ROPE_DATA" --data "$windows" \
+    --vqvae "$OUT/vq" $POLICY_FLAGS "$@" "${start[@]}"
+}
+if [ "$SELF_STEPS" -gt 0 ]; then
+  # shellcheck disable=SC2086
+  self_imitate "$OUT/$MODEL" "$OUT/self_imitated" $SELF_FLAGS
+  self_imitate "$OUT/$BASELINE" "$OUT/regression_self_imitated" --regression
+  MODEL=self_imitated
+  BASELINE=regression_self_imitated
 fi
 
 for m in "$MODEL" diffusion "diffusion_at$REG_STEPS" "$BASELINE" regression "regression_at$REG_STEPS"; do

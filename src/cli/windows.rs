@@ -230,7 +230,7 @@ pub fn run(args: Args) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         println!(
-            "{} bouts, {punches} punches, {} windows; wrote {} ({frames} frames, {:.0} s) to {}",
+            "{} bout(s), {punches} punch(es), {} window(s); wrote {} ({frames} frames, {:.0} s) to {}",
             files.len(),
             all.len(),
             kept.len(),
