@@ -37,7 +37,7 @@
 #      and $FINETUNE_BOTH_FLAGS, which both heads get: `--train-only network.embed_ring` trains the ring's
 #      embedding alone); the fine-tuned pair is then the new model and its baseline below,
 #   3c. with SELF_STEPS > 0, self-imitation of the model and of its baseline, each on its own: SELF_BOUTS bouts of it
-#      in the env (seeds from SELF_FIRST_SEED, default 1000), the SELF_WINDOWS windows (spread over all) of 90
+#      in the env (seeds from SELF_FIRST_SEED, default 1000), the SELF_WINDOWS (80) windows (spread over all) of 90
 #      frames before and 30 after each punch that landed (`ringside windows`), and a fine-tune from it of
 #      $SELF_ONLY (default `network.`, the condition transformer and the diffusion or regression head; the decoder
 #      stays) for SELF_STEPS steps on $DATA, $ROPE_DATA and those windows, the rate SELF_LR (1e-4) falling to 0,
@@ -84,7 +84,7 @@ FINETUNE_BOTH_FLAGS=${FINETUNE_BOTH_FLAGS:-}
 SELF_STEPS=${SELF_STEPS:-0}
 SELF_BOUTS=${SELF_BOUTS:-60}
 SELF_FIRST_SEED=${SELF_FIRST_SEED:-1000}
-SELF_WINDOWS=${SELF_WINDOWS:-40}
+SELF_WINDOWS=${SELF_WINDOWS:-80}
 SELF_LR=${SELF_LR:-1e-4}
 SELF_ONLY=${SELF_ONLY:-network.}
 SELF_SEED=${SELF_SEED:-$FINETUNE_SEED}
