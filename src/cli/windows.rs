@@ -195,8 +195,10 @@ pub fn run(args: Args) -> Result<()> {
     let files = collect(&args.sources)?;
     let mut all = Vec::new();
     let mut punches = 0;
+    let mut fps = None;
     for f in &files {
         let bout = Bout::read(f)?;
+        fps.get_or_insert(bout.fps);
         let ev = events(&bout, f, args.around)?;
         punches += ev.len();
         all.extend(windows_of(f, &ev, bout.frames(), args.before, args.after));
@@ -204,6 +206,11 @@ pub fn run(args: Args) -> Result<()> {
     let kept = spread(&all, args.max);
     std::fs::create_dir_all(&args.out).with_context(|| format!("{}: cannot make the folder", args.out.display()))?;
     let names: Vec<PathBuf> = kept.iter().map(|w| window_path(&args.out, w)).collect();
+    let mut seen = std::collections::BTreeSet::new();
+    if let Some(twice) = names.iter().find(|p| !seen.insert(*p)) {
+        let why = "two windows would be written there (sources with the same file name in different folders)";
+        bail!("{}: {why}", twice.display());
+    }
     if let Some(taken) = names.iter().find(|p| p.exists()) {
         bail!("{}: already exists; windows never overwrites (choose another --out or remove it)", taken.display());
     }
@@ -217,7 +224,6 @@ pub fn run(args: Args) -> Result<()> {
         cut(bout, w, args.both_agents).write(path)?;
         frames += w.end - w.first;
     }
-    let fps = files.first().map(|f| Bout::read(f).map(|b| b.fps)).transpose()?.unwrap_or(30.0);
     let summary = json!({
         "bouts": files.len(),
         "punches": punches,
@@ -234,7 +240,7 @@ pub fn run(args: Args) -> Result<()> {
             files.len(),
             all.len(),
             kept.len(),
-            frames as f64 / fps,
+            frames as f64 / fps.unwrap_or(30.0),
             args.out.display()
         );
     }
@@ -374,5 +380,15 @@ mod tests {
         let e = run(args(Some(1))).unwrap_err().to_string();
         assert!(e.contains("bout_7_00010.npz") && e.contains("never overwrites"), "{e}");
         assert_eq!(std::fs::read(out.join("bout_7_00010.npz")).unwrap(), before);
+        // Two sources of the same name would write the same window file: refused before anything is written.
+        let other = dir.path().join("other");
+        std::fs::create_dir(&other).unwrap();
+        std::fs::copy(&src, other.join("bout_7.npz")).unwrap();
+        let fresh = dir.path().join("w2");
+        let e = run(Args { sources: vec![src.clone(), other.join("bout_7.npz")], out: fresh.clone(), ..args(None) })
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bout_7_00010.npz") && e.contains("two windows"), "{e}");
+        assert_eq!(std::fs::read_dir(&fresh).unwrap().count(), 0);
     }
 }
