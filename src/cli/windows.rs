@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use ndarray::{Array2, ArrayD, Axis};
+use ndarray::{ArrayD, Axis};
 use ringside_motion::formats::bout::Bout;
 use ringside_motion::Clip;
 use serde_json::json;
@@ -85,16 +85,13 @@ pub fn events(bout: &Bout, path: &Path, around: Around) -> Result<Vec<Event>> {
     };
     let mut out = Vec::new();
     for key in keys {
-        let Some(table) = bout.arrays.get(*key) else {
+        let Some(table) = event_table(bout, path, key)? else {
             bail!(
                 "{}: no `{key}` array: windows needs a bout with physics annotations \
                  (written by `ringside bout` or `ringside physics`)",
                 path.display()
             );
         };
-        if table.ndim() != 2 || (table.shape()[0] > 0 && table.shape()[1] < 2) {
-            bail!("{}: `{key}` has shape {:?}, expected (N, 12) events", path.display(), table.shape());
-        }
         for (row, ev) in table.axis_iter(Axis(0)).enumerate() {
             let (f, a) = (ev[0], ev[1]);
             if !f.is_finite() || f < 0.0 || f.fract() != 0.0 || f as usize >= bout.frames() {
@@ -111,6 +108,15 @@ pub fn events(bout: &Bout, path: &Path, around: Around) -> Result<Vec<Event>> {
     out.sort_unstable();
     out.dedup();
     Ok(out)
+}
+
+/// The bout's `key` event table (`hits` or `blocks`) when it has one, checked to be (N, C ≥ 2): frame, attacker, ….
+pub fn event_table<'a>(bout: &'a Bout, path: &Path, key: &str) -> Result<Option<&'a ArrayD<f32>>> {
+    let Some(table) = bout.arrays.get(key) else { return Ok(None) };
+    if table.ndim() != 2 || (table.shape()[0] > 0 && table.shape()[1] < 2) {
+        bail!("{}: `{key}` has shape {:?}, expected (N, 12) events", path.display(), table.shape());
+    }
+    Ok(Some(table))
 }
 
 /// The windows [e − before, e + after] around `events`, clipped to the bout, overlapping ones merged, those
@@ -176,19 +182,16 @@ pub fn cut(bout: &Bout, w: &Window, both_agents: bool) -> Bout {
     Bout { fps: bout.fps, fighters, fighter_names, arrays, int_arrays: BTreeMap::new(), metadata }
 }
 
-/// The rows of an (N, C) event table whose frame lies in [first, end), the frame made relative to `first`.
+/// The rows of an (N, C) event table ([`event_table`]) whose frame lies in [first, end), the frame made relative
+/// to `first`.
 fn events_inside(table: &ArrayD<f32>, first: usize, end: usize) -> ArrayD<f32> {
-    let cols = table.shape().get(1).copied().unwrap_or(0);
-    let rows: Vec<Vec<f32>> = table
-        .axis_iter(Axis(0))
-        .filter(|r| (first as f32..end as f32).contains(&r[0]))
-        .map(|r| {
-            let mut v: Vec<f32> = r.iter().copied().collect();
-            v[0] -= first as f32;
-            v
-        })
-        .collect();
-    Array2::from_shape_fn((rows.len(), cols), |(i, j)| rows[i][j]).into_dyn()
+    let frames = first as f32..end as f32;
+    let rows: Vec<usize> = (0..table.shape()[0]).filter(|&i| frames.contains(&table[[i, 0]])).collect();
+    let mut inside = table.select(Axis(0), &rows);
+    if !rows.is_empty() {
+        inside.index_axis_mut(Axis(1), 0).mapv_inplace(|f| f - first as f32);
+    }
+    inside
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -199,6 +202,10 @@ pub fn run(args: Args) -> Result<()> {
     for f in &files {
         let bout = Bout::read(f)?;
         fps.get_or_insert(bout.fps);
+        // `cut` copies both tables whichever `--around` is: both are checked before anything is written.
+        for key in ["hits", "blocks"] {
+            event_table(&bout, f, key)?;
+        }
         let ev = events(&bout, f, args.around)?;
         punches += ev.len();
         all.extend(windows_of(f, &ev, bout.frames(), args.before, args.after));
@@ -273,7 +280,7 @@ mod tests {
                 .collect(),
         };
         let table = |ev: &[(f32, f32)]| {
-            Array2::from_shape_fn((ev.len(), 12), |(i, j)| match j {
+            ndarray::Array2::from_shape_fn((ev.len(), 12), |(i, j)| match j {
                 0 => ev[i].0,
                 1 => ev[i].1,
                 _ => j as f32,
@@ -319,6 +326,10 @@ mod tests {
         assert!(events(&bout(300, &[(f32::NAN, 0.0)], &[]), p, Around::Hits).is_err());
         let e = events(&bout(300, &[], &[(10.0, 2.0)]), p, Around::Blocks).unwrap_err().to_string();
         assert!(e.contains("`blocks` row 0") && e.contains("attacker 2"), "{e}");
+        let mut flat = bout(300, &[(20.0, 0.0)], &[]);
+        flat.arrays.insert("blocks".into(), ndarray::Array1::<f32>::zeros(3).into_dyn());
+        let e = event_table(&flat, p, "blocks").unwrap_err().to_string();
+        assert!(e.contains("`blocks` has shape [3]"), "{e}");
         let mut none = bout(300, &[], &[]);
         none.arrays.clear();
         let e = events(&none, p, Around::Hits).unwrap_err().to_string();
