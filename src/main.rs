@@ -1,5 +1,5 @@
 //! The `ringside` command line. The commands that need no policy run here, without libtorch, so they start
-//! in milliseconds; `bout`, `synth`, `train` and `bench` are handed, with their arguments, to the
+//! in milliseconds; `bout`, `synth`, `train`, `average` and `bench` are handed, with their arguments, to the
 //! `ringside-full` binary beside this one (it links libtorch through the policy and the env).
 
 use std::ffi::OsString;
@@ -41,6 +41,9 @@ enum Command {
     /// Train the reaction policy (VQ-VAE or stage 2) on two-fighter bouts.
     #[command(disable_help_flag = true)]
     Train(Forwarded),
+    /// Average the weights of fine-tunes of one model (and that model): WiSE-FT, model soups.
+    #[command(disable_help_flag = true)]
+    Average(Forwarded),
     /// Generate a two-fighter bout through the coupled loop (the main job) and summarise it.
     #[command(disable_help_flag = true)]
     Bout(Forwarded),
@@ -69,6 +72,7 @@ fn main() -> ExitCode {
         Command::Windows(a) => cli::windows::run(a),
         Command::Synth(f) => forward("synth", f),
         Command::Train(f) => forward("train", f),
+        Command::Average(f) => forward("average", f),
         Command::Bout(f) => forward("bout", f),
         Command::Bench(f) => forward("bench", f),
     };

@@ -20,6 +20,8 @@ enum Command {
     Synth(cli::synth::Args),
     /// Train the reaction policy (VQ-VAE or stage 2) on two-fighter bouts.
     Train(cli::train::Args),
+    /// Average the weights of fine-tunes of one model (and that model): WiSE-FT, model soups.
+    Average(cli::average::Args),
     /// Generate a two-fighter bout through the coupled loop (the main job) and summarise it.
     Bout(cli::bout::Args),
     /// Benchmarks that print their figures and the ratio against a peer measured in the same run.
@@ -31,6 +33,7 @@ fn main() -> ExitCode {
     let result = match Cli::parse().command {
         Command::Synth(a) => cli::synth::run(a),
         Command::Train(a) => cli::train::run(a),
+        Command::Average(a) => cli::average::run(a),
         Command::Bout(a) => cli::bout::run(a),
         Command::Bench(w) => cli::bench::run(w),
     };

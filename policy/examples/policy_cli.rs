@@ -1,4 +1,4 @@
-//! Stand-alone runner of the `ringside train` / `ringside bench policy` subcommands, usable before the root
+//! Stand-alone runner of the `ringside train` / `ringside average` / `ringside bench policy` subcommands, usable before the root
 //! CLI wires them: `cargo run -p ringside-policy --release --example policy_cli -- train vqvae --data D ...`.
 use clap::{Parser, Subcommand};
 use ringside_policy::cli;
@@ -12,12 +12,14 @@ struct Cli {
 #[derive(Subcommand)]
 enum Cmd {
     Train(cli::TrainArgs),
+    Average(cli::AverageArgs),
     Bench(cli::BenchArgs),
 }
 
 fn main() -> std::process::ExitCode {
     let r = match Cli::parse().cmd {
         Cmd::Train(a) => cli::run_train(a),
+        Cmd::Average(a) => cli::run_average(a),
         Cmd::Bench(a) => cli::run_bench(a),
     };
     match r {

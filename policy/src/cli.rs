@@ -1,4 +1,4 @@
-//! The `ringside train` and `ringside bench policy` subcommands (argument structs and runners), so the
+//! The `ringside train`, `ringside average` and `ringside bench policy` subcommands (argument structs and runners), so the
 //! root CLI only wires them: `src/cli/train.rs` and `src/cli/bench_policy.rs` re-export these.
 
 use std::path::PathBuf;
@@ -7,6 +7,7 @@ use anyhow::bail;
 use clap::{Args, ValueEnum};
 use tch::Device;
 
+use crate::average::{average_models, Ingredient, AVERAGE_FILE};
 use crate::bench::{self, BenchOptions};
 use crate::bench_train::{self, TrainBenchOptions};
 use crate::checkpoint::load_config;
@@ -431,6 +432,42 @@ pub fn run_bench_train(a: TrainBenchArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
         println!("one step = stage-2 losses, backward, gradient clip, AdamW on a ready batch; ratio = torch / rust (> 1: Rust faster).");
+    }
+    Ok(())
+}
+
+/// Average the stage-2 weights of models that share their networks, VQ-VAE and statistics (fine-tunes of one
+/// model with `--init`, and that model): WiSE-FT between a fine-tune and its start, or a soup of fine-tunes.
+#[derive(Args, Debug)]
+pub struct AverageArgs {
+    /// Model directories (at least two); config.json, the VQ-VAE and the statistics are the first's.
+    #[arg(required = true, num_args = 2..)]
+    pub models: Vec<PathBuf>,
+    /// Each model's share, in the order of the models, scaled to sum to 1 [default: equal shares].
+    #[arg(long, value_delimiter = ',')]
+    pub weights: Vec<f64>,
+    /// The new model directory (must not exist).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run_average(a: AverageArgs) -> anyhow::Result<()> {
+    let weights = if a.weights.is_empty() { vec![1.0; a.models.len()] } else { a.weights };
+    if weights.len() != a.models.len() {
+        bail!("--weights gives {} shares for {} models", weights.len(), a.models.len());
+    }
+    let ingredients: Vec<Ingredient> =
+        a.models.into_iter().zip(weights).map(|(model, weight)| Ingredient { model, weight }).collect();
+    let scaled = average_models(&ingredients, &a.out)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "out": a.out, "weight_average_of": scaled }))?);
+    } else {
+        for i in &scaled {
+            println!("{:>8.4}  {}", i.weight, i.model.display());
+        }
+        println!("wrote {} (its sources in {})", a.out.display(), AVERAGE_FILE);
     }
     Ok(())
 }

@@ -4,6 +4,7 @@
 //! (stage 2), the sparse-control variant, training, checkpoints, the per-fighter history buffer and
 //! `act(own, opponent) -> next 4 frames`.
 
+pub mod average;
 pub mod bench;
 pub mod bench_train;
 pub mod checkpoint;

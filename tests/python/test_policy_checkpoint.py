@@ -140,3 +140,38 @@ def test_resume_refuses_flags_the_run_was_not_started_with(model_dir, tmp_path):
                         "--device", "cpu", "--resume", "--preset", "tiny", "--json"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["steps"] == 14
+
+
+def test_average_is_the_weighted_mean_of_a_fine_tune_and_its_start(model_dir, tmp_path):
+    """`average` (WiSE-FT, model soups), checked with safetensors and torch, not with the code that wrote it."""
+    from safetensors.torch import load_file
+    data = model_dir.parent / "data"
+    tuned = tmp_path / "tuned"
+    r = subprocess.run([str(CLI), "train", "policy", "--data", str(data), "--steps", "4", "--out", str(tuned),
+                        "--init", str(model_dir), "--preset", "tiny", "--seed", "5", "--device", "cpu", "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "avg"
+    r = subprocess.run([str(CLI), "average", str(model_dir), str(tuned), "--weights", "1,3", "--out", str(out), "--json"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    said = json.loads(r.stdout)["weight_average_of"]
+    assert [i["weight"] for i in said] == [0.25, 0.75]
+    a, b, m = (load_file(str(d / "policy.safetensors")) for d in (model_dir, tuned, out))
+    assert set(m) == set(a)
+    assert any(not torch.equal(a[k], b[k]) for k in a)
+    for k in m:
+        want = (0.25 * a[k].double() + 0.75 * b[k].double()).to(a[k].dtype)
+        assert m[k].dtype == a[k].dtype and torch.allclose(m[k], want, rtol=0, atol=1e-7), k
+    Stage2(json.loads((out / "config.json").read_text())).load_state_dict(m, strict=True)
+    for f in ["vqvae.safetensors", "pose_series.npy", "root_info.npy"]:
+        assert (out / f).read_bytes() == (model_dir / f).read_bytes(), f
+    assert json.loads((out / "average.json").read_text())["weight_average_of"] == said
+    # Refused, naming what is wrong, and nothing written: an existing --out, a missing model, shares that do not fit.
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    for args, named in [([str(model_dir), str(tuned), "--out", str(out)], "exists already"),
+                        ([str(model_dir), str(tmp_path / "missing"), "--out", str(tmp_path / "n")], "missing"),
+                        ([str(model_dir), str(tuned), "--weights", "1", "--out", str(tmp_path / "n")], "--weights"),
+                        ([str(model_dir), str(tuned), "--weights", "1,nan", "--out", str(tmp_path / "n")], "NaN")]:
+        r = subprocess.run([str(CLI), "average", *args], capture_output=True, text=True)
+        assert r.returncode != 0 and named in r.stderr, (args, r.stderr)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before and not (tmp_path / "n").exists()
