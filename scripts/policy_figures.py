@@ -92,6 +92,11 @@ def main():
     figs["held_out"] = ev
     steps = {m: (load(out / m / "policy.train.json") or {}).get("step") for m in models}
     steps = {m: None if n is None else n + start_step(out, m, a.model, a.baseline) for m, n in steps.items()}
+    for m in models:  # a weight average (`ringside average`) has no steps of its own: name what it averages
+        avg = load(out / m / "average.json")
+        if avg:
+            parts = [(load(Path(i["model"]) / "policy.train.json") or {}).get("step") for i in avg["weight_average_of"]]
+            steps[m] = f"the average of {len(parts)} fine-tunes, each of {'/'.join(sorted({str(p) for p in parts}))}"
     if all(ev.values()):
         cols = [(mode, m) for mode in ("reactive", "two_agent") for m in models]
         print("| | " + " | ".join(f"{mode.replace('_', '-')}: {m} ({steps[m]} steps)" for mode, m in cols) + " |")

@@ -14,6 +14,10 @@
 #   FINETUNE_BOTH_FLAGS="--train-only network.embed_ring" EVAL_EVERY=250 THREADS=1 \
 #   POLICY_SEED=2 ROPE_FROM=4000 STEPS=4000 DIFFUSION_FLAGS=--decode-samples OUT=out/ring_only bash scripts/train_policy.sh
 #       # that candidate's recipe and a fine-tune of the ring's embedding alone, on the whole rope set, in both heads
+#   FINETUNE_STEPS=500 FINETUNE_LR=3e-4 FINETUNE_LR_FINAL=0 FINETUNE_SEEDS="2 3 4 5" \
+#   FINETUNE_BOTH_FLAGS="--train-only network.embed_ring" EVAL_EVERY=250 THREADS=1 \
+#   POLICY_SEED=2 ROPE_FROM=4000 STEPS=4000 DIFFUSION_FLAGS=--decode-samples OUT=out/ring_soup bash scripts/train_policy.sh
+#       # the same at a third of the rate with four fine-tune seeds, each head's four averaged (the default's recipe)
 #
 # Every stage writes checkpoints into $OUT as it goes; run the same command again after an interruption
 # and each stage continues from its last checkpoint (a finished stage is skipped). Stages:
@@ -35,7 +39,10 @@
 #      $FINETUNE_LR_FINAL when that is set, the seed $FINETUNE_SEED (default $POLICY_SEED), and the baseline
 #      fine-tuned the same way from $OUT/regression ($OUT/regression_finetuned, the same steps, data, rates, seed
 #      and $FINETUNE_BOTH_FLAGS, which both heads get: `--train-only network.embed_ring` trains the ring's
-#      embedding alone); the fine-tuned pair is then the new model and its baseline below,
+#      embedding alone); the fine-tuned pair is then the new model and its baseline below; with several seeds in
+#      FINETUNE_SEEDS (default $FINETUNE_SEED), each head is fine-tuned once per seed ($OUT/finetuned_seed$S,
+#      $OUT/regression_finetuned_seed$S) and the new model and its baseline are the uniform weight averages of
+#      each head's fine-tunes (`ringside average`: a model soup),
 #   3c. with SELF_STEPS > 0, self-imitation of the model and of its baseline, each on its own: SELF_BOUTS bouts of it
 #      in the env (seeds from SELF_FIRST_SEED, default 1000), the SELF_WINDOWS (80) windows (spread over all) of 90
 #      frames before and 30 after each punch that landed (`ringside windows`), and a fine-tune from it of
@@ -81,6 +88,7 @@ FINETUNE_LR=${FINETUNE_LR:-}
 FINETUNE_LR_FINAL=${FINETUNE_LR_FINAL:-}
 FINETUNE_SEED=${FINETUNE_SEED:-$POLICY_SEED}
 FINETUNE_BOTH_FLAGS=${FINETUNE_BOTH_FLAGS:-}
+FINETUNE_SEEDS=${FINETUNE_SEEDS:-$FINETUNE_SEED}
 SELF_STEPS=${SELF_STEPS:-0}
 SELF_BOUTS=${SELF_BOUTS:-60}
 SELF_FIRST_SEED=${SELF_FIRST_SEED:-1000}
@@ -186,10 +194,25 @@ if [ "$FINETUNE_STEPS" -gt 0 ]; then
   fi
   MODEL=finetuned
   BASELINE=regression_finetuned
-  # shellcheck disable=SC2086
-  finetune "$OUT/diffusion" "$OUT/finetuned" $FINETUNE_FLAGS $FINETUNE_BOTH_FLAGS
-  # shellcheck disable=SC2086
-  finetune "$OUT/regression" "$OUT/regression_finetuned" --regression $FINETUNE_BOTH_FLAGS
+  read -r -a seeds <<< "$FINETUNE_SEEDS"
+  if [ "${#seeds[@]}" -eq 1 ]; then
+    # shellcheck disable=SC2086
+    FINETUNE_SEED=${seeds[0]} finetune "$OUT/diffusion" "$OUT/finetuned" $FINETUNE_FLAGS $FINETUNE_BOTH_FLAGS
+    # shellcheck disable=SC2086
+    FINETUNE_SEED=${seeds[0]} finetune "$OUT/regression" "$OUT/regression_finetuned" --regression $FINETUNE_BOTH_FLAGS
+  else
+    soup=() regression_soup=()
+    for s in "${seeds[@]}"; do
+      # shellcheck disable=SC2086
+      FINETUNE_SEED=$s finetune "$OUT/diffusion" "$OUT/finetuned_seed$s" $FINETUNE_FLAGS $FINETUNE_BOTH_FLAGS
+      # shellcheck disable=SC2086
+      FINETUNE_SEED=$s finetune "$OUT/regression" "$OUT/regression_finetuned_seed$s" --regression $FINETUNE_BOTH_FLAGS
+      soup+=("$OUT/finetuned_seed$s") regression_soup+=("$OUT/regression_finetuned_seed$s")
+    done
+    # Written once every fine-tune has finished; a rerun keeps it (the fine-tunes are finished then too).
+    [ -f "$OUT/finetuned/average.json" ] || $RS average "${soup[@]}" --out "$OUT/finetuned"
+    [ -f "$OUT/regression_finetuned/average.json" ] || $RS average "${regression_soup[@]}" --out "$OUT/regression_finetuned"
+  fi
 fi
 
 # Self-imitation: each head's own bouts in the env (physics `resolve`, seeds from $SELF_FIRST_SEED, never the
