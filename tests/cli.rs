@@ -427,9 +427,12 @@ fn offline_resolve_of_a_fixed_bout_stays_as_smooth_as_its_input() {
     // predicted, and a longer one at 0.8 m with them blended (the env's default). A close start with blended
     // chunks is smoother to begin with, and the correction's stops of the arms against the opponent, which a
     // fixed bout cannot see coming, weigh more in it (1.1-1.2x on that bout, by the machine): the README says so.
+    // The fixtures are the previous default's bouts (the README's figures): what is tested is the correction, and
+    // a model change should not change its input. The default's own bouts are measured in the README too.
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/checkpoints/previous_default");
     for (frames, seed, start, blend) in [("400", "0", "0.6", false), ("900", "2", "0.8", true)] {
         let (off, fixed) = (dir.path().join(format!("off{seed}.npz")), dir.path().join(format!("fixed{seed}.npz")));
-        let mut args = vec!["bout", "--physics", "off", "--frames", frames, "--seed", seed, "--start-distance", start, "--out", off.to_str().unwrap(), "--json"];
+        let mut args = vec!["bout", "--model", model, "--physics", "off", "--frames", frames, "--seed", seed, "--start-distance", start, "--out", off.to_str().unwrap(), "--json"];
         if !blend {
             args.push("--no-chunk-blend");
         }
