@@ -9,6 +9,8 @@ import json
 import sys
 from pathlib import Path
 
+from plot_learning_curves import loss_axes, plot_run
+
 
 def load(p):
     try:
@@ -45,19 +47,8 @@ def curves(out, png, model, baseline="regression"):
             s = load(out / d / f"{stage}.train.json")
             if not s:
                 continue
-            base = start_step(out, d, model, baseline)
-            tr = s.get("train_loss", [])
-            if tr:
-                ax.plot([base + x[0] for x in tr], [x[1] for x in tr], lw=1, alpha=0.6, label=f"{label}: train (EMA)")
-            ho = s.get("held_out", [])
-            if ho:
-                ax.plot([base + x[0] for x in ho], [x[1] for x in ho], "o-", label=f"{label}: held-out")
-        ax.set_title(title)
-        ax.set_xlabel("step")
-        ax.set_ylabel("loss")
-        ax.set_yscale("log")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+            plot_run(ax, s, label, start_step(out, d, model, baseline), train="train (EMA)")
+        loss_axes(ax, title)
     fig.tight_layout()
     fig.savefig(png, dpi=110)
 
