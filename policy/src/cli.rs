@@ -39,7 +39,7 @@ pub struct TrainArgs {
     /// A directory of two-fighter bout .npz files (or one file); repeat to train on several sets.
     #[arg(long, required = true)]
     pub data: Vec<PathBuf>,
-    /// Network sizes: `paper` (spec §3) or `small` (CPU-trainable) [default: small; a resumed run: its own].
+    /// Network sizes: `paper` (spec §3) or `small` (CPU-trainable) [default: small; a resumed run and a fine-tune (--init): its own].
     #[arg(long)]
     pub preset: Option<String>,
     /// The sparse-control variant (head and hands signals).
@@ -222,7 +222,13 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
         bail!("--init: fine-tuning is for stage 2 (`ringside train policy`); stage 1 starts from random weights");
     }
     crate::set_threads(a.threads);
-    let mut cfg = PolicyConfig::preset(a.preset.as_deref().unwrap_or("small"))?;
+    // A fine-tune builds the networks of the model it starts from unless told otherwise.
+    let preset = match (&a.preset, &a.init) {
+        (Some(p), _) => p.clone(),
+        (None, Some(init)) => load_config(init)?.preset,
+        (None, None) => "small".to_string(),
+    };
+    let mut cfg = PolicyConfig::preset(&preset)?;
     if a.sparse {
         cfg = cfg.with_sparse();
     }

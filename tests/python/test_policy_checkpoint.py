@@ -146,9 +146,9 @@ def test_average_is_the_weighted_mean_of_a_fine_tune_and_its_start(model_dir, tm
     """`average` (WiSE-FT, model soups), checked with safetensors and torch, not with the code that wrote it."""
     from safetensors.torch import load_file
     data = model_dir.parent / "data"
-    tuned = tmp_path / "tuned"
+    tuned = tmp_path / "tuned"  # no --preset: a fine-tune builds its start's networks (tiny here)
     r = subprocess.run([str(CLI), "train", "policy", "--data", str(data), "--steps", "4", "--out", str(tuned),
-                        "--init", str(model_dir), "--preset", "tiny", "--seed", "5", "--device", "cpu", "--json"], capture_output=True, text=True)
+                        "--init", str(model_dir), "--seed", "5", "--device", "cpu", "--json"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     out = tmp_path / "avg"
     r = subprocess.run([str(CLI), "average", str(model_dir), str(tuned), "--weights", "1,3", "--out", str(out), "--json"],
