@@ -46,7 +46,10 @@ pub fn average_models(ingredients: &[Ingredient], out: &Path) -> Result<Vec<Ingr
         return Err(PolicyError::Input("the weights sum to 0: give at least one model a positive weight".into()));
     }
     if out.exists() {
-        return Err(PolicyError::Input(format!("{} exists already: an average is written to a new directory", out.display())));
+        return Err(PolicyError::Input(format!(
+            "{} exists already: an average is written to a new directory",
+            out.display()
+        )));
     }
     let scaled: Vec<Ingredient> =
         ingredients.iter().map(|i| Ingredient { model: i.model.clone(), weight: i.weight / total }).collect();
@@ -55,7 +58,8 @@ pub fn average_models(ingredients: &[Ingredient], out: &Path) -> Result<Vec<Ingr
     let cfg = load_config(first)?;
     for i in &scaled[1..] {
         let c = load_config(&i.model)?;
-        let differs = [("vq", c.vq != cfg.vq), ("stage2", c.stage2 != cfg.stage2), ("train.fps", c.train.fps != cfg.train.fps)];
+        let differs =
+            [("vq", c.vq != cfg.vq), ("stage2", c.stage2 != cfg.stage2), ("train.fps", c.train.fps != cfg.train.fps)];
         if let Some((part, _)) = differs.iter().find(|(_, d)| *d) {
             return Err(PolicyError::checkpoint(
                 i.model.join(CONFIG_FILE),
@@ -66,8 +70,11 @@ pub fn average_models(ingredients: &[Ingredient], out: &Path) -> Result<Vec<Ingr
             if read(&i.model.join(f))? != read(&first.join(f))? {
                 return Err(PolicyError::checkpoint(
                     i.model.join(f),
-                    format!("differs from {}: the models of an average must share the VQ-VAE and the statistics \
-                             (fine-tunes of one model with --init)", first.join(f).display()),
+                    format!(
+                        "differs from {}: the models of an average must share the VQ-VAE and the statistics \
+                             (fine-tunes of one model with --init)",
+                        first.join(f).display()
+                    ),
                 ));
             }
         }
@@ -84,7 +91,10 @@ pub fn average_models(ingredients: &[Ingredient], out: &Path) -> Result<Vec<Ingr
             let extra: Vec<&String> = named.keys().filter(|n| !sum.contains_key(*n)).collect();
             return Err(PolicyError::checkpoint(
                 &path,
-                format!("its tensors are not {}'s: lacks {missing:?}, has besides {extra:?}", scaled[0].model.display()),
+                format!(
+                    "its tensors are not {}'s: lacks {missing:?}, has besides {extra:?}",
+                    scaled[0].model.display()
+                ),
             ));
         }
         for (name, t) in named {
@@ -99,7 +109,12 @@ pub fn average_models(ingredients: &[Ingredient], out: &Path) -> Result<Vec<Ingr
                 Some((acc, _)) if acc.size() != part.size() => {
                     return Err(PolicyError::checkpoint(
                         &path,
-                        format!("`{name}` has shape {:?}, {}'s {:?}", part.size(), scaled[0].model.display(), acc.size()),
+                        format!(
+                            "`{name}` has shape {:?}, {}'s {:?}",
+                            part.size(),
+                            scaled[0].model.display(),
+                            acc.size()
+                        ),
                     ));
                 }
                 Some((acc, _)) => *acc += part,
@@ -111,7 +126,8 @@ pub fn average_models(ingredients: &[Ingredient], out: &Path) -> Result<Vec<Ingr
     let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let name = out.file_name().and_then(|n| n.to_str()).unwrap_or("average");
     let tmp = parent.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = write_model(&tmp, first, &sum, &scaled).and_then(|()| std::fs::rename(&tmp, out).map_err(|e| PolicyError::io(out, e)));
+    let result = write_model(&tmp, first, &sum, &scaled)
+        .and_then(|()| std::fs::rename(&tmp, out).map_err(|e| PolicyError::io(out, e)));
     if result.is_err() {
         let _ = std::fs::remove_dir_all(&tmp);
     }

@@ -1,5 +1,6 @@
-//! The `ringside train`, `ringside average` and `ringside bench policy` subcommands (argument structs and runners), so the
-//! root CLI only wires them: `src/cli/train.rs` and `src/cli/bench_policy.rs` re-export these.
+//! The `ringside train`, `ringside average` and `ringside bench policy` subcommands (argument structs and
+//! runners), so the root CLI only wires them: `cli-full/src/cli/train.rs`, `average.rs` and `bench_policy.rs`
+//! re-export these.
 
 use std::path::PathBuf;
 
@@ -39,7 +40,8 @@ pub struct TrainArgs {
     /// A directory of two-fighter bout .npz files (or one file); repeat to train on several sets.
     #[arg(long, required = true)]
     pub data: Vec<PathBuf>,
-    /// Network sizes: `paper` (spec §3) or `small` (CPU-trainable) [default: small; a resumed run and a fine-tune (--init): its own].
+    /// Network sizes: `paper` (spec §3) or `small` (CPU-trainable) [default: small; a resumed run and a
+    /// fine-tune (--init): its own].
     #[arg(long)]
     pub preset: Option<String>,
     /// The sparse-control variant (head and hands signals).
@@ -468,7 +470,8 @@ pub fn run_average(a: AverageArgs) -> anyhow::Result<()> {
         a.models.into_iter().zip(weights).map(|(model, weight)| Ingredient { model, weight }).collect();
     let scaled = average_models(&ingredients, &a.out)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "out": a.out, "weight_average_of": scaled }))?);
+        let summary = serde_json::json!({ "out": a.out, "weight_average_of": scaled });
+        println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         for i in &scaled {
             println!("{:>8.4}  {}", i.weight, i.model.display());
