@@ -56,6 +56,8 @@ pub fn average_models(ingredients: &[Ingredient], out: &Path) -> Result<Vec<Ingr
 
     let first = &scaled[0].model;
     let cfg = load_config(first)?;
+    let shared: Vec<(&str, Vec<u8>)> =
+        std::iter::once(VQ_FILE).chain(NORM_FILES).map(|f| Ok((f, read(&first.join(f))?))).collect::<Result<_>>()?;
     for i in &scaled[1..] {
         let c = load_config(&i.model)?;
         let differs =
@@ -66,8 +68,8 @@ pub fn average_models(ingredients: &[Ingredient], out: &Path) -> Result<Vec<Ingr
                 format!("its `{part}` differs from {}'s: only models with the same networks average", first.display()),
             ));
         }
-        for f in std::iter::once(VQ_FILE).chain(NORM_FILES) {
-            if read(&i.model.join(f))? != read(&first.join(f))? {
+        for (f, bytes) in &shared {
+            if read(&i.model.join(f))? != *bytes {
                 return Err(PolicyError::checkpoint(
                     i.model.join(f),
                     format!(
