@@ -195,20 +195,18 @@ if [ "$FINETUNE_STEPS" -gt 0 ]; then
   MODEL=finetuned
   BASELINE=regression_finetuned
   read -r -a seeds <<< "$FINETUNE_SEEDS"
-  if [ "${#seeds[@]}" -eq 1 ]; then
+  soup=() regression_soup=()
+  for s in "${seeds[@]}"; do
+    # One seed: the fine-tune is the model itself; several: each is one ingredient of the average below.
+    part=""
+    [ "${#seeds[@]}" -gt 1 ] && part="_seed$s"
     # shellcheck disable=SC2086
-    FINETUNE_SEED=${seeds[0]} finetune "$OUT/diffusion" "$OUT/finetuned" $FINETUNE_FLAGS $FINETUNE_BOTH_FLAGS
+    FINETUNE_SEED=$s finetune "$OUT/diffusion" "$OUT/finetuned$part" $FINETUNE_FLAGS $FINETUNE_BOTH_FLAGS
     # shellcheck disable=SC2086
-    FINETUNE_SEED=${seeds[0]} finetune "$OUT/regression" "$OUT/regression_finetuned" --regression $FINETUNE_BOTH_FLAGS
-  else
-    soup=() regression_soup=()
-    for s in "${seeds[@]}"; do
-      # shellcheck disable=SC2086
-      FINETUNE_SEED=$s finetune "$OUT/diffusion" "$OUT/finetuned_seed$s" $FINETUNE_FLAGS $FINETUNE_BOTH_FLAGS
-      # shellcheck disable=SC2086
-      FINETUNE_SEED=$s finetune "$OUT/regression" "$OUT/regression_finetuned_seed$s" --regression $FINETUNE_BOTH_FLAGS
-      soup+=("$OUT/finetuned_seed$s") regression_soup+=("$OUT/regression_finetuned_seed$s")
-    done
+    FINETUNE_SEED=$s finetune "$OUT/regression" "$OUT/regression_finetuned$part" --regression $FINETUNE_BOTH_FLAGS
+    soup+=("$OUT/finetuned$part") regression_soup+=("$OUT/regression_finetuned$part")
+  done
+  if [ "${#seeds[@]}" -gt 1 ]; then
     # Written once every fine-tune has finished; a rerun keeps it (the fine-tunes are finished then too).
     [ -f "$OUT/finetuned/average.json" ] || $RS average "${soup[@]}" --out "$OUT/finetuned"
     [ -f "$OUT/regression_finetuned/average.json" ] || $RS average "${regression_soup[@]}" --out "$OUT/regression_finetuned"
