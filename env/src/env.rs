@@ -328,9 +328,9 @@ impl Env {
         blue.chunk_blend = blend(1);
         let models = [Arc::new(BodyModel::from_pose(red.pose())), Arc::new(BodyModel::from_pose(blue.pose()))];
         let mut physics = Physics::new(models[0].clone(), models[1].clone(), self.config.physics)?;
-        if self.config.physics.mode == Mode::Resolve {
-            // The starting frame goes through the correction too (close starts overlap): every frame of a
-            // bout, the first included, is a corrected one.
+        if matches!(self.config.physics.mode, Mode::Resolve | Mode::Dynamic) {
+            // The starting frame goes through the correction (or the simulation) too (close starts
+            // overlap): every frame of a bout, the first included, is a corrected one.
             let proposed = [*red.pose(), *blue.pose()];
             let mut poses = proposed;
             physics.step(&mut poses, 1.0 / FPS)?;

@@ -85,6 +85,10 @@ pub enum Mode {
     /// Report, then correct the poses (the default).
     #[default]
     Resolve,
+    /// Simulate: each fighter is an articulated body with mass that tracks its pose with PD motors and a
+    /// capped root assist ([`crate::dynamic`]); the simulated poses replace the proposed ones, and the
+    /// report is on them.
+    Dynamic,
 }
 
 impl Mode {
@@ -93,6 +97,7 @@ impl Mode {
             Mode::Off => "off",
             Mode::Detect => "detect",
             Mode::Resolve => "resolve",
+            Mode::Dynamic => "dynamic",
         }
     }
 }
@@ -104,7 +109,8 @@ impl std::str::FromStr for Mode {
             "off" => Ok(Mode::Off),
             "detect" => Ok(Mode::Detect),
             "resolve" => Ok(Mode::Resolve),
-            _ => Err(format!("unknown physics mode `{s}` (expected off, detect or resolve)")),
+            "dynamic" => Ok(Mode::Dynamic),
+            _ => Err(format!("unknown physics mode `{s}` (expected off, detect, resolve or dynamic)")),
         }
     }
 }

@@ -15,6 +15,7 @@ pub mod carry;
 pub mod contacts;
 pub mod correction;
 pub mod crosscheck;
+pub mod dynamic;
 pub mod error;
 pub mod hits;
 pub mod impact;

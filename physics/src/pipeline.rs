@@ -18,6 +18,14 @@
 //!
 //! Mode `detect` stops after 3 and reports floor and ring of the proposed poses (poses bit-identical);
 //! mode `off` only validates and counts the frame.
+//!
+//! Mode `dynamic` simulates instead of correcting ([`crate::dynamic`]): the proposed poses are the
+//! targets of both fighters' simulated bodies (built at the bout's first frame), and the simulated poses
+//! replace them. Penetration before is of the targets; contacts, hits, blocks, penetration after, floor
+//! and ring are of the simulated poses, so a stored dynamic bout re-detected gives the same hits; the
+//! joint displacement is the tracking error (simulated against target); [`FrameReport::dynamic`] holds
+//! the assist, falls and contact impulses, and [`FrameReport::impacts`] the physics of each hit once its
+//! contact window closed.
 
 use std::sync::Arc;
 
@@ -29,6 +37,7 @@ use crate::body::{BodyModel, Segment, N_CAPSULES};
 use crate::contacts::{floor_report, ring_report, FloorReport, PenetrationSummary, Ring, RingReport};
 use crate::ropes::take_back_inside;
 use crate::correction::{CorrectionParams, CorrectionStats, Corrector, Mode};
+use crate::dynamic::{DynamicFrame, DynamicParams, DynamicWorld, HitImpact, ImpactTracker};
 use crate::error::{check_pose, PhysicsError, Result};
 use crate::hits::{Block, Hit, HitDetector, DEFAULT_COOLDOWN_S, DEFAULT_HIT_SPEED_MPS};
 use crate::world::{Contact, ContactWorld, DEFAULT_CONTACT_MARGIN_M};
@@ -55,6 +64,8 @@ pub struct PhysicsConfig {
     pub push_back_max_speed_mps: f64,
     /// Decay time constant of the push-back velocity, s (default 0.2).
     pub push_back_tau_s: f64,
+    /// Settings of mode `dynamic` (ignored by the others).
+    pub dynamic: DynamicParams,
 }
 
 impl Default for PhysicsConfig {
@@ -69,6 +80,7 @@ impl Default for PhysicsConfig {
             push_back_gain: 1.0,
             push_back_max_speed_mps: 1.0,
             push_back_tau_s: 0.2,
+            dynamic: DynamicParams::default(),
         }
     }
 }
@@ -101,6 +113,7 @@ impl PhysicsConfig {
         non_negative("push_back_gain", self.push_back_gain)?;
         positive("push_back_max_speed_mps", self.push_back_max_speed_mps)?;
         positive("push_back_tau_s", self.push_back_tau_s)?;
+        self.dynamic.validate()?;
         Ok(())
     }
 
@@ -139,6 +152,11 @@ pub struct FrameReport {
     pub max_joint_displacement_m: f64,
     /// Mean over both fighters' 21 joints of the displacement introduced by the correction, metres.
     pub mean_joint_displacement_m: f64,
+    /// Mode `dynamic`: what the simulation did this frame.
+    pub dynamic: Option<DynamicFrame>,
+    /// Mode `dynamic`: the physics of hits whose contact window closed this frame (a hit's own frame and
+    /// the next [`crate::dynamic::IMPACT_WINDOW_FRAMES`] − 1).
+    pub impacts: Vec<HitImpact>,
 }
 
 /// The physics of one bout.
@@ -151,6 +169,9 @@ pub struct Physics {
     prev_segments: Option<[[Segment; N_CAPSULES]; 2]>,
     report: FrameReport,
     frame: u64,
+    /// Mode `dynamic`: the simulated bodies, built at the bout's first frame.
+    dynamic: Option<Box<DynamicWorld>>,
+    impacts: ImpactTracker,
 }
 
 impl Physics {
@@ -167,6 +188,8 @@ impl Physics {
             prev_segments: None,
             report: FrameReport { contacts: Vec::with_capacity(64), ..Default::default() },
             frame: 0,
+            dynamic: None,
+            impacts: ImpactTracker::default(),
         })
     }
 
@@ -188,6 +211,17 @@ impl Physics {
         &self.report
     }
 
+    /// Mode `dynamic`: the simulated bodies (`None` before the first frame).
+    pub fn dynamic_world(&self) -> Option<&DynamicWorld> {
+        self.dynamic.as_deref()
+    }
+
+    /// Mode `dynamic`: the hits whose contact window is still open, ended as they stand (the end of a
+    /// bout).
+    pub fn flush_impacts(&mut self) -> Vec<HitImpact> {
+        self.impacts.flush()
+    }
+
     /// Current push-back speed of each fighter, m/s.
     pub fn push_speed_mps(&self) -> [f64; 2] {
         let v = self.corrector.push_velocity();
@@ -200,6 +234,8 @@ impl Physics {
         self.corrector.reset();
         self.prev_segments = None;
         self.frame = 0;
+        self.dynamic = None;
+        self.impacts = ImpactTracker::default();
         self.report.contacts.clear();
         self.report.hits.clear();
         self.report.blocks.clear();
@@ -230,8 +266,13 @@ impl Physics {
         r.correction = CorrectionStats::default();
         r.max_joint_displacement_m = 0.0;
         r.mean_joint_displacement_m = 0.0;
+        r.dynamic = None;
+        r.impacts.clear();
         if self.config.mode == Mode::Off {
             return Ok(&self.report);
+        }
+        if self.config.mode == Mode::Dynamic {
+            return self.step_dynamic(poses, dt_s, frame);
         }
         let models = [&*self.models[0], &*self.models[1]];
         let mut segs = [[Segment::default(); N_CAPSULES]; 2];
@@ -278,6 +319,47 @@ impl Physics {
         r.max_joint_displacement_m = max;
         r.mean_joint_displacement_m = sum / (2 * J) as f64;
         self.prev_segments = Some(corrected);
+        Ok(&self.report)
+    }
+
+    /// One frame of mode `dynamic` (see the module doc); `frame` is already counted.
+    fn step_dynamic(&mut self, poses: &mut [Pose; 2], dt_s: f64, frame: u64) -> Result<&FrameReport> {
+        let models = [&*self.models[0], &*self.models[1]];
+        let targets = *poses;
+        let r = &mut self.report;
+        let mut segs = [[Segment::default(); N_CAPSULES]; 2];
+        models[0].place(&targets[0], &mut segs[0]);
+        models[1].place(&targets[1], &mut segs[1]);
+        r.penetration_before = PenetrationSummary::of(self.world.contacts_of_segments(&segs));
+        r.ring_proposed = ring_report(&self.config.ring, models, &targets, &segs);
+        if self.dynamic.is_none() {
+            let world = DynamicWorld::new(self.models.clone(), self.config.dynamic, &self.config.ring, &targets)?;
+            self.dynamic = Some(Box::new(world));
+        }
+        let world = self.dynamic.as_mut().expect("built above");
+        let mut simulated = targets;
+        let sim = world.step(&targets, dt_s, &mut simulated)?.clone();
+        models[0].place(&simulated[0], &mut segs[0]);
+        models[1].place(&simulated[1], &mut segs[1]);
+        r.contacts.extend_from_slice(self.world.contacts_of_segments(&segs));
+        r.penetration_after = PenetrationSummary::of(&r.contacts);
+        self.hits.detect(frame, dt_s, models, self.prev_segments.as_ref(), &segs, &r.contacts);
+        r.hits.extend_from_slice(self.hits.hits());
+        r.blocks.extend_from_slice(self.hits.blocks());
+        r.floor = floor_report(models, &segs);
+        r.ring = ring_report(&self.config.ring, models, &simulated, &segs);
+        let (mut max, mut sum) = (0.0f64, 0.0);
+        for f in 0..2 {
+            max = max.max(sim.max_joint_error_m[f]);
+            sum += sim.tracking_error_m[f];
+        }
+        r.max_joint_displacement_m = max;
+        r.mean_joint_displacement_m = sum / 2.0;
+        let glove_speeds = world.glove_speeds_mps();
+        self.impacts.push(frame, &r.hits, &sim, glove_speeds, &mut r.impacts);
+        r.dynamic = Some(sim);
+        self.prev_segments = Some(segs);
+        *poses = simulated;
         Ok(&self.report)
     }
 }

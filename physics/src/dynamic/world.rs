@@ -1,0 +1,557 @@
+//! The dynamic world: both fighters as articulated Rapier multibodies on a floor inside the ropes, each
+//! joint driven towards its controller's target by a PD motor, each root held by a capped residual force.
+//!
+//! Per frame ([`DynamicWorld::step`]):
+//! 1. each fighter's target pose is fitted onto its skeleton ([`project_onto_skeleton`]) and turned into
+//!    local joint rotations (each clamped to its group's limit) and a root pose;
+//! 2. the frame is split into `rate_hz · dt` physics steps; on each, the targets are interpolated from the
+//!    previous frame's (slerp of every joint's local rotation and the root's, lerp of the root's position);
+//! 3. every ball joint's three motors are set to the interpolated target: stiffness and damping are solved
+//!    implicitly by Rapier as a soft constraint (stable PD), the torque capped per axis. Rapier's own
+//!    coordinate of a three-axis ball joint is the integral of its angular velocity, not a rotation, so the
+//!    motor's target is set from the true rotation error: `target = coordinate + log(q_target · q⁻¹)`;
+//! 4. the root gets the residual force and torque of a PD law towards the target root, each capped at
+//!    `assist` × body weight (× 1 m for the torque) and reported;
+//! 5. Rapier steps: gravity, contacts with the floor, the ropes and the other fighter, the motors;
+//! 6. the cross-fighter contact impulses, and the head's accelerations, are accumulated for the frame.
+//!
+//! The frame's poses are then read from the links: every joint where the simulation put it.
+
+use std::sync::Arc;
+
+use glam::{DMat3, DQuat, DVec3, Quat, Vec3};
+use rapier3d::prelude::{
+    ColliderBuilder, Group, InteractionGroups, InteractionTestMode, ImpulseJointHandle, JointAxis, MotorModel,
+    PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, SphericalJointBuilder,
+};
+use ringside_motion::rigid::project_onto_skeleton;
+use ringside_motion::skeleton::{parent, HEAD, HIPS, J, NECK, TOES};
+use ringside_motion::Pose;
+use serde::Serialize;
+
+use super::articulation::{capsule_in_link, capsule_joint, link_masses, link_of_joint, parent_link, soles, LINK_JOINTS, N_LINKS, SOLE_RADIUS_M};
+use super::params::{DynamicParams, JointGroup, GRAVITY_MPS2};
+use crate::body::{BodyModel, FOOT_CAPSULES, N_CAPSULES};
+use crate::contacts::Ring;
+use crate::error::{PhysicsError, Result};
+
+/// Friction of the body capsules against each other (gloves glance off).
+const BODY_FRICTION: f32 = 0.3;
+/// Height of the rope walls, metres.
+const ROPE_HEIGHT_M: f32 = 1.6;
+/// A fall needs the head this far below its target's (a body that lags a target going down is not falling).
+const FALL_HEAD_MARGIN_M: f64 = 0.25;
+/// ... or the trunk this much more tilted than its target's, rad (20°).
+const FALL_TILT_MARGIN_RAD: f64 = 0.35;
+/// `user_data` of the floor and the ropes.
+const ENVIRONMENT: u128 = u128::MAX;
+
+/// One cross-fighter capsule pair that pushed on each other during a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PairImpulse {
+    /// Capsule of fighter 0.
+    pub capsule_a: usize,
+    /// Capsule of fighter 1.
+    pub capsule_b: usize,
+    /// Normal contact impulse exchanged over the frame, N·s.
+    pub impulse_ns: f64,
+    /// Largest contact force of one physics step of the frame (its impulse over the step), N.
+    pub peak_force_n: f64,
+}
+
+/// What the dynamic simulation did over one frame.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct DynamicFrame {
+    /// Physics steps of the frame.
+    pub steps: u32,
+    /// Mean size of the residual root force over the frame's steps, N, per fighter.
+    pub assist_force_n: [f64; 2],
+    /// Mean size of the residual root torque, N·m.
+    pub assist_torque_nm: [f64; 2],
+    /// `assist_force_n` over the fighter's body weight.
+    pub assist_fraction_bw: [f64; 2],
+    /// Residual work of the frame: the root force's power integrated over the steps, J (absolute values).
+    pub assist_work_j: [f64; 2],
+    /// Whether the force or the torque reached its cap on any step of the frame.
+    pub assist_capped: [bool; 2],
+    /// Mean over the 21 joints of the distance between the simulated joint and its (rigid) target at the
+    /// frame's end, metres.
+    pub tracking_error_m: [f64; 2],
+    /// The farthest joint from its target, metres.
+    pub max_joint_error_m: [f64; 2],
+    /// Per joint, the distance from its target, metres.
+    pub joint_error_m: [[f64; J]; 2],
+    /// Joint targets turned back onto their group's limit this frame.
+    pub clamped_targets: [u32; 2],
+    /// Height of the head joint, metres.
+    pub head_height_m: [f64; 2],
+    /// Tilt of the trunk (Hips → Neck) from the vertical, rad.
+    pub trunk_tilt_rad: [f64; 2],
+    /// Whether the fighter is down where its target is not: its head below the fall height and 0.25 m
+    /// below the target's, or its trunk tilted past the fall angle and 20° more than the target's.
+    pub fallen: [bool; 2],
+    /// Largest linear acceleration of the head link over the frame's steps, in g (9.81 m/s²).
+    pub head_peak_accel_g: [f64; 2],
+    /// Largest rotational acceleration of the head link over the frame's steps, rad/s².
+    pub head_peak_rot_accel_radps2: [f64; 2],
+    /// Cross-fighter capsule pairs in contact this frame, sorted by pair.
+    pub pairs: Vec<PairImpulse>,
+}
+
+/// A fighter's target for one frame: the root's pose and every joint's rotation relative to its parent.
+#[derive(Clone, Copy, Debug)]
+struct Target {
+    root: DVec3,
+    root_rot: DQuat,
+    local: [DQuat; J],
+}
+
+impl Target {
+    /// The rigid fit of `pose` onto `model`'s skeleton, with every joint's rotation clamped to its limit.
+    fn of(model: &BodyModel, pose: &Pose, params: &DynamicParams, clamped: &mut u32) -> (Target, Pose) {
+        let rigid = project_onto_skeleton(&model.skeleton, pose);
+        let mut local = [DQuat::IDENTITY; J];
+        for j in 0..J {
+            let global = DQuat::from_mat3(&rigid.rotations[j]).normalize();
+            let q = match parent(j) {
+                Some(p) => (DQuat::from_mat3(&rigid.rotations[p]).normalize().inverse() * global).normalize(),
+                None => global,
+            };
+            let q = if q.w < 0.0 { -q } else { q };
+            local[j] = match JointGroup::of_joint(j) {
+                Some(g) => {
+                    let limit = params.gains[g.index()].limit_rad;
+                    let v = q.to_scaled_axis();
+                    let angle = v.length();
+                    if angle > limit {
+                        *clamped += 1;
+                        DQuat::from_scaled_axis(v * (limit / angle))
+                    } else {
+                        q
+                    }
+                }
+                None => q,
+            };
+        }
+        (Target { root: rigid.positions[HIPS], root_rot: local[HIPS], local }, rigid)
+    }
+
+    fn lerp(&self, to: &Target, a: f64) -> Target {
+        let mut local = [DQuat::IDENTITY; J];
+        for j in 0..J {
+            local[j] = self.local[j].slerp(to.local[j], a);
+        }
+        Target { root: self.root.lerp(to.root, a), root_rot: self.root_rot.slerp(to.root_rot, a), local }
+    }
+
+    /// The global pose of every joint under these rotations (forward kinematics).
+    fn pose(&self, model: &BodyModel) -> Pose {
+        let mut out = Pose::default();
+        let mut rot = [DQuat::IDENTITY; J];
+        for j in 0..J {
+            match parent(j) {
+                Some(p) => {
+                    rot[j] = rot[p] * self.local[j];
+                    out.positions[j] = out.positions[p] + rot[p] * model.skeleton.offsets[j];
+                }
+                None => {
+                    rot[j] = self.root_rot;
+                    out.positions[j] = self.root;
+                }
+            }
+            out.rotations[j] = DMat3::from_quat(rot[j]);
+        }
+        out
+    }
+}
+
+/// Tilt of a pose's trunk (Hips → Neck) from the vertical, rad.
+fn tilt(pose: &Pose) -> f64 {
+    let trunk = pose.positions[NECK] - pose.positions[HIPS];
+    trunk.normalize_or(DVec3::Y).dot(DVec3::Y).clamp(-1.0, 1.0).acos()
+}
+
+/// The rotation vector (axis × angle, the short way round) taking `from` to `to`: `log(to · from⁻¹)`.
+fn rotation_between(from: DQuat, to: DQuat) -> DVec3 {
+    let d = to * from.inverse();
+    let d = if d.w < 0.0 { -d } else { d };
+    d.to_scaled_axis()
+}
+
+fn f32v(v: DVec3) -> Vec3 {
+    v.as_vec3()
+}
+
+fn f64v(v: Vec3) -> DVec3 {
+    v.as_dvec3()
+}
+
+fn f64q(q: Quat) -> DQuat {
+    q.as_dquat()
+}
+
+fn encode(fighter: usize, part: usize) -> u128 {
+    (fighter * 64 + part) as u128
+}
+
+/// `(fighter, part)` of a body collider; `None` for the floor and the ropes.
+fn decode(data: u128) -> Option<(usize, usize)> {
+    (data != ENVIRONMENT).then(|| ((data / 64) as usize, (data % 64) as usize))
+}
+
+/// Interaction groups: fighter 0 is group 1, fighter 1 group 2, the floor group 3, the ropes group 4. No
+/// fighter collides with itself.
+fn fighter_groups(f: usize) -> InteractionGroups {
+    let own = if f == 0 { Group::GROUP_1 } else { Group::GROUP_2 };
+    let other = if f == 0 { Group::GROUP_2 } else { Group::GROUP_1 };
+    InteractionGroups::new(own, other | Group::GROUP_3 | Group::GROUP_4, InteractionTestMode::And)
+}
+
+/// The foot capsules touch the other fighter and the ropes, not the floor (the soles stand on it).
+fn foot_groups(f: usize) -> InteractionGroups {
+    let own = if f == 0 { Group::GROUP_1 } else { Group::GROUP_2 };
+    let other = if f == 0 { Group::GROUP_2 } else { Group::GROUP_1 };
+    InteractionGroups::new(own, other | Group::GROUP_4, InteractionTestMode::And)
+}
+
+/// The soles touch only the floor.
+fn sole_groups(f: usize) -> InteractionGroups {
+    let own = if f == 0 { Group::GROUP_1 } else { Group::GROUP_2 };
+    InteractionGroups::new(own, Group::GROUP_3, InteractionTestMode::And)
+}
+
+/// Both fighters' simulated bodies, the floor and the ropes.
+pub struct DynamicWorld {
+    params: DynamicParams,
+    models: [Arc<BodyModel>; 2],
+    world: PhysicsWorld,
+    links: [[RigidBodyHandle; N_LINKS]; 2],
+    joints: [[Option<ImpulseJointHandle>; N_LINKS]; 2],
+    mass_kg: [f64; 2],
+    prev: [Target; 2],
+    head_vel: [(Vec3, Vec3); 2],
+    frame: DynamicFrame,
+}
+
+impl DynamicWorld {
+    /// The two fighters standing at their first poses, at rest, inside `ring`.
+    pub fn new(models: [Arc<BodyModel>; 2], params: DynamicParams, ring: &Ring, first: &[Pose; 2]) -> Result<DynamicWorld> {
+        params.validate()?;
+        for (f, m) in models.iter().enumerate() {
+            if !(m.total_mass_kg.is_finite() && m.total_mass_kg > 0.0) {
+                return Err(PhysicsError::body("total_mass_kg", format!("{} (fighter {f})", m.total_mass_kg), "must be finite and positive"));
+            }
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vec3::new(0.0, -GRAVITY_MPS2 as f32, 0.0);
+        world.integration_parameters.dt = (1.0 / params.rate_hz) as f32;
+        world.integration_parameters.num_solver_iterations = params.solver_substeps as usize;
+        let floor_groups = InteractionGroups::new(Group::GROUP_3, Group::GROUP_1 | Group::GROUP_2, InteractionTestMode::And);
+        let rope_groups = InteractionGroups::new(Group::GROUP_4, Group::GROUP_1 | Group::GROUP_2, InteractionTestMode::And);
+        let floor = world.bodies.insert(RigidBodyBuilder::fixed().translation(Vec3::new(0.0, -0.5, 0.0)));
+        world.colliders.insert_with_parent(
+            ColliderBuilder::cuboid(20.0, 0.5, 20.0)
+                .friction(params.floor_friction as f32)
+                .collision_groups(floor_groups)
+                .user_data(ENVIRONMENT),
+            floor,
+            &mut world.bodies,
+        );
+        // The ropes: four walls just outside the ring's edge.
+        let h = ring.half_side_m as f32;
+        for (x, z, hx, hz) in [(h + 0.1, 0.0, 0.1, h + 0.2), (-h - 0.1, 0.0, 0.1, h + 0.2), (0.0, h + 0.1, h + 0.2, 0.1), (0.0, -h - 0.1, h + 0.2, 0.1)] {
+            let wall = world.bodies.insert(RigidBodyBuilder::fixed().translation(Vec3::new(x, ROPE_HEIGHT_M / 2.0, z)));
+            world.colliders.insert_with_parent(
+                ColliderBuilder::cuboid(hx, ROPE_HEIGHT_M / 2.0, hz).friction(0.2).collision_groups(rope_groups).user_data(ENVIRONMENT),
+                wall,
+                &mut world.bodies,
+            );
+        }
+        let mut links = [[RigidBodyHandle::invalid(); N_LINKS]; 2];
+        let mut joints = [[None; N_LINKS]; 2];
+        let mut prev = [Target { root: DVec3::ZERO, root_rot: DQuat::IDENTITY, local: [DQuat::IDENTITY; J] }; 2];
+        for f in 0..2 {
+            let model = &models[f];
+            let mut clamped = 0;
+            let (target, _) = Target::of(model, &first[f], &params, &mut clamped);
+            let start = target.pose(model);
+            prev[f] = target;
+            let masses = link_masses(model, params.glove_mass_kg);
+            let sole = soles(&start);
+            for (l, &j) in LINK_JOINTS.iter().enumerate() {
+                let pose = rapier3d::math::Pose::from_parts(f32v(start.positions[j]), DQuat::from_mat3(&start.rotations[j]).as_quat().normalize());
+                let body = world.bodies.insert(RigidBodyBuilder::dynamic().pose(pose).can_sleep(false));
+                links[f][l] = body;
+                // The link's mass, shared among its capsules by their own masses (the glove goes to the
+                // glove capsule).
+                let own: Vec<usize> = (0..N_CAPSULES).filter(|&i| capsule_joint(model, i) == j).collect();
+                let capsule_sum: f64 = own.iter().map(|&i| model.capsule(i).mass_kg).sum();
+                for &i in &own {
+                    let (a, b) = capsule_in_link(model, i);
+                    let mut m = model.capsule(i).mass_kg;
+                    if crate::body::HAND_CAPSULES.contains(&i) {
+                        m += params.glove_mass_kg;
+                    }
+                    debug_assert!(capsule_sum > 0.0 && masses[l] > 0.0);
+                    world.colliders.insert_with_parent(
+                        ColliderBuilder::capsule_from_endpoints(f32v(a), f32v(b), model.radius(i) as f32)
+                            .mass(m as f32)
+                            .friction(BODY_FRICTION)
+                            .collision_groups(if FOOT_CAPSULES.contains(&i) { foot_groups(f) } else { fighter_groups(f) })
+                            .user_data(encode(f, i)),
+                        body,
+                        &mut world.bodies,
+                    );
+                }
+                if let Some(side) = TOES.iter().position(|&t| parent(t) == Some(j)) {
+                    let (heel, toe) = sole[side];
+                    world.colliders.insert_with_parent(
+                        ColliderBuilder::capsule_from_endpoints(f32v(heel), f32v(toe), SOLE_RADIUS_M as f32)
+                            .density(0.0)
+                            .friction(params.floor_friction as f32)
+                            .collision_groups(sole_groups(f))
+                            .user_data(encode(f, N_CAPSULES + side)),
+                        body,
+                        &mut world.bodies,
+                    );
+                }
+            }
+            for l in 1..N_LINKS {
+                let j = LINK_JOINTS[l];
+                let pl = parent_link(l).expect("non-root link");
+                let mut joint = SphericalJointBuilder::new()
+                    .local_anchor1(f32v(model.skeleton.offsets[j]))
+                    .local_anchor2(Vec3::ZERO)
+                    .build();
+                for axis in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ] {
+                    joint.data.set_motor_model(axis, MotorModel::ForceBased);
+                }
+                joints[f][l] = Some(world.impulse_joints.insert(links[f][pl], links[f][l], joint, true));
+            }
+        }
+        let mass_kg = [models[0].total_mass_kg + 2.0 * params.glove_mass_kg, models[1].total_mass_kg + 2.0 * params.glove_mass_kg];
+        let mut out = DynamicWorld {
+            params,
+            models,
+            world,
+            links,
+            joints,
+            mass_kg,
+            prev,
+            head_vel: [(Vec3::ZERO, Vec3::ZERO); 2],
+            frame: DynamicFrame::default(),
+        };
+        for f in 0..2 {
+            out.head_vel[f] = out.head_velocity(f);
+        }
+        Ok(out)
+    }
+
+    /// The settings in use.
+    pub fn params(&self) -> &DynamicParams {
+        &self.params
+    }
+
+    /// Each fighter's simulated mass, kg (body and gloves).
+    pub fn mass_kg(&self) -> [f64; 2] {
+        self.mass_kg
+    }
+
+    /// The last frame's report.
+    pub fn frame(&self) -> &DynamicFrame {
+        &self.frame
+    }
+
+    /// Each fighter's glove speeds (left, right), m/s: the hand links' speed.
+    pub fn glove_speeds_mps(&self) -> [[f64; 2]; 2] {
+        [0, 1].map(|f| {
+            ringside_motion::skeleton::HANDS.map(|j| {
+                let b = &self.world.bodies[self.links[f][link_of_joint(j).expect("hand link")]];
+                b.linvel().length() as f64
+            })
+        })
+    }
+
+    fn head_velocity(&self, f: usize) -> (Vec3, Vec3) {
+        let b = &self.world.bodies[self.links[f][link_of_joint(HEAD).expect("head link")]];
+        (b.linvel(), b.angvel())
+    }
+
+    /// Simulates one frame of `dt_s` seconds towards `targets` and writes the simulated poses into
+    /// `out`. On error (a non-finite state) `out` is unchanged.
+    pub fn step(&mut self, targets: &[Pose; 2], dt_s: f64, out: &mut [Pose; 2]) -> Result<&DynamicFrame> {
+        let steps = ((dt_s * self.params.rate_hz).round() as usize).max(1);
+        let h = dt_s / steps as f64;
+        self.world.integration_parameters.dt = h as f32;
+        let mut frame = DynamicFrame { steps: steps as u32, ..Default::default() };
+        let mut cur = self.prev;
+        let mut rigid = [Pose::default(); 2];
+        for f in 0..2 {
+            let (t, r) = Target::of(&self.models[f], &targets[f], &self.params, &mut frame.clamped_targets[f]);
+            cur[f] = t;
+            rigid[f] = r;
+        }
+        // Target velocities, constant over the frame.
+        let mut joint_omega = [[DVec3::ZERO; J]; 2];
+        let mut root_vel = [DVec3::ZERO; 2];
+        let mut root_omega = [DVec3::ZERO; 2];
+        for f in 0..2 {
+            for j in 0..J {
+                joint_omega[f][j] = rotation_between(self.prev[f].local[j], cur[f].local[j]) / dt_s;
+            }
+            root_vel[f] = (cur[f].root - self.prev[f].root) / dt_s;
+            root_omega[f] = rotation_between(self.prev[f].root_rot, cur[f].root_rot) / dt_s;
+        }
+        let mut pairs: Vec<PairImpulse> = Vec::new();
+        for k in 0..steps {
+            let a = (k + 1) as f64 / steps as f64;
+            for f in 0..2 {
+                let t = self.prev[f].lerp(&cur[f], a);
+                self.drive_joints(f, &t, &joint_omega[f]);
+                let (force, torque, capped, power) = self.assist(f, &t, root_vel[f], root_omega[f]);
+                frame.assist_force_n[f] += force / steps as f64;
+                frame.assist_torque_nm[f] += torque / steps as f64;
+                frame.assist_work_j[f] += power * h;
+                frame.assist_capped[f] |= capped;
+            }
+            self.world.step();
+            self.collect_contacts(h, &mut pairs);
+            for f in 0..2 {
+                let (v, w) = self.head_velocity(f);
+                let (v0, w0) = self.head_vel[f];
+                frame.head_peak_accel_g[f] = frame.head_peak_accel_g[f].max(((v - v0).length() as f64 / h) / GRAVITY_MPS2);
+                frame.head_peak_rot_accel_radps2[f] = frame.head_peak_rot_accel_radps2[f].max((w - w0).length() as f64 / h);
+                self.head_vel[f] = (v, w);
+            }
+        }
+        pairs.sort_by_key(|p| (p.capsule_a, p.capsule_b));
+        frame.pairs = pairs;
+        let mut poses = [Pose::default(); 2];
+        for f in 0..2 {
+            poses[f] = self.read_pose(f, &cur[f]);
+            if let Some(j) = (0..J).find(|&j| !poses[f].positions[j].is_finite() || !poses[f].rotations[j].is_finite()) {
+                return Err(PhysicsError::Motion(format!(
+                    "dynamic physics: fighter {f}'s joint {j} left the finite range (the simulation diverged)"
+                )));
+            }
+            let model = &self.models[f];
+            frame.assist_fraction_bw[f] = frame.assist_force_n[f] / (self.mass_kg[f] * GRAVITY_MPS2);
+            let mut sum = 0.0;
+            for j in 0..J {
+                let e = (poses[f].positions[j] - rigid[f].positions[j]).length();
+                frame.joint_error_m[f][j] = e;
+                sum += e;
+                frame.max_joint_error_m[f] = frame.max_joint_error_m[f].max(e);
+            }
+            frame.tracking_error_m[f] = sum / J as f64;
+            let head = poses[f].positions[HEAD];
+            frame.head_height_m[f] = head.y;
+            frame.trunk_tilt_rad[f] = tilt(&poses[f]);
+            // Down only where the target is not: a capture that kneels takes its body down with it.
+            let p = &self.params;
+            let target_tilt = tilt(&rigid[f]);
+            frame.fallen[f] = (head.y < p.fall_head_height_m && rigid[f].positions[HEAD].y - head.y > FALL_HEAD_MARGIN_M)
+                || (frame.trunk_tilt_rad[f] > p.fall_tilt_rad && frame.trunk_tilt_rad[f] - target_tilt > FALL_TILT_MARGIN_RAD);
+            let _ = model;
+        }
+        self.prev = cur;
+        *out = poses;
+        self.frame = frame;
+        Ok(&self.frame)
+    }
+
+    /// Sets every ball joint's motors of fighter `f` towards `t`. The joint's frame on the parent is turned
+    /// by the target's local rotation, so the motors' zero is the target and Rapier's angular error (from
+    /// the two joint frames' true relative rotation) is the deviation from it.
+    fn drive_joints(&mut self, f: usize, t: &Target, omega: &[DVec3; J]) {
+        for l in 1..N_LINKS {
+            let j = LINK_JOINTS[l];
+            let g = self.params.gains[JointGroup::of_joint(j).expect("a non-root link has a group").index()];
+            let handle = self.joints[f][l].expect("built with the world");
+            let joint = &mut self.world.impulse_joints.get_mut(handle, false).expect("joint exists").data;
+            let frame1 = rapier3d::math::Pose::from_parts(f32v(self.models[f].skeleton.offsets[j]), t.local[j].as_quat().normalize());
+            joint.set_local_frame1(frame1);
+            // The target's angular velocity in the rotated joint frame.
+            let w = t.local[j].inverse() * omega[j];
+            for (a, axis) in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ].into_iter().enumerate() {
+                joint.set_motor(axis, 0.0, w[a] as f32, g.kp_nm_per_rad as f32, g.kd_nms_per_rad as f32);
+                joint.set_motor_max_force(axis, g.max_torque_nm as f32);
+            }
+        }
+    }
+
+    /// Applies fighter `f`'s residual root force and torque for this step; returns their sizes (N, N·m),
+    /// whether either was capped, and the force's power (W, absolute).
+    fn assist(&mut self, f: usize, t: &Target, v_target: DVec3, w_target: DVec3) -> (f64, f64, bool, f64) {
+        let p = &self.params;
+        let m = self.mass_kg[f];
+        let cap_force = p.assist * m * GRAVITY_MPS2;
+        let cap_torque = cap_force * 1.0;
+        let body = &mut self.world.bodies[self.links[f][0]];
+        let (x, v) = (f64v(body.translation()), f64v(body.linvel()));
+        let (q, w) = (f64q(*body.rotation()), f64v(body.angvel()));
+        let mut force = m * (p.root_kp_per_s2 * (t.root - x) + p.root_kd_per_s * (v_target - v));
+        let mut torque = p.root_rot_kp_nm_per_rad * rotation_between(q, t.root_rot) + p.root_rot_kd_nms_per_rad * (w_target - w);
+        let mut capped = false;
+        if force.length() > cap_force {
+            force *= cap_force / force.length();
+            capped = true;
+        }
+        if torque.length() > cap_torque {
+            torque *= cap_torque / torque.length();
+            capped = true;
+        }
+        body.reset_forces(false);
+        body.reset_torques(false);
+        body.add_force(f32v(force), true);
+        body.add_torque(f32v(torque), true);
+        (force.length(), torque.length(), capped, force.dot(v).abs())
+    }
+
+    /// Adds this step's cross-fighter contact impulses to `pairs`.
+    fn collect_contacts(&self, h: f64, pairs: &mut Vec<PairImpulse>) {
+        for pair in self.world.narrow_phase.contact_pairs() {
+            if !pair.has_any_active_contact() {
+                continue;
+            }
+            let (Some(c1), Some(c2)) = (self.world.colliders.get(pair.collider1), self.world.colliders.get(pair.collider2)) else {
+                continue;
+            };
+            let (Some((f1, i1)), Some((f2, i2))) = (decode(c1.user_data), decode(c2.user_data)) else {
+                continue;
+            };
+            if f1 == f2 || i1 >= N_CAPSULES || i2 >= N_CAPSULES {
+                continue;
+            }
+            let impulse = pair.total_impulse_magnitude() as f64;
+            if impulse <= 0.0 {
+                continue;
+            }
+            let (a, b) = if f1 == 0 { (i1, i2) } else { (i2, i1) };
+            match pairs.iter_mut().find(|p| p.capsule_a == a && p.capsule_b == b) {
+                Some(p) => {
+                    p.impulse_ns += impulse;
+                    p.peak_force_n = p.peak_force_n.max(impulse / h);
+                }
+                None => pairs.push(PairImpulse { capsule_a: a, capsule_b: b, impulse_ns: impulse, peak_force_n: impulse / h }),
+            }
+        }
+    }
+
+    /// Fighter `f`'s pose as simulated: every link's joint where its body is; the toe bases from their
+    /// ankle and the target's toe rotation.
+    fn read_pose(&self, f: usize, t: &Target) -> Pose {
+        let mut out = Pose::default();
+        for (l, &j) in LINK_JOINTS.iter().enumerate() {
+            let b = &self.world.bodies[self.links[f][l]];
+            out.positions[j] = f64v(b.translation());
+            out.rotations[j] = DMat3::from_quat(f64q(*b.rotation()).normalize());
+        }
+        for &toe in &TOES {
+            let ankle = parent(toe).expect("a toe base has a parent");
+            out.positions[toe] = out.positions[ankle] + out.rotations[ankle] * self.models[f].skeleton.offsets[toe];
+            out.rotations[toe] = out.rotations[ankle] * DMat3::from_quat(t.local[toe]);
+        }
+        out
+    }
+}
