@@ -30,9 +30,17 @@ pub const SPARSE_DIM: usize = 27;
 /// Offset of `r_off` (x, z) in the agent feature; `r_dir` follows it.
 pub const ROOT_CTRL_OFFSET: usize = J * JOINT_DIM;
 
+/// One frame's agent feature (Eq. 2): per joint position, 6D rotation and velocity in the agent's root frame,
+/// then the root's motion since the previous frame, `r_off` (x, z) and `r_dir` (x, z).
 pub type AgentFeature = [f32; AGENT_DIM];
+/// One frame's opponent feature (Eq. 3): the opponent's joints (position, 6D rotation, velocity) in the agent's
+/// root frame.
 pub type OpponentFeature = [f32; OPPONENT_DIM];
+/// One frame's root info (Eq. 5): the agent's distance to the centre between the fighters (metres), then the
+/// agent's root relative to the opponent's root of the previous frame (see [`root_info`]).
 pub type RootInfo = [f32; ROOT_INFO_DIM];
+/// One frame's sparse-control feature: head and both hands of the next frame (position 3, 6D rotation 6 each)
+/// in the agent's root frame.
 pub type SparseFeature = [f32; SPARSE_DIM];
 
 /// Joint velocities (m/s) by backward difference between two consecutive frames.
@@ -137,9 +145,13 @@ pub fn sparse_series(poses: &[Pose]) -> Vec<SparseFeature> {
 /// All features of one fighter (the agent) against another, for frames 1..T.
 #[derive(Clone, Debug, Default)]
 pub struct PairFeatures {
+    /// Agent features (Eq. 2), one per frame 1..T.
     pub agent: Vec<AgentFeature>,
+    /// Opponent features (Eq. 3), one per frame 1..T.
     pub opponent: Vec<OpponentFeature>,
+    /// Root info (Eq. 5), one per frame 1..T.
     pub root_info: Vec<RootInfo>,
+    /// Sparse-control features, one per frame 1..T.
     pub sparse: Vec<SparseFeature>,
 }
 
@@ -167,6 +179,7 @@ pub const RING_HALF_SIDE_M: f64 = 2.45;
 
 /// Length of the ring condition (beyond the paper; see [`ring_feature`]).
 pub const RING_DIM: usize = 5;
+/// One frame's ring condition: where the ropes are, seen from the agent (see [`ring_feature`]).
 pub type RingFeature = [f32; RING_DIM];
 
 /// Where the ropes are, seen from the agent (beyond the paper, whose inputs are all relative to the

@@ -6,7 +6,7 @@ use crate::pose::Pose;
 use crate::skeleton::{parent, Skeleton, J};
 
 /// Global pose from a root position, local rotations (joint 0's is global) and bone offsets:
-/// R_glob[j] = R_glob[parent] · R_loc[j], p[j] = p[parent] + R_glob[parent] · offset[j].
+/// `R_glob[j] = R_glob[parent] · R_loc[j]`, `p[j] = p[parent] + R_glob[parent] · offset[j]`.
 pub fn forward_kinematics(skeleton: &Skeleton, root_position: DVec3, local: &[DMat3; J]) -> Pose {
     let mut pose = Pose::default();
     pose.positions[0] = root_position;
@@ -19,7 +19,7 @@ pub fn forward_kinematics(skeleton: &Skeleton, root_position: DVec3, local: &[DM
     pose
 }
 
-/// Local rotations of a global pose: R_loc[j] = R_glob[parent]ᵀ · R_glob[j] (joint 0 keeps its global one).
+/// Local rotations of a global pose: `R_loc[j] = R_glob[parent]ᵀ · R_glob[j]` (joint 0 keeps its global one).
 pub fn to_local(pose: &Pose) -> [DMat3; J] {
     let mut local = [DMat3::IDENTITY; J];
     local[0] = pose.rotations[0];

@@ -4,6 +4,8 @@
 //!
 //! Units: metres, seconds, radians; Y-up, right-handed, ground at y = 0. Characters face +Z in their root frame.
 
+#![warn(missing_docs)]
+
 pub mod assets;
 pub mod error;
 pub mod features;

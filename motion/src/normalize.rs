@@ -11,8 +11,10 @@ use crate::error::MotionError;
 /// Standard deviations below this are treated as 1 (constant dimensions such as the Hips' x and z).
 pub const MIN_STD: f32 = 1e-4;
 
+/// Per-dimension normalisation statistics: `(x - mean) / std` and back.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Normalizer {
+    /// Mean of each dimension over the training frames.
     pub mean: Vec<f32>,
     /// Already floored: entries below [`MIN_STD`] are 1.
     pub std: Vec<f32>,
@@ -58,16 +60,19 @@ impl Normalizer {
         Normalizer { mean, std }
     }
 
+    /// Number of dimensions.
     pub fn dim(&self) -> usize {
         self.mean.len()
     }
 
+    /// Normalises `x` in place: `(x - mean) / std`.
     pub fn normalize(&self, x: &mut [f32]) {
         for ((v, m), s) in x.iter_mut().zip(&self.mean).zip(&self.std) {
             *v = (*v - m) / s;
         }
     }
 
+    /// Undoes [`Normalizer::normalize`] in place: `x * std + mean`.
     pub fn denormalize(&self, x: &mut [f32]) {
         for ((v, m), s) in x.iter_mut().zip(&self.mean).zip(&self.std) {
             *v = *v * s + m;

@@ -9,7 +9,9 @@ use crate::skeleton::{J, MIRROR_JOINT};
 /// One frame of one fighter: global joint positions (metres, Y-up) and global joint rotations.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose {
+    /// Global joint positions, metres, Y-up, in skeleton order.
     pub positions: [DVec3; J],
+    /// Global joint rotations (joint frame to world), in skeleton order.
     pub rotations: [DMat3; J],
 }
 
@@ -60,6 +62,7 @@ impl Pose {
         out
     }
 
+    /// The pose moved by `delta` (metres); rotations are unchanged.
     pub fn translated(&self, delta: DVec3) -> Pose {
         let mut out = *self;
         for p in &mut out.positions {
@@ -125,6 +128,7 @@ mod tests {
 pub struct Clip {
     /// Frames per second.
     pub fps: f64,
+    /// The frames, in order.
     pub poses: Vec<Pose>,
 }
 
@@ -134,14 +138,17 @@ pub fn joint_positions(poses: &[Pose]) -> Vec<[DVec3; J]> {
 }
 
 impl Clip {
+    /// A clip of `poses` at `fps` frames per second (not checked; see [`Clip::check_values`]).
     pub fn new(fps: f64, poses: Vec<Pose>) -> Self {
         Clip { fps, poses }
     }
 
+    /// Number of frames.
     pub fn len(&self) -> usize {
         self.poses.len()
     }
 
+    /// Whether the clip has no frames.
     pub fn is_empty(&self) -> bool {
         self.poses.is_empty()
     }
@@ -156,6 +163,8 @@ impl Clip {
         joint_positions(&self.poses)
     }
 
+    /// Checks the frame rate and every pose for NaN, infinite or out-of-range values; `what` names the clip in
+    /// the error.
     pub fn check_values(&self, what: &str) -> Result<(), MotionError> {
         if let Some(reason) = fps_problem(self.fps) {
             return Err(MotionError::Invalid { what: what.to_string(), reason });

@@ -29,6 +29,7 @@ impl Default for ReconstructOptions {
 pub struct AgentState {
     /// The integrated root (not re-derived from the joints, as in the reference).
     pub root: RootFrame,
+    /// The global pose of the last reconstructed frame.
     pub pose: Pose,
 }
 

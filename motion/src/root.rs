@@ -14,11 +14,14 @@ const DEGENERATE_ACROSS_SQ: f64 = 1e-4;
 /// +X the character's left and +Y up.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RootFrame {
+    /// Position on the ground (y = 0), metres.
     pub position: DVec3,
+    /// Yaw-only rotation: root frame to world.
     pub rotation: DMat3,
 }
 
 impl RootFrame {
+    /// The world frame itself: origin, no rotation.
     pub const IDENTITY: RootFrame = RootFrame { position: DVec3::ZERO, rotation: DMat3::IDENTITY };
 
     /// A world point expressed in this frame.

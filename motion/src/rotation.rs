@@ -27,12 +27,16 @@ pub fn from_6d(v: &[f64]) -> DMat3 {
 /// Rotation axis of one Euler channel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Axis {
+    /// The X axis.
     X,
+    /// The Y axis (up).
     Y,
+    /// The Z axis.
     Z,
 }
 
 impl Axis {
+    /// A rotation of `radians` about this axis (right-handed).
     pub fn rotation(self, radians: f64) -> DMat3 {
         match self {
             Axis::X => DMat3::from_rotation_x(radians),
@@ -41,6 +45,7 @@ impl Axis {
         }
     }
 
+    /// The axis letter as BVH channel names write it.
     pub fn letter(self) -> char {
         match self {
             Axis::X => 'X',
@@ -91,7 +96,7 @@ pub fn shortest_arc(from: DVec3, to: DVec3) -> DMat3 {
 }
 
 /// Yaw rotation about +Y whose forward (+Z column) is the xz direction (x, z): the reference's
-/// `xzdir2rotmat` = [[z,0,x],[0,1,0],[−x,0,z]] with each column normalised (spec §2.8).
+/// `xzdir2rotmat` = `[[z,0,x],[0,1,0],[−x,0,z]]` with each column normalised (spec §2.8).
 pub fn yaw_from_xz(x: f64, z: f64) -> DMat3 {
     let n = (x * x + z * z).sqrt();
     let (s, c) = if n > 0.0 { (x / n, z / n) } else { (0.0, 1.0) };

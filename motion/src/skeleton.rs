@@ -13,6 +13,7 @@ pub const J: usize = 21;
 /// Number of bones: one per non-root joint, along the five kinematic chains.
 pub const BONES: usize = 20;
 
+/// Joint names in skeleton order, as the paper's data (and BVH files of that skeleton) name them.
 pub const JOINT_NAMES: [&str; J] = [
     "Hips",
     "Spine",
@@ -40,16 +41,27 @@ pub const JOINT_NAMES: [&str; J] = [
 /// Parent of each joint; `-1` for the root.
 pub const PARENTS: [i8; J] = [-1, 0, 1, 2, 3, 2, 5, 6, 7, 2, 9, 10, 11, 0, 13, 14, 15, 0, 17, 18, 19];
 
+/// Index of the root joint, the hips.
 pub const HIPS: usize = 0;
+/// Index of the head joint.
 pub const HEAD: usize = 4;
+/// Index of the neck joint.
 pub const NECK: usize = 3;
+/// Index of the left shoulder joint.
 pub const LEFT_SHOULDER: usize = 5;
+/// Index of the right shoulder joint.
 pub const RIGHT_SHOULDER: usize = 9;
+/// Index of the left forearm (elbow) joint.
 pub const LEFT_FOREARM: usize = 7;
+/// Index of the right forearm (elbow) joint.
 pub const RIGHT_FOREARM: usize = 11;
+/// Index of the left hand (wrist) joint.
 pub const LEFT_HAND: usize = 8;
+/// Index of the right hand (wrist) joint.
 pub const RIGHT_HAND: usize = 12;
+/// Index of the left upper-leg (hip) joint.
 pub const LEFT_UP_LEG: usize = 13;
+/// Index of the right upper-leg (hip) joint.
 pub const RIGHT_UP_LEG: usize = 17;
 
 /// Toe joints: foot sliding is measured on these only (spec §6.4).

@@ -35,6 +35,7 @@ pub const DEFAULT_FIGHTER_NAMES: [&str; 2] = ["red", "blue"];
 /// One or two fighters over the same frames, with their per-frame annotations.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bout {
+    /// Frames per second of every clip.
     pub fps: f64,
     /// One or two clips of the same length, at `fps`.
     pub fighters: Vec<Clip>,

@@ -31,15 +31,22 @@ use crate::rotation::Axis;
 /// One channel of a joint's motion.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Channel {
+    /// Translation along X, in file units.
     Xposition,
+    /// Translation along Y, in file units.
     Yposition,
+    /// Translation along Z, in file units.
     Zposition,
+    /// Rotation about X, in degrees.
     Xrotation,
+    /// Rotation about Y, in degrees.
     Yrotation,
+    /// Rotation about Z, in degrees.
     Zrotation,
 }
 
 impl Channel {
+    /// Every channel, in the order of the variants.
     pub const ALL: [Channel; 6] = [
         Channel::Xposition,
         Channel::Yposition,
@@ -66,6 +73,7 @@ impl Channel {
         Channel::ALL.into_iter().find(|c| c.name().eq_ignore_ascii_case(name))
     }
 
+    /// The axis the channel translates along or rotates about.
     pub fn axis(self) -> Axis {
         match self {
             Channel::Xposition | Channel::Xrotation => Axis::X,
@@ -74,6 +82,7 @@ impl Channel {
         }
     }
 
+    /// Whether the channel is a rotation (degrees) rather than a translation (file units).
     pub fn is_rotation(self) -> bool {
         matches!(self, Channel::Xrotation | Channel::Yrotation | Channel::Zrotation)
     }
@@ -82,11 +91,13 @@ impl Channel {
 /// One joint of the hierarchy.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BvhJoint {
+    /// The joint's name as written after `ROOT` or `JOINT`.
     pub name: String,
     /// Index of the parent joint in [`Bvh::joints`]; `None` for a root.
     pub parent: Option<usize>,
     /// Position in the parent's frame, in file units.
     pub offset: DVec3,
+    /// The joint's channels, in the order its values appear in each frame line.
     pub channels: Vec<Channel>,
     /// Offset of the joint's `End Site`, in file units, in the joint's frame.
     pub end_site: Option<DVec3>,
@@ -128,7 +139,7 @@ pub struct Bvh {
     pub undeclared_frame_lines: usize,
 }
 
-/// The up axis of a file. Z-up files are turned Y-up with T = [[1,0,0],[0,0,1],[0,-1,0]], the proper
+/// The up axis of a file. Z-up files are turned Y-up with T = `[[1,0,0],[0,0,1],[0,-1,0]]`, the proper
 /// rotation mapping (x, y, z) to (x, z, −y) that the reference uses for its Z-up data (spec §1.3):
 /// positions p -> T p and global rotations R -> T R Tᵀ. The rotations are conjugated, not only turned
 /// (T R): a Z-up file is the same motion written in other axes (Blender's Z-up export re-expresses the rest
@@ -136,8 +147,10 @@ pub struct Bvh {
 /// not ones off by a constant 90° about X. Y-up, the BVH convention and the project's, is the default.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum UpAxis {
+    /// Y-up: the BVH convention and the project's; nothing is turned.
     #[default]
     Y,
+    /// Z-up (Blender's and the reference data's convention): turned Y-up as described above.
     Z,
 }
 
@@ -155,9 +168,13 @@ impl UpAxis {
 /// Length unit of a file's offsets and positions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Unit {
+    /// Centimetres (most motion-capture exports).
     Centimetre,
+    /// Metres.
     Metre,
+    /// Inches.
     Inch,
+    /// Millimetres.
     Millimetre,
 }
 
@@ -165,6 +182,7 @@ pub enum Unit {
 const TYPICAL_HEIGHT_M: f64 = 1.7;
 
 impl Unit {
+    /// Every standard unit, in the order the guess considers them.
     pub const ALL: [Unit; 4] = [Unit::Centimetre, Unit::Metre, Unit::Inch, Unit::Millimetre];
 
     /// Metres per file unit.
@@ -218,6 +236,7 @@ impl Scale {
         CMU_JOINTS.iter().all(|n| has(n)).then_some((CMU_METRES_PER_UNIT, "the CMU motion-capture database's skeleton"))
     }
 
+    /// Metres per file unit.
     pub fn metres(self) -> f64 {
         match self {
             Scale::Unit(u) => u.metres(),

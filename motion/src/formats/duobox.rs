@@ -3,7 +3,7 @@
 //!
 //! Keys: `'{sbj}_position'` (T, 21, 3) global joint positions in metres, and `'{sbj}_rotation'`
 //! (T, 21, 3, 3) row-major rotations, joint 0's global and joints 1..20 local to their parent. The source is
-//! Z-up; like the reference, positions are mapped to Y-up by T = [[1,0,0],[0,0,1],[0,-1,0]] ((x, y, z) to
+//! Z-up; like the reference, positions are mapped to Y-up by T = `[[1,0,0],[0,0,1],[0,-1,0]]` ((x, y, z) to
 //! (x, z, -y)), the root rotation is left-multiplied by T, local rotations are kept, and forward kinematics
 //! of the rotations gives the global ones. Positions come from the data, not from FK.
 

@@ -14,15 +14,22 @@ use py_literal::Value as PyValue;
 /// An array read from a `.npy` file, in the element types the bout file accepts.
 #[derive(Clone, Debug, PartialEq)]
 pub enum NpyArray {
+    /// 32-bit floats.
     F32(ArrayD<f32>),
+    /// 64-bit floats.
     F64(ArrayD<f64>),
+    /// 32-bit signed integers.
     I32(ArrayD<i32>),
+    /// 64-bit signed integers.
     I64(ArrayD<i64>),
+    /// Booleans.
     Bool(ArrayD<bool>),
+    /// Fixed-width unicode strings (numpy `U`).
     Unicode(ArrayD<String>),
 }
 
 impl NpyArray {
+    /// The array's shape, whatever its element type.
     pub fn shape(&self) -> &[usize] {
         match self {
             NpyArray::F32(a) => a.shape(),

@@ -22,28 +22,40 @@ use ndarray::{ArrayD, IxDyn, ShapeBuilder};
 /// Deeper nesting is refused: real data is a few levels deep, and a cyclic pickle would recurse forever.
 const MAX_DEPTH: usize = 64;
 
+/// A pickle stream that cannot be decoded: the opcode's byte offset and why.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("pickle byte {offset}: {reason}")]
 pub struct PickleError {
     /// Offset of the opcode at fault in the pickle stream.
     pub offset: usize,
+    /// What is wrong at that offset.
     pub reason: String,
 }
 
 /// A decoded pickle value.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
+    /// Python's `None`.
     None,
+    /// A `bool`.
     Bool(bool),
+    /// An `int` that fits in 64 bits.
     Int(i64),
+    /// A `float`.
     Float(f64),
+    /// A `str`.
     Str(String),
+    /// A `bytes` object.
     Bytes(Vec<u8>),
+    /// A `tuple`.
     Tuple(Vec<Value>),
+    /// A `list`.
     List(Vec<Value>),
     /// Entries in stream order; a key set twice appears twice (the later one is Python's value).
     Dict(Vec<(Value, Value)>),
+    /// A `numpy.dtype`.
     Dtype(Dtype),
+    /// A `numpy.ndarray`.
     Array(NdArray),
 }
 
@@ -69,8 +81,11 @@ impl Value {
 /// A numpy dtype without fields: kind letter (`f`, `i`, `u`, `b`, `U`, `O`...), size in bytes, byte order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Dtype {
+    /// The kind letter: `f` float, `i` signed, `u` unsigned, `b` bool, `U` unicode, `O` object.
     pub kind: char,
+    /// Bytes per element (for `U`, 4 per character).
     pub itemsize: usize,
+    /// Whether multi-byte elements are stored big-endian.
     pub big_endian: bool,
 }
 
@@ -113,16 +128,22 @@ impl fmt::Display for Dtype {
 /// A numpy array: shape, dtype, memory order and its elements (raw bytes, or objects for dtype `O`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct NdArray {
+    /// Length of each axis.
     pub shape: Vec<usize>,
+    /// The element type.
     pub dtype: Dtype,
     /// Column-major element order (numpy's `fortran_order`).
     pub fortran: bool,
+    /// The elements, in the memory order that `fortran` says.
     pub data: ArrayData,
 }
 
+/// The elements of an [`NdArray`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum ArrayData {
+    /// Raw element bytes, for every dtype but `O`.
     Raw(Vec<u8>),
+    /// Decoded Python objects, for dtype `O`.
     Objects(Vec<Value>),
 }
 

@@ -147,7 +147,9 @@ pub fn twoagent_perclip_feature(agent: &[Pose], oppo: &[Pose]) -> Result<Vec<Vec
 /// Mean and covariance of a feature set, as `np.mean(axis=0)` and `np.cov(rowvar=False)` (unbiased, N − 1).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FeatureStats {
+    /// Per-dimension mean of the rows.
     pub mean: DVector<f64>,
+    /// Covariance of the dimensions, unbiased (divides by N − 1).
     pub cov: DMatrix<f64>,
     /// Number of rows the statistics were computed from.
     pub count: usize,

@@ -3,7 +3,7 @@
 //!
 //! | Metric | Function | Unit | Reference convention |
 //! |---|---|---|---|
-//! | Jitter | [`jitter`] | 10 m/s³ | GVHMR: per frame n, mean over the 21 joints of ‖(p[n+3] − 3p[n+2] + 3p[n+1] − p[n])·fps³‖, divided by 10; N−3 values per sequence (GT 21.332) |
+//! | Jitter | [`jitter`] | 10 m/s³ | GVHMR: per frame n, mean over the 21 joints of `‖(p[n+3] − 3p[n+2] + 3p[n+1] − p[n])·fps³‖`, divided by 10; N−3 values per sequence (GT 21.332) |
 //! | Foot sliding (FS) | [`foot_slide`] | cm per frame | Toes (16, 20) only. A contact is a (frame, toe) with y < min(y over the sequence and both toes) + 0.05 m; its slide is ‖p_t − p_{t−1}‖·100, 0 at t = 0. The mean is over all contacts pooled (GT 0.97) |
 //! | Root orient (RO) | [`root_orient_flags`], [`root_orient`] | fraction of frames (×100 for %) | Heading only: R_rel = R_root1ᵀ·R_root2, f = normalised xz of its z-column; flagged when arccos(f·(0,−1)) > π/4. No clamping, so a NaN counts as not flagged (GT 24.7 %) |
 //! | APD | [`apd`] | units of the features (per-frame FID feature: 6D, dimensionless) | K samples (10 in the reference): per frame, the sum of L2 distances over the K(K−1) ordered pairs divided by K(K−1), then the mean over frames; callers average over sequences |

@@ -18,9 +18,9 @@ pub const ROOT_ORIENT_MAX_ANGLE: f64 = FRAC_PI_4;
 
 /// Jitter per frame, in units of 10 m/s³ (spec §6.2).
 ///
-/// Value n (for n in 0..N−3) is the mean over the 21 joints of ‖(p[n+3] − 3p[n+2] + 3p[n+1] − p[n])·fps³‖,
+/// Value n (for n in 0..N−3) is the mean over the 21 joints of `‖(p[n+3] − 3p[n+2] + 3p[n+1] − p[n])·fps³‖`,
 /// divided by [`JITTER_DIVISOR`]. `fps` is the frame rate of `positions` (the reference hard-codes 30).
-/// Fewer than 4 frames give no values. The third difference is evaluated as (p[n+3] − p[n]) − 3(p[n+2] − p[n+1]),
+/// Fewer than 4 frames give no values. The third difference is evaluated as `(p[n+3] − p[n]) − 3(p[n+2] − p[n+1])`,
 /// equal to the reference's expression up to rounding, but exactly 0 for a still joint.
 pub fn jitter(positions: &[[DVec3; J]], fps: f64) -> Vec<f64> {
     let fps3 = fps * fps * fps;
