@@ -18,7 +18,9 @@ use crate::body::Region;
 use crate::contacts::PenetrationSummary;
 use crate::pipeline::FrameReport;
 
+/// Columns of a row of the `contacts` array (see the table above).
 pub const CONTACT_COLUMNS: usize = 10;
+/// Columns of a row of the `hits` and `blocks` arrays (see the table above).
 pub const EVENT_COLUMNS: usize = 12;
 
 /// Region code stored in the `hits` and `blocks` arrays.
@@ -76,6 +78,7 @@ impl Annotations {
         self.displacement.extend([r.mean_joint_displacement_m as f32, r.max_joint_displacement_m as f32]);
     }
 
+    /// Number of frames pushed so far.
     pub fn frames(&self) -> usize {
         self.frames
     }

@@ -4,7 +4,7 @@
 //! [`sparring_bout`] builds the bout from any clip: fighter B at frame k is fighter A's pose at frame
 //! `(k + shift) mod n`, mirrored through x = 0 (left and right swapped), then turned about +Y and moved so
 //! that its mean facing is opposite to A's and its mean root sits `distance_m` in front of A's mean root
-//! (means over the clip; both roots then wander as captured). [`bench`] steps a bout in mode `detect` and
+//! (means over the clip; both roots then wander as captured). [`bench`](fn@bench) steps a bout in mode `detect` and
 //! in mode `resolve` and reports the mean wall time per frame (one thread; each pass starts a fresh
 //! [`Physics`]), with what the resolve pass found and did.
 
@@ -32,9 +32,11 @@ pub const CAPTURE: &str = "assets/mocap/Boxing_Toes.bvh";
 /// A two-fighter bout ready to step.
 #[derive(Clone, Debug)]
 pub struct Bout {
+    /// The two fighters' body models, fighter 0 then fighter 1.
     pub models: [Arc<BodyModel>; 2],
     /// Both fighters' poses per frame.
     pub frames: Vec<[Pose; 2]>,
+    /// Frames per second of `frames`.
     pub fps: f64,
 }
 
@@ -91,10 +93,12 @@ pub fn capture_bout(path: &Path, fps: f64, shift_s: f64, distance_m: f64) -> Res
     sparring_bout(&clip, shift_s, distance_m)
 }
 
-/// What [`bench`] measured.
+/// What [`bench`](fn@bench) measured.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct BenchResult {
+    /// Frames of the bout stepped in each repeat.
     pub frames: usize,
+    /// How many times the bout was stepped per mode.
     pub repeats: usize,
     /// Mean wall time of one `Physics::step` in mode `detect`, microseconds.
     pub detect_us_per_frame: f64,
@@ -106,6 +110,7 @@ pub struct BenchResult {
     pub frames_over_tolerance: usize,
     /// Deepest penetration before / after correction over the bout, metres.
     pub max_depth_before_m: f64,
+    /// Deepest penetration after correction over the bout, metres.
     pub max_depth_after_m: f64,
     /// Frames where the correction did not reach the tolerance.
     pub unconverged_frames: usize,
@@ -115,7 +120,9 @@ pub struct BenchResult {
     pub max_joint_displacement_m: f64,
     /// Mean collision queries per frame in mode `resolve`.
     pub queries_per_frame: f64,
+    /// Hits detected over the bout (mode `resolve`).
     pub hits: usize,
+    /// Blocks detected over the bout (mode `resolve`).
     pub blocks: usize,
 }
 

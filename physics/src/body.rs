@@ -100,7 +100,9 @@ pub const FOREARM_CAPSULES: [usize; 2] = [7, 11];
 pub const FOOT_CAPSULES: [usize; 2] = [15, 19];
 /// Shoulder (LeftArm/RightArm), elbow (ForeArm) and wrist (Hand) joints, left then right.
 pub const SHOULDER_JOINTS: [usize; 2] = [6, 10];
+/// Elbow joints (LeftForeArm, RightForeArm), left then right.
 pub const ELBOW_JOINTS: [usize; 2] = [7, 11];
+/// Wrist joints (LeftHand, RightHand), left then right.
 pub const WRIST_JOINTS: [usize; 2] = [8, 12];
 
 /// Default total body mass of a fighter, kg.
@@ -112,21 +114,34 @@ pub const SIZE_FACTOR_RANGE: (f64, f64) = (0.75, 1.25);
 /// Body parts, each with its own radius.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum BodyPart {
+    /// The head: beyond the Head joint (the base of the skull).
     Head,
+    /// The neck: Neck → Head.
     Neck,
+    /// The abdomen and chest: Spine → Spine1 → Neck.
     Torso,
+    /// The pelvis: Hips → Spine, and Hips → each upper leg.
     Pelvis,
+    /// A clavicle: Spine1 → shoulder → upper arm.
     Clavicle,
+    /// An upper arm: shoulder → elbow.
     UpperArm,
+    /// A forearm: elbow → wrist.
     Forearm,
+    /// A gloved hand, beyond the wrist.
     Hand,
+    /// A thigh: hip → knee.
     Thigh,
+    /// A shin: knee → ankle.
     Shin,
+    /// A foot: ankle → toe base.
     Foot,
 }
 
 impl BodyPart {
+    /// Number of body parts.
     pub const COUNT: usize = 11;
+    /// Every body part, in the order of the per-part tables ([`BodyParams::radius_ref_m`], [`BodyModel::size_factor`]).
     pub const ALL: [BodyPart; BodyPart::COUNT] = [
         BodyPart::Head,
         BodyPart::Neck,
@@ -168,6 +183,7 @@ impl BodyPart {
         matches!(self, BodyPart::Hand | BodyPart::Forearm | BodyPart::UpperArm)
     }
 
+    /// Lower-case name, as in reports and JSON.
     pub fn name(self) -> &'static str {
         match self {
             BodyPart::Head => "head",
@@ -188,10 +204,15 @@ impl BodyPart {
 /// Hit regions: head, neck and torso are targets; the arm holds the guard (hand and forearm).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum Region {
+    /// The head: a target.
     Head,
+    /// The neck: a target.
     Neck,
+    /// The torso (trunk, pelvis, clavicles): a target.
     Torso,
+    /// An arm (upper arm, forearm, glove): holds the guard; a glove or forearm struck is a block, not a hit.
     Arm,
+    /// A leg: neither a target nor a guard.
     Leg,
 }
 
@@ -200,6 +221,7 @@ impl Region {
     pub fn is_target(self) -> bool {
         matches!(self, Region::Head | Region::Neck | Region::Torso)
     }
+    /// Lower-case name, as in reports and JSON.
     pub fn name(self) -> &'static str {
         match self {
             Region::Head => "head",
@@ -214,26 +236,34 @@ impl Region {
 /// Left or right (the side of a capsule, or the hand of a hit).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum Side {
+    /// On the fighter's left.
     Left,
+    /// On the fighter's right.
     Right,
+    /// On the body's midline (head, neck, trunk).
     Centre,
 }
 
 /// A hand, for hits and arm IK.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum Hand {
+    /// The left hand.
     Left,
+    /// The right hand.
     Right,
 }
 
 impl Hand {
+    /// Both hands, left then right.
     pub const BOTH: [Hand; 2] = [Hand::Left, Hand::Right];
+    /// 0 for the left hand, 1 for the right (the index of per-hand arrays).
     pub fn index(self) -> usize {
         match self {
             Hand::Left => 0,
             Hand::Right => 1,
         }
     }
+    /// The hand of index `i`: 0 left, anything else right.
     pub fn from_index(i: usize) -> Hand {
         if i == 0 {
             Hand::Left
@@ -245,6 +275,7 @@ impl Hand {
     pub fn capsule(self) -> usize {
         HAND_CAPSULES[self.index()]
     }
+    /// Lower-case name, as in reports and JSON.
     pub fn name(self) -> &'static str {
         match self {
             Hand::Left => "left",
@@ -273,9 +304,13 @@ pub const PART_TABLE: [(BodyPart, f64, CharLength, f64); BodyPart::COUNT] = [
 pub enum CharLength {
     /// Hips → Spine → Spine1 → Neck.
     Trunk,
+    /// Shoulder → elbow, mean of both sides.
     UpperArm,
+    /// Elbow → wrist, mean of both sides.
     Forearm,
+    /// Hip → knee, mean of both sides.
     Thigh,
+    /// Knee → ankle, mean of both sides.
     Shin,
     /// Ankle → toe base.
     Foot,
@@ -358,18 +393,37 @@ const CAPSULE_PARTS: [BodyPart; N_CAPSULES] = {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Placement {
     /// From joint `parent` to joint `child`.
-    Bone { parent: usize, child: usize },
+    Bone {
+        /// The joint the segment starts at.
+        parent: usize,
+        /// The joint the segment ends at.
+        child: usize,
+    },
     /// Beyond joint `joint`: from `joint + u·from_m` to `joint + u·to_m`, `u = R_joint · axis_local`.
-    EndEffector { joint: usize, axis_local: DVec3, from_m: f64, to_m: f64 },
+    EndEffector {
+        /// The joint the segment extends beyond (Head or a wrist).
+        joint: usize,
+        /// Unit direction in the joint's own frame: the direction of the bone leading to the joint.
+        axis_local: DVec3,
+        /// Distance from the joint to the segment's start along `u`, metres.
+        from_m: f64,
+        /// Distance from the joint to the segment's end along `u`, metres.
+        to_m: f64,
+    },
 }
 
 /// One capsule of the body model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CapsuleSpec {
+    /// Name of the capsule in snake case, e.g. `"left_forearm"` (see the table above).
     pub name: &'static str,
+    /// The body part, which sets its radius.
     pub part: BodyPart,
+    /// Which side of the body it is on.
     pub side: Side,
+    /// How its segment is placed from a pose.
     pub placement: Placement,
+    /// Radius, metres.
     pub radius_m: f64,
     /// This capsule's share of the body mass, kg.
     pub mass_kg: f64,
@@ -380,11 +434,14 @@ pub struct CapsuleSpec {
 /// A capsule's segment in world coordinates, metres.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Segment {
+    /// First end point, metres.
     pub a: DVec3,
+    /// Second end point, metres.
     pub b: DVec3,
 }
 
 impl Segment {
+    /// The segment from `a` to `b`.
     pub fn new(a: DVec3, b: DVec3) -> Segment {
         Segment { a, b }
     }
@@ -404,6 +461,7 @@ impl Segment {
             ((p - self.a).dot(d) / l2).clamp(0.0, 1.0)
         }
     }
+    /// Length from `a` to `b`, metres.
     pub fn length(&self) -> f64 {
         (self.b - self.a).length()
     }
@@ -412,6 +470,7 @@ impl Segment {
 /// Parameters of a body model; `Default` gives the documented tables for a 75 kg fighter.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyParams {
+    /// Total body mass, kg, shared out among the capsules.
     pub total_mass_kg: f64,
     /// Reference radius per part, metres, in [`BodyPart::ALL`] order.
     pub radius_ref_m: [f64; BodyPart::COUNT],
@@ -426,8 +485,11 @@ impl Default for BodyParams {
 /// The static capsule body of one fighter.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyModel {
+    /// The skeleton (bone lengths) the capsules were sized from.
     pub skeleton: Skeleton,
+    /// The capsules, in the order that capsule indices refer to.
     pub capsules: Vec<CapsuleSpec>,
+    /// Total body mass, kg.
     pub total_mass_kg: f64,
     /// Size factor of each part (the clamped `L / L_ref`), in [`BodyPart::ALL`] order.
     pub size_factor: [f64; BodyPart::COUNT],
@@ -506,16 +568,19 @@ impl BodyModel {
         BodyModel::new(&Skeleton::measure(pose))
     }
 
+    /// The capsule of index `i`.
     #[inline]
     pub fn capsule(&self, i: usize) -> &CapsuleSpec {
         &self.capsules[i]
     }
 
+    /// The body part of capsule `i`.
     #[inline]
     pub fn part(&self, i: usize) -> BodyPart {
         self.capsules[i].part
     }
 
+    /// Radius of capsule `i`, metres.
     #[inline]
     pub fn radius(&self, i: usize) -> f64 {
         self.capsules[i].radius_m

@@ -24,12 +24,16 @@ use crate::world::Contact;
 /// Count, deepest and summed penetration depth of the penetrating pairs (`depth_m > 0`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct PenetrationSummary {
+    /// Number of penetrating pairs.
     pub count: usize,
+    /// Deepest penetration, metres (0 when none).
     pub max_depth_m: f64,
+    /// Sum of the penetration depths, metres.
     pub total_depth_m: f64,
 }
 
 impl PenetrationSummary {
+    /// The summary of `contacts` (pairs with `depth_m <= 0` are not counted).
     pub fn of(contacts: &[Contact]) -> PenetrationSummary {
         let mut s = PenetrationSummary::default();
         for c in contacts.iter().filter(|c| c.depth_m > 0.0) {
@@ -55,6 +59,7 @@ impl Default for Ring {
 }
 
 impl Ring {
+    /// Checks that the half side is finite and positive.
     pub fn validate(&self) -> Result<()> {
         if !(self.half_side_m.is_finite() && self.half_side_m > 0.0) {
             return Err(PhysicsError::config("ring.half_side_m", self.half_side_m, "must be finite and positive"));
@@ -81,7 +86,9 @@ pub struct FloorReport {
 /// Ring-boundary state, per fighter.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct RingReport {
+    /// Per fighter: the root (hips on the ground) is outside the ring.
     pub root_outside: [bool; 2],
+    /// Per fighter: some capsule reaches outside the ring.
     pub capsule_outside: [bool; 2],
     /// Farthest reach of any capsule beyond the boundary, metres (negative: inside).
     pub max_excess_m: [f64; 2],
@@ -148,7 +155,7 @@ pub fn exact_contacts(models: [&BodyModel; 2], segs: &[[Segment; N_CAPSULES]; 2]
 }
 
 /// Whether any cross-fighter capsule pair is closer than `margin_m` by the exact f64 test (depth >
-/// −margin, the very test that filters what Rapier reports): the axis-aligned boxes of [`CapsuleBoxes`]
+/// −margin, the very test that filters what Rapier reports): the axis-aligned boxes of `CapsuleBoxes`
 /// reject most pairs (and whole fighters) first, the others get the segment-segment closest points. `false`
 /// means no contact can be reported for these capsules.
 pub fn any_pair_near(models: [&BodyModel; 2], segs: &[[Segment; N_CAPSULES]; 2], margin_m: f64) -> bool {

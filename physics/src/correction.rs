@@ -88,6 +88,7 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// Lower-case name, as the CLI and the config take it.
     pub fn name(self) -> &'static str {
         match self {
             Mode::Off => "off",
@@ -171,9 +172,13 @@ pub fn solve_arm_ik(pose: &mut Pose, hand: Hand, target: DVec3) -> IkOutcome {
 /// Parameters of the correction (from [`crate::PhysicsConfig`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CorrectionParams {
+    /// Penetration depth left after correction, metres.
     pub tolerance_m: f64,
+    /// Fraction of a hit's impulse turned into the defender's push-back momentum (0 disables push-back).
     pub push_back_gain: f64,
+    /// Cap of the push-back speed, m/s.
     pub push_back_max_speed_mps: f64,
+    /// Decay time constant of the push-back velocity, s.
     pub push_back_tau_s: f64,
     /// The ring whose ropes hold a fighter that leans on them (see [`crate::ropes`]); `None`: no ropes.
     pub ropes: Option<Ring>,
@@ -208,6 +213,7 @@ pub struct Corrector {
 }
 
 impl Corrector {
+    /// A corrector with no push-back velocity yet (the start of a bout).
     pub fn new() -> Corrector {
         Corrector { push_velocity: [DVec3::ZERO; 2], scratch: Vec::with_capacity(64), constraints: Vec::with_capacity(32) }
     }

@@ -16,8 +16,11 @@ pub const DEFAULT_MIN_DEPTH_M: f64 = 1e-3;
 /// The deepest penetration of one (fighter 0 capsule, fighter 1 capsule) pair.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct PairDepth {
+    /// Capsule index of fighter 0.
     pub capsule_a: usize,
+    /// Capsule index of fighter 1.
     pub capsule_b: usize,
+    /// Penetration depth, metres (> 0 penetrating).
     pub depth_m: f64,
 }
 
@@ -39,16 +42,21 @@ pub fn pairs_of_contacts(contacts: &[Contact]) -> Vec<PairDepth> {
 /// Running agreement over many frames.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Agreement {
+    /// Frames compared.
     pub frames: usize,
     /// Rapier pairs deeper than the threshold, and how many of them MuJoCo also finds penetrating.
     pub rapier_pairs: usize,
+    /// Of `rapier_pairs`, how many MuJoCo also finds penetrating.
     pub rapier_confirmed: usize,
     /// MuJoCo pairs deeper than the threshold, and how many of them Rapier also finds penetrating.
     pub mujoco_pairs: usize,
+    /// Of `mujoco_pairs`, how many Rapier also finds penetrating.
     pub mujoco_confirmed: usize,
     /// Depth differences over pairs both find penetrating, metres.
     pub matched: usize,
+    /// Largest depth difference over the matched pairs, metres.
     pub max_depth_diff_m: f64,
+    /// Sum of the depth differences over the matched pairs, metres (see [`Agreement::mean_depth_diff_m`]).
     pub sum_depth_diff_m: f64,
 }
 
@@ -77,14 +85,17 @@ impl Agreement {
         }
     }
 
+    /// Share of Rapier's pairs that MuJoCo confirms (1 when Rapier found none).
     pub fn precision(&self) -> f64 {
         ratio(self.rapier_confirmed, self.rapier_pairs)
     }
 
+    /// Share of MuJoCo's pairs that Rapier finds (1 when MuJoCo found none).
     pub fn recall(&self) -> f64 {
         ratio(self.mujoco_confirmed, self.mujoco_pairs)
     }
 
+    /// Mean depth difference over the matched pairs, metres (0 when none matched).
     pub fn mean_depth_diff_m(&self) -> f64 {
         if self.matched == 0 {
             0.0
@@ -93,6 +104,7 @@ impl Agreement {
         }
     }
 
+    /// Adds the counts of `o` (another run or bout) to these.
     pub fn merge(&mut self, o: &Agreement) {
         self.frames += o.frames;
         self.rapier_pairs += o.rapier_pairs;

@@ -2,6 +2,8 @@
 
 use ringside_motion::skeleton::JOINT_NAMES;
 
+/// An error of the physics crate: a bad pose, configuration or body parameter, or a failure of the motion
+/// loader or of the cross-check engine.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PhysicsError {
     /// A pose handed to the physics holds NaN or an infinite value.
@@ -16,10 +18,24 @@ pub enum PhysicsError {
     },
     /// A configuration field out of its range.
     #[error("physics config: `{field}` = {value}: {reason}")]
-    Config { field: &'static str, value: String, reason: String },
+    Config {
+        /// The field's name, e.g. `"tolerance_m"`.
+        field: &'static str,
+        /// The value given, as text.
+        value: String,
+        /// The range it must lie in.
+        reason: String,
+    },
     /// A body-model parameter out of its range.
     #[error("body model: `{field}` = {value}: {reason}")]
-    Body { field: &'static str, value: String, reason: String },
+    Body {
+        /// The field's name, e.g. `"tolerance_m"`.
+        field: &'static str,
+        /// The value given, as text.
+        value: String,
+        /// The range it must lie in.
+        reason: String,
+    },
     /// Loading or converting motion (a BVH for the benchmark bout).
     #[error("{0}")]
     Motion(String),
@@ -53,4 +69,5 @@ pub fn check_pose(fighter: usize, pose: &ringside_motion::Pose) -> Result<(), Ph
     Ok(())
 }
 
+/// A result whose error is, by default, a [`PhysicsError`].
 pub type Result<T, E = PhysicsError> = std::result::Result<T, E>;

@@ -35,7 +35,9 @@ pub const DEFAULT_COOLDOWN_S: f64 = 0.3;
 /// What a hit landed on.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Target {
+    /// The region struck.
     pub region: Region,
+    /// The body part of the capsule struck.
     pub part: BodyPart,
     /// Capsule index in the defender's [`BodyModel`].
     pub capsule: usize,
@@ -46,15 +48,23 @@ pub struct Target {
 pub struct Hit {
     /// The fighter who hit (0 or 1); the defender is `defender_of(attacker)`.
     pub attacker: usize,
+    /// The glove that hit.
     pub hand: Hand,
+    /// What it landed on.
     pub target: Target,
+    /// Closing speed along the contact normal at onset, m/s.
     pub closing_speed_mps: f64,
+    /// Effective mass of the collision, `m1 m2 / (m1 + m2)`, kg.
     pub effective_mass_kg: f64,
+    /// Impulse, effective mass times closing speed, N·s.
     pub impulse_ns: f64,
+    /// Penetration depth of the contact, metres.
     pub depth_m: f64,
+    /// Contact point, world coordinates, metres.
     pub point: DVec3,
     /// Unit normal from the attacker into the defender.
     pub normal: DVec3,
+    /// Frame index of the onset.
     pub frame: u64,
 }
 
@@ -68,17 +78,25 @@ impl Hit {
 /// A glove meeting the other fighter's glove or forearm.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Block {
+    /// The fighter whose glove met the guard (0 or 1).
     pub attacker: usize,
+    /// That fighter's glove.
     pub hand: Hand,
     /// The defender's guard capsule (a glove or a forearm).
     pub blocker: Target,
+    /// Closing speed along the contact normal at onset, m/s.
     pub closing_speed_mps: f64,
+    /// Effective mass of the collision, `m1 m2 / (m1 + m2)`, kg.
     pub effective_mass_kg: f64,
+    /// Impulse, effective mass times closing speed, N·s.
     pub impulse_ns: f64,
+    /// Penetration depth of the contact, metres.
     pub depth_m: f64,
+    /// Contact point, world coordinates, metres.
     pub point: DVec3,
     /// Unit normal from the attacker into the defender.
     pub normal: DVec3,
+    /// Frame index of the onset.
     pub frame: u64,
 }
 
@@ -111,7 +129,9 @@ struct Candidate {
 /// Per-fighter, per-hand onset and cooldown state.
 #[derive(Clone, Debug)]
 pub struct HitDetector {
+    /// Closing speed above which an onset counts as a hit or a block, m/s.
     pub speed_threshold_mps: f64,
+    /// Per-hand cooldown after a hit or a block, s.
     pub cooldown_s: f64,
     /// Seconds of cooldown left, `[fighter][hand]`.
     cooldown_left: [[f64; 2]; 2],
@@ -121,6 +141,7 @@ pub struct HitDetector {
 }
 
 impl HitDetector {
+    /// A detector with the given threshold (m/s) and cooldown (s), nothing detected yet.
     pub fn new(speed_threshold_mps: f64, cooldown_s: f64) -> HitDetector {
         HitDetector {
             speed_threshold_mps,
@@ -140,10 +161,12 @@ impl HitDetector {
         self.blocks.clear();
     }
 
+    /// Every hit detected since the detector was made or reset.
     pub fn hits(&self) -> &[Hit] {
         &self.hits
     }
 
+    /// Every block detected since the detector was made or reset.
     pub fn blocks(&self) -> &[Block] {
         &self.blocks
     }

@@ -32,7 +32,9 @@ pub const DEFAULT_FORWARD_THRESHOLD_M: f64 = 0.0;
 /// Parameters of the analysis.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ImpactConfig {
+    /// A hand within this distance of the other body's prisms is a contact, metres.
     pub contact_distance_m: f64,
+    /// A root moves forward or backward only beyond this much motion per frame, metres.
     pub forward_threshold_m: f64,
 }
 
@@ -43,6 +45,7 @@ impl Default for ImpactConfig {
 }
 
 impl ImpactConfig {
+    /// Checks that both distances are finite and not negative.
     pub fn validate(&self) -> Result<(), GeometryError> {
         if !(self.contact_distance_m.is_finite() && self.contact_distance_m >= 0.0) {
             return Err(GeometryError::InvalidConfig {
@@ -67,6 +70,7 @@ impl ImpactConfig {
 pub struct DirectionReport {
     /// Fighter index of the agent (whose hands make the contact) and of the opponent.
     pub agent: usize,
+    /// Fighter index of the opponent.
     pub opponent: usize,
     /// Frames (including frame 0) where a hand of the agent touches the opponent.
     pub contact_frames: usize,
@@ -78,25 +82,33 @@ pub struct DirectionReport {
     pub ratio: Option<f64>,
     /// The frame indices counted in #OF and in #OF-AB.
     pub of_frames: Vec<usize>,
+    /// The frame indices counted in #OF-AB.
     pub of_ab_frames: Vec<usize>,
 }
 
 /// Both directions pooled: sums of the counts and the ratio of the sums.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PooledReport {
+    /// Contact frames, summed over both directions.
     pub contact_frames: usize,
+    /// #OF, summed over both directions.
     pub of: usize,
+    /// #OF-AB, summed over both directions.
     pub of_ab: usize,
+    /// Pooled #OF-AB / #OF; `None` when #OF is 0.
     pub ratio: Option<f64>,
 }
 
 /// The contact-impact analysis of a two-fighter sequence.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ImpactReport {
+    /// Frames in the sequence.
     pub frames: usize,
+    /// The parameters the analysis ran with.
     pub config: ImpactConfig,
     /// `[agent 0 vs opponent 1, agent 1 vs opponent 0]`.
     pub directions: [DirectionReport; 2],
+    /// Both directions pooled.
     pub pooled: PooledReport,
 }
 

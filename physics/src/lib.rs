@@ -6,7 +6,9 @@
 //!
 //! Stages, one file each: [`body`] (capsules, radii, masses) → [`world`] (Rapier contacts) → [`contacts`]
 //! (penetration, floor, ring) → [`hits`] (hits and blocks) → [`correction`] (IK, root separation,
-//! push-back) → [`pipeline`] ([`Physics::step`], one frame of a bout). [`bench`] times detect and resolve.
+//! push-back) → [`pipeline`] ([`Physics::step`], one frame of a bout). [`bench`](mod@bench) times detect and resolve.
+
+#![warn(missing_docs)]
 
 pub mod annotations;
 pub mod bench;

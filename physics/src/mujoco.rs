@@ -9,6 +9,7 @@ use crate::crosscheck::{deepest_per_pair, PairDepth};
 use crate::error::PhysicsError;
 use crate::mjcf::{bout_mjcf, capsule_of_geom, FIRST_CAPSULE_GEOM};
 
+/// The two fighters' capsules in a MuJoCo model, collided frame by frame to cross-check the Rapier world.
 pub struct MujocoWorld {
     data: MjData<Box<MjModel>>,
     radii: [[f64; N_CAPSULES]; 2],
@@ -16,6 +17,7 @@ pub struct MujocoWorld {
 }
 
 impl MujocoWorld {
+    /// A MuJoCo world for the two body models in a square ring of half side `ring_half_side_m` (metres).
     pub fn new(models: [&BodyModel; 2], ring_half_side_m: f64) -> Result<MujocoWorld, PhysicsError> {
         let xml = bout_mjcf(models, ring_half_side_m);
         let model = MjModel::from_xml_string(&xml)

@@ -120,20 +120,26 @@ impl PhysicsConfig {
 pub struct FrameReport {
     /// Frame index in the bout (0-based, counts every step).
     pub frame: u64,
+    /// The mode the frame was stepped in.
     pub mode: Mode,
     /// Cross-fighter contacts of the proposed poses, before correction, sorted by capsule pair.
     pub contacts: Vec<Contact>,
+    /// Penetration of the proposed poses, before correction.
     pub penetration_before: PenetrationSummary,
     /// Penetration of the corrected poses (= before, in mode `detect`).
     pub penetration_after: PenetrationSummary,
+    /// Hits that began on this frame.
     pub hits: Vec<Hit>,
+    /// Blocks that began on this frame.
     pub blocks: Vec<Block>,
+    /// How far each fighter's feet reach below the floor.
     pub floor: FloorReport,
     /// The ring state of the corrected poses (= of the proposed poses, in mode `detect`).
     pub ring: RingReport,
     /// The ring state of the proposed poses: how far the fighters' own motion took them, before the ropes
     /// held them in (what the env's out-of-ring rule counts).
     pub ring_proposed: RingReport,
+    /// What the correction did (iterations, convergence).
     pub correction: CorrectionStats,
     /// Largest joint displacement introduced by the correction, metres.
     pub max_joint_displacement_m: f64,
@@ -170,10 +176,12 @@ impl Physics {
         })
     }
 
+    /// The configuration the physics was built with.
     pub fn config(&self) -> &PhysicsConfig {
         &self.config
     }
 
+    /// The two fighters' body models, fighter 0 then fighter 1.
     pub fn models(&self) -> &[Arc<BodyModel>; 2] {
         &self.models
     }

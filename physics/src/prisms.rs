@@ -45,18 +45,44 @@ pub const REFERENCE_TRIANGLES: [[usize; 3]; 8] =
 /// Errors of the geometry built from poses.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum GeometryError {
+    /// A joint position that is NaN or infinite.
     #[error("{what}: position of joint {joint} ({name}) is not finite")]
-    NonFinite { what: String, joint: usize, name: &'static str },
+    NonFinite {
+        /// The pose or sequence at fault.
+        what: String,
+        /// Joint index, 0..21.
+        joint: usize,
+        /// The joint's name.
+        name: &'static str,
+    },
+    /// The two fighters' sequences have different numbers of frames.
     #[error("{what}: fighter sequences differ in length ({a} and {b} frames)")]
-    LengthMismatch { what: String, a: usize, b: usize },
+    LengthMismatch {
+        /// The analysis that needs equal lengths.
+        what: String,
+        /// Frames of fighter 0.
+        a: usize,
+        /// Frames of fighter 1.
+        b: usize,
+    },
+    /// A parameter of the analysis out of its range.
     #[error("{field} = {value} is invalid: {reason}")]
-    InvalidConfig { field: &'static str, value: f64, reason: &'static str },
+    InvalidConfig {
+        /// The parameter's name.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The range it must lie in.
+        reason: &'static str,
+    },
 }
 
 /// A closed half-space `normal · x <= offset` (`normal` is unit and points out of the solid).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HalfSpace {
+    /// Unit outward normal.
     pub normal: DVec3,
+    /// Offset of the plane along `normal`, metres.
     pub offset: f64,
 }
 
@@ -120,7 +146,9 @@ pub struct ConvexPrism {
     /// `half_spaces`). For a flat prism: every non-degenerate triangle of the 6 points instead (their union is
     /// the flat hull).
     pub faces: Vec<Vec<usize>>,
+    /// Lower corner of the prism's axis-aligned bounding box, metres.
     pub aabb_min: DVec3,
+    /// Upper corner of the prism's axis-aligned bounding box, metres.
     pub aabb_max: DVec3,
     /// All 6 vertices coplanar (a bone shorter than the rounding): no volume, distances to the flat hull.
     pub flat: bool,
@@ -287,8 +315,11 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec
 /// The prisms of one body. From a pose: the 20 bones of `skeleton::bones()`, in that order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyPrisms {
+    /// The bone prisms, in `skeleton::bones()` order.
     pub prisms: Vec<ConvexPrism>,
+    /// Lower corner of the body's axis-aligned bounding box, metres.
     pub aabb_min: DVec3,
+    /// Upper corner of the body's axis-aligned bounding box, metres.
     pub aabb_max: DVec3,
 }
 

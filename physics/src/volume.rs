@@ -116,13 +116,17 @@ pub fn penetration_frames(volumes_cm3: &[f64], threshold_cm3: f64) -> Vec<usize>
 /// or over penetrating frames only, so both are given.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PenetrationVolumeSummary {
+    /// Frames in the sequence.
     pub frames: usize,
+    /// A frame penetrates when its volume exceeds this, cm³.
     pub threshold_cm3: f64,
     /// Frames with volume > threshold.
     pub penetrating_frames: usize,
+    /// Mean penetration volume over all frames, cm³.
     pub mean_volume_cm3_all_frames: f64,
     /// `None` when no frame penetrates.
     pub mean_volume_cm3_penetrating_frames: Option<f64>,
+    /// Largest penetration volume of a frame, cm³.
     pub max_volume_cm3: f64,
 }
 

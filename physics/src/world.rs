@@ -74,6 +74,7 @@ pub struct Contact {
 }
 
 impl Contact {
+    /// Whether the capsules overlap (`depth_m > 0`).
     pub fn penetrating(&self) -> bool {
         self.depth_m > 0.0
     }
@@ -191,10 +192,12 @@ impl ContactWorld {
         self.kinematic
     }
 
+    /// The two fighters' body models, fighter 0 then fighter 1.
     pub fn models(&self) -> &[Arc<BodyModel>; 2] {
         &self.models
     }
 
+    /// Pairs closer than this are reported, metres.
     pub fn margin_m(&self) -> f64 {
         self.margin_m
     }
