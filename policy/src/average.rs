@@ -19,6 +19,7 @@ pub const AVERAGE_FILE: &str = "average.json";
 /// One model of an average and its share of it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Ingredient {
+    /// The model directory.
     pub model: PathBuf,
     /// The share of this model's weights, after the shares are scaled to sum to 1.
     pub weight: f64,

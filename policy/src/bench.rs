@@ -16,12 +16,18 @@ use crate::model::trainable_params;
 use crate::policy::Policy;
 use crate::testutil::synthetic_bout;
 
+/// One timed case of `ringside bench policy`: a preset, a DDIM mode, a thread count and a batch size.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct BenchRow {
+    /// The model preset timed (`small`, `paper`...).
     pub preset: String,
+    /// How the DDIM chain ran: `collapsed` (folded into one affine map) or `stepwise` (step by step).
     pub ddim: &'static str,
+    /// Parameters of the stage-2 networks.
     pub params_stage2: usize,
+    /// libtorch intra-op threads.
     pub threads: usize,
+    /// Fighters stepped together in one call.
     pub batch: usize,
     /// Full `act` step (features, network, reconstruction), ms per frame per fighter.
     pub rust_ms_per_frame: f64,
@@ -122,10 +128,15 @@ pub(crate) fn run_peer(python: &Path, script: &Path, cfg: &PolicyConfig, tbs: &[
     v[key].as_f64().ok_or_else(|| PolicyError::Input(format!("{}: no {key} in `{text}`", script.display())))
 }
 
+/// What `ringside bench policy` times.
 pub struct BenchOptions {
+    /// Presets to time.
     pub presets: Vec<String>,
+    /// Thread counts to time each preset with.
     pub threads: Vec<usize>,
+    /// Batch sizes to time each preset with.
     pub batches: Vec<usize>,
+    /// Timed policy steps (4 frames each) per case.
     pub steps: usize,
     /// The Python with torch (the project's .venv) and the peer script; None skips the peer.
     pub torch: Option<(PathBuf, PathBuf)>,
@@ -135,6 +146,7 @@ pub struct BenchOptions {
     pub unpinned: Option<PathBuf>,
 }
 
+/// Times every case of `opts`, calling `each` with each row as it is measured, and returns all rows.
 pub fn run(opts: &BenchOptions, mut each: impl FnMut(&BenchRow)) -> Result<Vec<BenchRow>> {
     let mut rows = Vec::new();
     for preset in &opts.presets {

@@ -19,11 +19,16 @@ use crate::model::{trainable_params, Stage2Batch, Stage2Model};
 use crate::optim::AdamW;
 use ringside_motion::features::{AGENT_DIM, OPPONENT_DIM, RING_DIM, ROOT_INFO_DIM, SPARSE_DIM};
 
+/// One timed case of `ringside bench train`: a preset, a thread count and a batch size.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct TrainBenchRow {
+    /// The model preset timed.
     pub preset: String,
+    /// Parameters of the stage-2 networks.
     pub params_stage2: usize,
+    /// libtorch intra-op threads.
     pub threads: usize,
+    /// Sequences per training batch.
     pub batch: usize,
     /// One optimisation step on a ready batch, ms.
     pub rust_ms_per_step: f64,
@@ -111,10 +116,15 @@ pub fn bench_train_torch(python: &Path, script: &Path, cfg: &PolicyConfig, threa
     crate::bench::run_peer(python, script, cfg, &[threads, batch, steps], None, "ms_per_step")
 }
 
+/// What `ringside bench train` times.
 pub struct TrainBenchOptions {
+    /// Presets to time.
     pub presets: Vec<String>,
+    /// Thread counts to time each preset with.
     pub threads: Vec<usize>,
+    /// Batch sizes to time each preset with.
     pub batches: Vec<usize>,
+    /// Timed optimisation steps per case.
     pub steps: usize,
     /// The Python with torch (the project's .venv) and the peer script; None skips the peer.
     pub torch: Option<(PathBuf, PathBuf)>,
@@ -122,6 +132,7 @@ pub struct TrainBenchOptions {
     pub unpinned: Option<PathBuf>,
 }
 
+/// Times every case of `opts`, calling `each` with each row as it is measured, and returns all rows.
 pub fn run(opts: &TrainBenchOptions, mut each: impl FnMut(&TrainBenchRow)) -> Result<Vec<TrainBenchRow>> {
     let mut rows = Vec::new();
     for preset in &opts.presets {

@@ -13,8 +13,11 @@ use tch::Tensor;
 use crate::config::PolicyConfig;
 use crate::error::{PolicyError, Result};
 
+/// The model configuration's file name in a model directory.
 pub const CONFIG_FILE: &str = "config.json";
+/// The stage-1 (VQ-VAE) weights' file name in a model directory.
 pub const VQ_FILE: &str = "vqvae.safetensors";
+/// The stage-2 weights' file name in a model directory (the weight average, when the run keeps one).
 pub const POLICY_FILE: &str = "policy.safetensors";
 /// A run with a weight average (`TrainConfig::weight_ema_decay`): its live weights, for resuming; the
 /// average is `POLICY_FILE`.
@@ -31,6 +34,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(ringside_motion::formats::atomic_write::write_file_atomically(path, bytes)?)
 }
 
+/// Reads and validates `config.json` of the model directory `dir`.
 pub fn load_config(dir: &Path) -> Result<PolicyConfig> {
     let p = dir.join(CONFIG_FILE);
     let text = std::fs::read_to_string(&p).map_err(|e| PolicyError::checkpoint(&p, format!("cannot read the model config: {e}")))?;
@@ -93,9 +97,13 @@ pub fn load_vars(vs: &mut VarStore, path: &Path) -> Result<()> {
 /// Training progress saved beside the weights (`vqvae.train.json`, `policy.train.json`).
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize, PartialEq)]
 pub struct TrainState {
+    /// `vqvae` or `policy`.
     pub stage: String,
+    /// Optimisation steps done.
     pub step: usize,
+    /// The run's training seed.
     pub seed: u64,
+    /// Wall time spent training, seconds, summed over resumed runs.
     pub wall_s: f64,
     /// (step, running training loss).
     pub train_loss: Vec<(usize, f64)>,
@@ -107,12 +115,15 @@ pub struct TrainState {
 }
 
 impl TrainState {
+    /// Where the state of `stage` lives in `dir`.
     pub fn path(dir: &Path, stage: &str) -> PathBuf {
         dir.join(format!("{stage}.train.json"))
     }
+    /// Writes the state atomically beside the weights.
     pub fn save(&self, dir: &Path) -> Result<()> {
         write_atomic(&Self::path(dir, &self.stage), serde_json::to_string_pretty(self).unwrap().as_bytes())
     }
+    /// Reads the state of `stage` from `dir`, to resume a run.
     pub fn load(dir: &Path, stage: &str) -> Result<TrainState> {
         let p = Self::path(dir, stage);
         let t = std::fs::read_to_string(&p).map_err(|e| PolicyError::checkpoint(&p, format!("cannot resume: {e}")))?;

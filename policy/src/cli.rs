@@ -16,6 +16,7 @@ use crate::config::PolicyConfig;
 use crate::data::Dataset;
 use crate::train::{train_policy, train_vqvae, TrainOptions};
 
+/// Which stage `ringside train` trains.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum Stage {
     /// Stage 1: the VQ-VAE motion tokenizer.
@@ -24,10 +25,14 @@ pub enum Stage {
     Policy,
 }
 
+/// Where the networks run.
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq)]
 pub enum DeviceArg {
+    /// CUDA when libtorch sees a GPU, else the CPU.
     Auto,
+    /// The CPU.
     Cpu,
+    /// The first CUDA GPU.
     Cuda,
 }
 
@@ -119,6 +124,7 @@ pub struct TrainArgs {
     /// run's --steps (recorded in config.json, so a resumed run keeps the schedule); without it it is constant.
     #[arg(long, value_parser = at_least_zero)]
     pub lr_final: Option<f64>,
+    /// Where to train: auto (CUDA when available), cpu or cuda.
     #[arg(long, value_enum, default_value = "auto")]
     pub device: DeviceArg,
     /// libtorch intra-op threads.
@@ -219,6 +225,7 @@ fn device(d: DeviceArg) -> anyhow::Result<Device> {
     })
 }
 
+/// Runs `ringside train`.
 pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
     if a.init.is_some() && matches!(a.stage, Stage::Vqvae) {
         bail!("--init: fine-tuning is for stage 2 (`ringside train policy`); stage 1 starts from random weights");
@@ -342,8 +349,10 @@ pub struct BenchArgs {
     /// Presets to time.
     #[arg(long, value_delimiter = ',', default_value = "small,paper")]
     pub presets: Vec<String>,
+    /// libtorch intra-op thread counts to time.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub threads: Vec<usize>,
+    /// Batch sizes (fighters stepped together) to time.
     #[arg(long, value_delimiter = ',', default_value = "1,2,64")]
     pub batch: Vec<usize>,
     /// Timed policy steps (4 frames each) per case.
@@ -364,10 +373,12 @@ pub struct BenchArgs {
     /// Skip timing each case again without the pinned numerics (RINGSIDE_NUMERICS=native, in a child process).
     #[arg(long)]
     pub no_unpinned: bool,
+    /// Print the rows as JSON.
     #[arg(long)]
     pub json: bool,
 }
 
+/// Runs `ringside bench policy`.
 pub fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
     let torch = (!a.no_peer && a.python.exists() && a.peer.exists()).then(|| (a.python.clone(), a.peer.clone()));
     if torch.is_none() && !a.no_peer {
@@ -401,8 +412,10 @@ pub fn run_bench(a: BenchArgs) -> anyhow::Result<()> {
 /// Time a stage-2 training step: Rust (tch) vs PyTorch on the same networks, losses, clip and AdamW.
 #[derive(Args, Debug)]
 pub struct TrainBenchArgs {
+    /// Presets to time.
     #[arg(long, value_delimiter = ',', default_value = "small")]
     pub presets: Vec<String>,
+    /// libtorch intra-op thread counts to time.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub threads: Vec<usize>,
     /// Batch sizes (the small preset trains with 16, the paper with 32).
@@ -414,6 +427,7 @@ pub struct TrainBenchArgs {
     /// Python with torch 2.13 for the PyTorch peer.
     #[arg(long, default_value = ".venv/bin/python")]
     pub python: PathBuf,
+    /// The PyTorch peer script.
     #[arg(long, default_value = "tests/python/r2r_reference/bench_train.py")]
     pub peer: PathBuf,
     /// Skip the PyTorch peer.
@@ -422,6 +436,7 @@ pub struct TrainBenchArgs {
     /// Skip timing each case again without the pinned numerics (RINGSIDE_NUMERICS=native, in a child process).
     #[arg(long)]
     pub no_unpinned: bool,
+    /// Print the rows as JSON.
     #[arg(long)]
     pub json: bool,
 }
@@ -434,6 +449,7 @@ fn unpinned_peer(skip: bool) -> anyhow::Result<Option<PathBuf>> {
     Ok(Some(std::env::current_exe()?))
 }
 
+/// Runs `ringside bench train`.
 pub fn run_bench_train(a: TrainBenchArgs) -> anyhow::Result<()> {
     let torch = (!a.no_peer && a.python.exists() && a.peer.exists()).then(|| (a.python.clone(), a.peer.clone()));
     if torch.is_none() && !a.no_peer {
@@ -476,10 +492,12 @@ pub struct AverageArgs {
     /// The new model directory (must not exist).
     #[arg(long)]
     pub out: PathBuf,
+    /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
 }
 
+/// Runs `ringside average`.
 pub fn run_average(a: AverageArgs) -> anyhow::Result<()> {
     let weights = if a.weights.is_empty() { vec![1.0; a.models.len()] } else { a.weights };
     if weights.len() != a.models.len() {

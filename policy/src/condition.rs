@@ -14,31 +14,44 @@ use crate::config::Stage2Config;
 use crate::diffusion::Schedule;
 use crate::transformer::{causal_mask, causal_padding_mask, linear, sinusoidal_table, Encoder};
 
+/// The condition transformer and diffusion head of stage 2: embeds the past latents, the opponent, the
+/// control and the noisy latent with its timestep, and predicts the clean latent x̂0.
 #[derive(Debug)]
 pub struct ConditionNet {
+    /// Embedding of a past latent (code_dim → d_model).
     pub embed_latent: nn::Linear,
+    /// Embedding of an opponent feature (opponent_dim → d_model).
     pub embed_oppo: nn::Linear,
+    /// Embedding of the sparse-control signal, for the sparse-control model.
     pub embed_ctrl: Option<nn::Linear>,
     /// The ring condition's embedding (beyond the paper), when configured.
     pub embed_ring: Option<nn::Linear>,
+    /// First layer of the timestep embedding MLP.
     pub time_embed_0: nn::Linear,
+    /// Second layer of the timestep embedding MLP.
     pub time_embed_2: nn::Linear,
+    /// Input layer of the head: the noisy latent with the condition (code_dim + d_model → d_model).
     pub mlp: nn::Linear,
     /// Residual SiLU blocks between `mlp` and `pose_final` (none in the paper's head).
     pub head_blocks: Vec<HeadBlock>,
+    /// Output layer of the head: the predicted clean latent (d_model → code_dim).
     pub pose_final: nn::Linear,
     /// The residual variant's regression mean μ(P) (beyond the paper, `Stage2Config::residual_head`).
     pub mean_head: Option<nn::Linear>,
     /// The reference's unused InputProcess (kept for parameter parity).
     pub input_process: Option<nn::Linear>,
+    /// The causal transformer encoder over the condition tokens.
     pub encoder: Encoder,
     /// Sinusoidal table, rows 0..max(T, block).
     pub pe: Tensor,
+    /// Dropout probability in training.
     pub dropout: f64,
+    /// Length of a latent (the VQ code dimension).
     pub code_dim: usize,
 }
 
 impl ConditionNet {
+    /// The networks under `p`, sized by `c`, for latents of `code_dim` numbers (randomly initialised).
     pub fn new(p: nn::Path, c: &Stage2Config, code_dim: usize) -> Self {
         let d = c.condition.d_model;
         let te = &p / "embed_timestep" / "time_embed";
@@ -140,8 +153,11 @@ impl ConditionNet {
 /// One residual block of the nonlinear head: `h + fc2(SiLU(fc1(LayerNorm(h))))`.
 #[derive(Debug)]
 pub struct HeadBlock {
+    /// Layer norm of the block's input.
     pub norm: nn::LayerNorm,
+    /// First linear layer.
     pub fc1: nn::Linear,
+    /// Second linear layer.
     pub fc2: nn::Linear,
 }
 
@@ -165,8 +181,11 @@ impl HeadBlock {
 /// The affine head: x̂0 = x_t·a_t + cond_t·b_t + c.
 #[derive(Debug)]
 pub struct FusedHead {
+    /// The head's factor on x_t (code_dim × code_dim).
     pub a_t: Tensor,
+    /// The head's factor on the condition token (d_model × code_dim).
     pub b_t: Tensor,
+    /// The head's constant term (code_dim).
     pub c: Tensor,
 }
 
@@ -176,6 +195,7 @@ impl FusedHead {
         cond_t.matmul(&self.b_t) + &self.c
     }
 
+    /// x̂0 from x_t and the offset computed by [`FusedHead::offset`].
     pub fn apply(&self, x_t: &Tensor, offset: &Tensor) -> Tensor {
         x_t.matmul(&self.a_t) + offset
     }

@@ -22,6 +22,7 @@ pub struct VqConfig {
     pub down_t: usize,
     /// ResConv blocks per Resnet1D.
     pub depth: usize,
+    /// Factor by which the dilation grows from one ResConv block to the next.
     pub dilation_growth: usize,
     /// Dilations applied largest first (the reference default).
     pub reverse_dilation: bool,
@@ -36,10 +37,15 @@ pub struct VqConfig {
 /// Stage 2 transformer settings shared by the condition transformer and the online decoder.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TransformerConfig {
+    /// Width of the tokens.
     pub d_model: usize,
+    /// Width of the feed-forward layers.
     pub ff: usize,
+    /// Number of encoder layers.
     pub layers: usize,
+    /// Number of attention heads.
     pub heads: usize,
+    /// Dropout probability in training.
     pub dropout: f64,
 }
 
@@ -59,7 +65,9 @@ pub enum SamplerKind {
 /// Stage 2: history encoder, condition transformer, diffusion head and online decoder (spec §3.2–3.6).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Stage2Config {
+    /// The condition transformer's settings.
     pub condition: TransformerConfig,
+    /// The online decoder's settings.
     pub decoder: TransformerConfig,
     /// Opponent feature length (252).
     pub opponent_dim: usize,
@@ -113,9 +121,13 @@ fn one_pass() -> usize {
 /// Optimiser and batch settings of both stages (spec §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrainConfig {
+    /// Stage-1 batch size, windows.
     pub vq_batch: usize,
+    /// Stage-2 batch size, sequences.
     pub policy_batch: usize,
+    /// Learning rate (AdamW).
     pub lr: f64,
+    /// AdamW's decoupled weight decay.
     pub weight_decay: f64,
     /// Gradient-norm clip of stage 2 (stage 1 has none).
     pub policy_clip: f64,
@@ -175,12 +187,16 @@ impl TrainConfig {
     }
 }
 
+/// A model's whole configuration, saved as `config.json` beside its weights.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PolicyConfig {
     /// `paper`, `small` or a custom name.
     pub preset: String,
+    /// Stage 1: the VQ-VAE.
     pub vq: VqConfig,
+    /// Stage 2: the networks of the policy.
     pub stage2: Stage2Config,
+    /// Optimiser and batch settings of both stages.
     pub train: TrainConfig,
 }
 
@@ -278,6 +294,7 @@ impl PolicyConfig {
         c
     }
 
+    /// The preset of this name: `paper`, `small` or `tiny`.
     pub fn preset(name: &str) -> Result<Self> {
         match name {
             "paper" => Ok(Self::paper()),
@@ -365,10 +382,12 @@ impl PolicyConfig {
         Ok(())
     }
 
+    /// The configuration as pretty-printed JSON (the `config.json` format).
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("config serialises")
     }
 
+    /// Parses and validates a `config.json`.
     pub fn from_json(text: &str) -> Result<Self> {
         let c: PolicyConfig = serde_json::from_str(text).map_err(|e| PolicyError::Config(format!("config.json: {e}")))?;
         c.validate()?;

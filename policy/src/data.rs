@@ -29,19 +29,26 @@ pub const CTRL_LEAD: usize = 4;
 /// One agent-vs-opponent sequence at the model rate (raw, not normalised).
 #[derive(Clone, Debug, Default)]
 pub struct Sequence {
+    /// Name of the sequence (its file, fighter and part), for reports.
     pub name: String,
+    /// The agent's features (Eq. 2), one per frame.
     pub agent: Vec<AgentFeature>,
+    /// The opponent's features (Eq. 3), one per frame.
     pub opponent: Vec<OpponentFeature>,
+    /// Root info (Eq. 5), one per frame.
     pub root: Vec<RootInfo>,
+    /// Sparse-control features, one per frame.
     pub ctrl: Vec<SparseFeature>,
     /// Where the ropes are (the project's ring), for the ring-conditioned variant.
     pub ring: Vec<RingFeature>,
 }
 
 impl Sequence {
+    /// Number of frames.
     pub fn len(&self) -> usize {
         self.agent.len()
     }
+    /// Whether the sequence has no frames.
     pub fn is_empty(&self) -> bool {
         self.agent.is_empty()
     }
@@ -67,12 +74,16 @@ pub fn sequence_features(name: String, agent: &[Pose], opponent: &[Pose], fps: f
     s
 }
 
+/// The sequences a model trains and is evaluated on, split into train and held-out parts.
 #[derive(Clone, Debug, Default)]
 pub struct Dataset {
+    /// The training sequences.
     pub train: Vec<Sequence>,
+    /// The held-out sequences.
     pub test: Vec<Sequence>,
     /// The held-out parts as poses (agent, opponent) at the model rate, for the generation metrics.
     pub test_poses: Vec<(String, Vec<Pose>, Vec<Pose>)>,
+    /// The files the data was read from.
     pub files: Vec<PathBuf>,
 }
 
@@ -157,6 +168,7 @@ impl Dataset {
         Ok(())
     }
 
+    /// Frames over all training sequences.
     pub fn train_frames(&self) -> usize {
         self.train.iter().map(Sequence::len).sum()
     }
@@ -177,15 +189,21 @@ fn agent_roles(name: &str, metadata: &serde_json::Value) -> Result<Vec<usize>> {
 /// The four normalisers (spec §2.6) fitted on the train sequences.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Norms {
+    /// Statistics of the agent features.
     pub pose: Normalizer,
+    /// Statistics of the opponent features.
     pub oppo: Normalizer,
+    /// Statistics of the root info.
     pub root: Normalizer,
+    /// Statistics of the sparse-control features.
     pub ctrl: Normalizer,
 }
 
+/// File names of the four statistics in a model directory, in the order pose, opponent, root, control.
 pub const NORM_FILES: [&str; 4] = ["pose_series.npy", "oppo_pose.npy", "root_info.npy", "ctrl_info.npy"];
 
 impl Norms {
+    /// Fits the four normalisers on the training sequences.
     pub fn fit(train: &[Sequence]) -> Result<Norms> {
         let cat = |f: &dyn Fn(&Sequence) -> Vec<Vec<f32>>| -> Vec<Vec<f32>> { train.iter().flat_map(f).collect() };
         let a = cat(&|s| s.agent.iter().map(|x| x.to_vec()).collect());
@@ -195,6 +213,7 @@ impl Norms {
         Ok(Norms { pose: Normalizer::fit(&a)?, oppo: Normalizer::fit(&o)?, root: Normalizer::fit(&r)?, ctrl: Normalizer::fit(&c)? })
     }
 
+    /// Writes the four statistics into the model directory `dir`.
     pub fn save(&self, dir: &Path) -> Result<()> {
         for (n, f) in [&self.pose, &self.oppo, &self.root, &self.ctrl].iter().zip(NORM_FILES) {
             n.save(&dir.join(f))?;
@@ -202,6 +221,7 @@ impl Norms {
         Ok(())
     }
 
+    /// Reads the four statistics from the model directory `dir`, checking their lengths.
     pub fn load(dir: &Path) -> Result<Norms> {
         let l = |f: &str, d: usize| Normalizer::load(&dir.join(f), Some(d));
         Ok(Norms {
@@ -227,10 +247,15 @@ fn norm_rows<const C: usize>(rows: &[[f32; C]], n: &Normalizer) -> Vec<f32> {
 /// A sequence normalised and flattened, ready for batching.
 #[derive(Clone, Debug)]
 pub struct NormSequence {
+    /// Number of frames.
     pub frames: usize,
+    /// Normalised agent features, frames × agent dim, row-major.
     pub agent: Vec<f32>,
+    /// Normalised opponent features, frames × opponent dim.
     pub opponent: Vec<f32>,
+    /// Normalised root info, frames × 5.
     pub root: Vec<f32>,
+    /// Normalised sparse-control features, frames × 27.
     pub ctrl: Vec<f32>,
     /// Ring features (not normalised: they are O(1) by construction).
     pub ring: Vec<f32>,
@@ -238,6 +263,7 @@ pub struct NormSequence {
     pub latents: Vec<f32>,
 }
 
+/// Normalises and flattens every sequence with `norms`.
 pub fn normalise(seqs: &[Sequence], norms: &Norms) -> Vec<NormSequence> {
     seqs.iter()
         .map(|s| NormSequence {

@@ -11,20 +11,32 @@ use tch::Tensor;
 use crate::config::Stage2Config;
 use crate::transformer::{linear, sinusoidal_table, Encoder};
 
+/// The online motion decoder of stage 2: from the past 4 frames, the root info, the previous and the new
+/// latent, the next 4 frames.
 #[derive(Debug)]
 pub struct OnlineDecoder {
+    /// Embedding of an agent pose feature.
     pub embed_pose: nn::Linear,
+    /// Embedding of a root info row.
     pub embed_root2oppo: nn::Linear,
+    /// Embedding of the sparse-control signal, for the sparse-control model.
     pub embed_ctrl: Option<nn::Linear>,
+    /// Embedding of a latent (previous and new).
     pub embed_latents: nn::Linear,
+    /// Output layer: the next agent pose features.
     pub pose_head: nn::Linear,
+    /// Output layer: the next root info rows.
     pub root2oppo_head: nn::Linear,
+    /// The transformer encoder over the decoder's tokens.
     pub encoder: Encoder,
+    /// Sinusoidal position table.
     pub pe: Tensor,
+    /// Dropout probability in training.
     pub dropout: f64,
 }
 
 impl OnlineDecoder {
+    /// The networks under `p`, sized by `c`, for pose features of `pose_dim` and latents of `code_dim` numbers.
     pub fn new(p: nn::Path, c: &Stage2Config, pose_dim: usize, code_dim: usize) -> Self {
         let d = c.decoder.d_model;
         OnlineDecoder {

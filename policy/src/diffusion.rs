@@ -9,9 +9,15 @@ use tch::{Device, Kind, Tensor};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Sampler {
     /// The reference: `steps` consecutive steps t = steps−1..0, starting from q_sample(0, steps−1).
-    Reference { steps: usize },
+    Reference {
+        /// DDIM steps per latent.
+        steps: usize,
+    },
     /// Proper DDIM: `steps` steps spread evenly over 0..T−1, starting from pure noise at t = T−1.
-    Strided { steps: usize },
+    Strided {
+        /// DDIM steps per latent.
+        steps: usize,
+    },
 }
 
 impl Sampler {
@@ -60,7 +66,9 @@ impl Sampler {
 /// Noise schedule tables, in f64 like guided-diffusion's numpy arrays.
 #[derive(Clone, Debug)]
 pub struct Schedule {
+    /// Number of diffusion timesteps T.
     pub steps: usize,
+    /// ᾱ_t, the cumulative product of 1 − β over timesteps 0..=t.
     pub alphas_cumprod: Vec<f64>,
 }
 
@@ -84,6 +92,7 @@ impl Schedule {
         Schedule { steps, alphas_cumprod }
     }
 
+    /// ᾱ_t of timestep `t`.
     pub fn alpha_bar(&self, t: usize) -> f64 {
         self.alphas_cumprod[t]
     }

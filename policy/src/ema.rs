@@ -8,7 +8,9 @@
 use tch::nn::VarStore;
 use tch::Tensor;
 
+/// An exponential moving average of a model's weights, kept beside the live weights in training.
 pub struct WeightAverage {
+    /// Weight of the old average in each update (close to 1: a slow average).
     pub decay: f64,
     /// Every variable of the store (trainable or not), by name, with its shadow; only the trainable ones
     /// are averaged, the others are copied as they are when the average is swapped in.

@@ -15,30 +15,46 @@ use serde::Serialize;
 use crate::error::Result;
 use crate::policy::Policy;
 
+/// Motion quality of one setting (spec §6): generated motion against the held-out data.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct ModeMetrics {
+    /// FID of per-frame features.
     pub fid_perframe: f64,
+    /// FID of per-transition features.
     pub fid_pertrans: f64,
+    /// FID of per-clip features.
     pub fid_perclip: f64,
+    /// Jitter of the generated motion, 10 m/s³.
     pub jitter: f64,
+    /// Foot sliding of the generated motion, cm per frame.
     pub foot_slide_cm: f64,
+    /// Frames whose root orientation is off (facing away), %.
     pub root_orient_pct: f64,
+    /// Average pairwise distance between samples: the diversity of the generated motion.
     pub apd: f64,
+    /// Jitter of the held-out data, 10 m/s³.
     pub gt_jitter: f64,
+    /// Foot sliding of the held-out data, cm per frame.
     pub gt_foot_slide_cm: f64,
+    /// Root-orientation flags of the held-out data, %.
     pub gt_root_orient_pct: f64,
     /// Per-frame, per-transition and per-clip FID of each of the K samples (the first is the `fid_*` above):
     /// their spread says how much of a difference between two models one sample can tell.
     pub fid_samples: Vec<[f64; 3]>,
 }
 
+/// A long two-agent rollout of the policy against itself.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct LongTerm {
+    /// Frames generated.
     pub frames: usize,
+    /// Whether every generated number is finite.
     pub finite: bool,
+    /// Frames whose root orientation is off (facing away), %.
     pub root_orient_pct: f64,
     /// Mean horizontal root speed of the generated fighters (m/s) and of the data.
     pub mean_root_speed: f64,
+    /// Mean horizontal root speed of the data, m/s.
     pub data_root_speed: f64,
     /// Largest horizontal distance of either root from the initial midpoint (m).
     pub max_dist_from_centre: f64,
@@ -47,16 +63,22 @@ pub struct LongTerm {
     pub inside_ring_pct: f64,
     /// Largest |x| or |z| of either root (m): inside the ring while at most [`RING_HALF_SIDE_M`].
     pub max_root_coord: f64,
+    /// Mean distance between the two fighters' roots, metres.
     pub mean_fighter_distance: f64,
     /// Foot sliding (cm per frame) and jitter of both generated fighters.
     pub foot_slide_cm: f64,
+    /// Jitter of both generated fighters, 10 m/s³.
     pub jitter: f64,
 }
 
+/// The evaluation of a model: the reactive and two-agent settings and the long rollout.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct EvalReport {
+    /// Reactive: the opponent replays the held-out data.
     pub reactive: ModeMetrics,
+    /// Two-agent: both fighters are generated.
     pub two_agent: ModeMetrics,
+    /// The long two-agent rollout.
     pub long_term: LongTerm,
 }
 
@@ -197,10 +219,13 @@ pub struct SparseMetrics {
     pub position_error_cm: f64,
     /// Mean geodesic angle between GT and generated head and hands orientations, degrees.
     pub rotation_error_deg: f64,
+    /// Jitter of the generated motion, 10 m/s³.
     pub jitter: f64,
+    /// Foot sliding of the generated motion, cm per frame.
     pub foot_slide_cm: f64,
 }
 
+/// The sparse-control model's evaluation.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct SparseReport {
     /// The sparse-control model, reactive setting (the opponent replays the GT).

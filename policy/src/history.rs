@@ -14,25 +14,34 @@ use ringside_motion::Pose;
 /// One stored frame.
 #[derive(Clone, Copy, Debug)]
 pub struct Frame {
+    /// The global pose.
     pub pose: Pose,
+    /// The root frame.
     pub root: RootFrame,
+    /// Joint velocities, m/s.
     pub vel: [DVec3; J],
     /// The agent feature of this frame (raw, not normalised): `ctrl_series` of the reference.
     pub agent: AgentFeature,
 }
 
+/// One fighter's past: its recent frames and latents, what the policy conditions on.
 #[derive(Clone, Debug)]
 pub struct History {
     frames: VecDeque<Frame>,
     /// Absolute index of `frames[0]`.
     first: usize,
     cap: usize,
+    /// The most recent latents, oldest first (at most `block`).
     pub latents: VecDeque<Vec<f32>>,
+    /// Latents the condition transformer sees (its block size).
     pub block: usize,
+    /// The fighter's skeleton (bone lengths), for reconstruction.
     pub skeleton: Skeleton,
     /// r_dis centre: midpoint of both roots at the first frame.
     pub centre: DVec3,
+    /// Frame rate, frames per second.
     pub fps: f64,
+    /// How frames are reconstructed from predicted features.
     pub options: ReconstructOptions,
     /// Every pose since the start, when recording.
     pub record: Option<Vec<Pose>>,
@@ -63,6 +72,7 @@ impl History {
         self.first + self.frames.len()
     }
 
+    /// Whether no frame has been seen.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -73,6 +83,7 @@ impl History {
         &self.frames[i]
     }
 
+    /// The most recent frame.
     pub fn last(&self) -> &Frame {
         self.frames.back().expect("history has frames")
     }
@@ -146,6 +157,7 @@ impl History {
         self.push(Frame { pose, root, vel, agent });
     }
 
+    /// Appends a latent, dropping the oldest when `block` are kept.
     pub fn push_latent(&mut self, z: Vec<f32>) {
         if self.latents.len() == self.block {
             self.latents.pop_front();

@@ -4,6 +4,8 @@
 //! (stage 2), the sparse-control variant, training, checkpoints, the per-fighter history buffer and
 //! `act(own, opponent) -> next 4 frames`.
 
+#![warn(missing_docs)]
+
 pub mod average;
 pub mod bench;
 pub mod bench_train;

@@ -25,12 +25,16 @@ pub fn params_with_prefix(vs: &VarStore, prefix: &str) -> usize {
         .sum()
 }
 
+/// The stage-1 model: the VQ-VAE and the variable store holding its weights.
 pub struct VqModel {
+    /// The weights.
     pub vs: VarStore,
+    /// The networks.
     pub net: VqVae,
 }
 
 impl VqModel {
+    /// A randomly initialised VQ-VAE of `cfg` on `device`.
     pub fn new(cfg: &PolicyConfig, device: Device) -> Self {
         crate::numerics::pin();
         let vs = VarStore::new(device);
@@ -39,12 +43,19 @@ impl VqModel {
     }
 }
 
+/// The stage-2 model: condition transformer with diffusion head, online decoder and the noise schedule.
 pub struct Stage2Model {
+    /// The weights.
     pub vs: VarStore,
+    /// The condition transformer and diffusion head.
     pub network: ConditionNet,
+    /// The online decoder.
     pub decoder: OnlineDecoder,
+    /// The diffusion noise schedule.
     pub schedule: Schedule,
+    /// Whether the head regresses the latent directly instead of denoising it (`Stage2Config::regression_head`).
     pub regression_head: bool,
+    /// Whether the networks take the ring condition (`Stage2Config::ring_condition`).
     pub ring_condition: bool,
     /// Training-time history noise (std), see `TrainConfig::history_noise`.
     pub history_noise: f64,
@@ -65,26 +76,38 @@ pub struct Stage2Model {
 /// (B, 4·Lw, 256), oppo (B, 4·Lw, 252), root (B, 4·Lw, 5), ctrl (B, 4·Lw, 27) for the sparse variant,
 /// mask (B, Lw) and pose_mask (B, 4·Lw) with 1 for real entries.
 pub struct Stage2Batch {
+    /// Ground-truth codebook vectors (B, Lw, code).
     pub latents: Tensor,
+    /// Agent pose features (B, 4·Lw, 256).
     pub pose: Tensor,
+    /// Opponent features (B, 4·Lw, 252).
     pub oppo: Tensor,
+    /// Root info (B, 4·Lw, 5).
     pub root: Tensor,
+    /// Sparse-control features (B, 4·Lw, 27), for the sparse-control model.
     pub ctrl: Option<Tensor>,
     /// Ring features (B, 4·Lw, RING_DIM), used by the ring-conditioned variant.
     pub ring: Tensor,
+    /// 1 for real latents, 0 for padding (B, Lw).
     pub mask: Tensor,
+    /// 1 for real frames, 0 for padding (B, 4·Lw).
     pub pose_mask: Tensor,
 }
 
 /// The three stage-2 losses and their sum.
 pub struct Stage2Losses {
+    /// The weighted sum of the three losses, what is minimised.
     pub total: Tensor,
+    /// The diffusion head's loss on the latent.
     pub diff: Tensor,
+    /// The decoder's pose loss.
     pub pose: Tensor,
+    /// The decoder's root-info loss.
     pub root: Tensor,
 }
 
 impl Stage2Model {
+    /// A randomly initialised stage-2 model of `cfg` on `device`.
     pub fn new(cfg: &PolicyConfig, device: Device) -> Self {
         crate::numerics::pin();
         let vs = VarStore::new(device);

@@ -76,6 +76,7 @@ impl Mode {
 /// What the pin did, and whether this process computes the reference bits.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Numerics {
+    /// Which numerics the process runs.
     pub mode: Mode,
     /// The CPU has AVX2 and FMA, the condition of the reference bits.
     pub cpu_has_avx2_fma: bool,

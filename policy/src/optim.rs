@@ -8,15 +8,21 @@ use tch::{Kind, Tensor};
 
 use crate::error::{PolicyError, Result};
 
+/// AdamW with decoupled weight decay, over a variable store's trainable tensors, as `torch.optim.AdamW`.
 pub struct AdamW {
     names: Vec<String>,
     params: Vec<Tensor>,
     m: Vec<Tensor>,
     v: Vec<Tensor>,
+    /// Steps taken (the bias corrections use it).
     pub step: i64,
+    /// Learning rate.
     pub lr: f64,
+    /// Decoupled weight decay.
     pub weight_decay: f64,
+    /// (β1, β2): decay of the first and second moment estimates.
     pub betas: (f64, f64),
+    /// Added to the denominator for numerical safety.
     pub eps: f64,
 }
 
@@ -36,6 +42,7 @@ impl AdamW {
         AdamW { names, params, m, v, step: 0, lr, weight_decay, betas: (0.9, 0.999), eps: 1e-8 }
     }
 
+    /// Clears every parameter's gradient.
     pub fn zero_grad(&mut self) {
         for p in &mut self.params {
             p.zero_grad();
@@ -61,6 +68,7 @@ impl AdamW {
         })
     }
 
+    /// One update of every parameter from its current gradient.
     pub fn step(&mut self) {
         self.step += 1;
         let (b1, b2) = self.betas;
@@ -100,6 +108,7 @@ impl AdamW {
         Tensor::write_safetensors(&refs, path).map_err(|e| PolicyError::checkpoint(path, e.to_string()))
     }
 
+    /// Reads the optimiser state written by `save` (moments and step), to resume a run.
     pub fn load(&mut self, path: &Path) -> Result<()> {
         let named = Tensor::read_safetensors(path).map_err(|e| PolicyError::checkpoint(path, format!("unreadable optimiser state: {e}")))?;
         let map: std::collections::HashMap<String, Tensor> = named.into_iter().collect();

@@ -29,12 +29,19 @@ pub struct Prediction {
     pub latent: Vec<f32>,
 }
 
+/// A trained Ready-to-React model ready to act: both stages, their statistics and the inference settings.
 pub struct Policy {
+    /// The model's configuration.
     pub cfg: PolicyConfig,
+    /// Stage 1, whose decoder and codebook give the latent space.
     pub vq: VqModel,
+    /// Stage 2, the networks that act.
     pub stage2: Stage2Model,
+    /// Normalisation statistics of the features.
     pub norms: Norms,
+    /// Where the networks run.
     pub device: Device,
+    /// How DDIM picks its timesteps.
     pub sampler: Sampler,
     /// Use the head folded into one affine map at inference (exact up to rounding).
     pub fused: bool,
@@ -122,6 +129,7 @@ impl Policy {
         })
     }
 
+    /// Switches to sampler `s`, recomputing what depends on its timesteps.
     pub fn set_sampler(&mut self, s: Sampler) {
         self.sampler = s;
         let ts = s.timesteps(self.stage2.schedule.steps);

@@ -22,6 +22,7 @@ pub enum LatentChoice<'a> {
 
 /// Precomputed sparse-control signals, one per absolute history frame (raw, not normalised).
 pub trait SignalSource {
+    /// The raw sparse-control signal for absolute frame `frame`.
     fn signal(&self, frame: usize) -> SparseFeature;
 }
 
@@ -52,10 +53,13 @@ impl Control<'_> {
 /// One fighter's step.
 #[derive(Clone, Copy)]
 pub struct Query<'a> {
+    /// The acting fighter's history.
     pub own: &'a History,
+    /// The opponent's history.
     pub opponent: &'a History,
     /// The DDIM start noise (code_dim standard-normal numbers); `None` draws it from libtorch's generator.
     pub noise: Option<&'a [f32]>,
+    /// What happens to the sampled latent.
     pub latent: LatentChoice<'a>,
     /// Required by, and only accepted by, the sparse-control model.
     pub control: Option<Control<'a>>,

@@ -20,12 +20,18 @@ use crate::error::{PolicyError, Result};
 use crate::model::{trainable_params, Stage2Model, VqModel};
 use crate::optim::AdamW;
 
+/// How a training run runs: its length, seed, output, device and reporting.
 #[derive(Clone, Debug)]
 pub struct TrainOptions {
+    /// Optimisation steps to reach (counting the steps of a resumed run).
     pub steps: usize,
+    /// Training seed: initial weights, batches, dropout, training noise.
     pub seed: u64,
+    /// The model directory to write.
     pub out: PathBuf,
+    /// Continue the run saved in `out`.
     pub resume: bool,
+    /// Where to train.
     pub device: Device,
     /// Show an indicatif progress bar (stderr).
     pub progress: bool,
@@ -46,6 +52,8 @@ pub struct TrainOptions {
 }
 
 impl TrainOptions {
+    /// Options writing to `out` for `steps` steps: seed 0, a fresh run, CUDA when available, no progress bar or
+    /// log lines, and the config's evaluation interval and batch size.
     pub fn new(out: impl Into<PathBuf>, steps: usize) -> Self {
         TrainOptions {
             steps,
@@ -67,10 +75,13 @@ impl TrainOptions {
 /// What a run did.
 #[derive(Clone, Debug)]
 pub struct TrainSummary {
+    /// The saved training state at the end.
     pub state: TrainState,
+    /// Parameters of the networks trained.
     pub params: usize,
     /// Mean training loss of the first 3 and of the last min(20, steps/5) steps of this run.
     pub first_loss: f64,
+    /// Mean training loss of the last min(20, steps/5) steps.
     pub last_loss: f64,
 }
 

@@ -32,12 +32,14 @@ pub fn torch_default_init(fan_in: usize) -> nn::Init {
     nn::Init::Uniform { lo: -b, up: b }
 }
 
+/// A linear layer `i → o` initialised as PyTorch's `nn.Linear`.
 pub fn linear(p: nn::Path, i: usize, o: usize) -> nn::Linear {
     let init = torch_default_init(i);
     nn::linear(p, i as i64, o as i64, nn::LinearConfig { ws_init: init, bs_init: Some(init), bias: true })
 }
 
 impl EncoderLayer {
+    /// A layer under `p` sized by `c`, initialised as PyTorch's.
     pub fn new(p: nn::Path, c: &TransformerConfig) -> Self {
         let d = c.d_model as i64;
         // PyTorch: xavier_uniform in_proj, zero biases.
@@ -81,6 +83,7 @@ impl EncoderLayer {
         self.out_proj.forward(&out)
     }
 
+    /// Self-attention then feed-forward, each with a residual and a post-norm; `mask` hides keys, `train` turns dropout on.
     pub fn forward(&self, x: &Tensor, mask: Option<&Tensor>, train: bool) -> Tensor {
         let a = self.attention(x, mask, train).dropout(self.dropout, train);
         let x = self.norm1.forward(&(x + a));
@@ -93,6 +96,7 @@ impl EncoderLayer {
 /// A stack of encoder layers with no final norm (`nn.TransformerEncoder(layer, n)`).
 #[derive(Debug)]
 pub struct Encoder {
+    /// The layers, applied in order.
     pub layers: Vec<EncoderLayer>,
 }
 
@@ -103,6 +107,7 @@ impl Encoder {
         Encoder { layers: (0..c.layers).map(|i| EncoderLayer::new(&lp / i, c)).collect() }
     }
 
+    /// Runs the layers in order.
     pub fn forward(&self, x: &Tensor, mask: Option<&Tensor>, train: bool) -> Tensor {
         let mut h = x.shallow_clone();
         for layer in &self.layers {

@@ -64,6 +64,7 @@ impl Resnet1D {
     }
 }
 
+/// The VQ-VAE encoder: features (B, T, 256) to latents (B, code, T/4) by strided 1D convolutions.
 #[derive(Debug)]
 pub struct VqEncoder {
     conv_in: nn::Conv1D,
@@ -95,6 +96,7 @@ impl VqEncoder {
     }
 }
 
+/// The VQ-VAE decoder: latents back to features by upsampling 1D convolutions.
 #[derive(Debug)]
 pub struct VqDecoder {
     conv_in: nn::Conv1D,
@@ -133,6 +135,7 @@ impl VqDecoder {
 /// variables, so a checkpoint resumes exactly.
 #[derive(Debug)]
 pub struct Quantizer {
+    /// The code vectors (K, code).
     pub codebook: Tensor,
     code_sum: Tensor,
     code_count: Tensor,
@@ -150,6 +153,7 @@ pub struct Quantized {
     pub indices: Tensor,
     /// MSE(z_e, sg(z_q)).
     pub commit: Tensor,
+    /// Perplexity of the code use in the pass (K when every code is used evenly).
     pub perplexity: f64,
 }
 
@@ -188,6 +192,7 @@ impl Quantizer {
         }
     }
 
+    /// Whether the codebook has been initialised from data (on the first training batch).
     pub fn is_initialised(&self) -> bool {
         f64::try_from(&self.initialised).unwrap_or(0.0) > 0.5
     }
@@ -266,20 +271,28 @@ impl Quantizer {
 /// The whole VQ-VAE. Inputs and outputs are **normalised** agent features (B, T, 256).
 #[derive(Debug)]
 pub struct VqVae {
+    /// Features to latents.
     pub encoder: VqEncoder,
+    /// Latents to features.
     pub decoder: VqDecoder,
+    /// Latents to codebook vectors.
     pub quantizer: Quantizer,
 }
 
 /// Output of a training/eval pass.
 pub struct VqOutput {
+    /// Reconstructed features (B, T, 256), normalised.
     pub recon: Tensor,
+    /// Commitment loss, MSE(z_e, sg(z_q)).
     pub commit: Tensor,
+    /// Code indices (B, L).
     pub indices: Tensor,
+    /// Perplexity of the code use.
     pub perplexity: f64,
 }
 
 impl VqVae {
+    /// The networks under `p`, sized by `c`, randomly initialised.
     pub fn new(p: nn::Path, c: &VqConfig) -> Self {
         VqVae {
             encoder: VqEncoder::new(&p / "encoder", c),
