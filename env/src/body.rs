@@ -25,12 +25,16 @@ use ringside_motion::root::RootFrame;
 use ringside_motion::skeleton::{FEET, HANDS, HIPS, J};
 use ringside_motion::{Pose, Skeleton};
 
+/// Length of the root part of a body action: forward speed, sideways speed, turn rate.
 pub const ROOT_ACTION_DIM: usize = 3;
 /// Length of a body action.
 pub const BODY_DIM: usize = ROOT_ACTION_DIM + 3 * J;
 
+/// Forward (and backward) speed of an action of 1, m/s.
 pub const MAX_FORWARD_SPEED_M_S: f64 = 2.0;
+/// Sideways speed of an action of 1, m/s.
 pub const MAX_SIDE_SPEED_M_S: f64 = 1.5;
+/// Turn rate of an action of 1, rad/s.
 pub const MAX_TURN_RATE_RAD_S: f64 = PI;
 /// No glove moves faster than this (an elite punch's speed; the joints' own limits add up to more when the
 /// hips, spine, shoulder and elbow all turn the same way): a frame whose gloves would is slowed as a whole.
@@ -43,7 +47,9 @@ pub const MAX_GLOVE_SPEED_M_S: f64 = 10.0;
 /// these and no glove bound, a trained agent struck at 15–20 m/s).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointLimit {
+    /// Largest turn from the starting local rotation, radians (an action of 1).
     pub range_rad: f64,
+    /// Fastest turn toward the target, rad/s.
     pub speed_rad_s: f64,
 }
 

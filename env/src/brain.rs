@@ -146,6 +146,8 @@ impl SignalLog {
     }
 }
 
+/// The policy side of a bout: the models that predict the fighters, both fighters' histories and the round
+/// being predicted (4 frames per round).
 pub struct Brain {
     /// The model predicting each fighter (None: not predicted).
     models: [Option<SharedPolicy>; 2],
@@ -193,6 +195,7 @@ impl Brain {
         })
     }
 
+    /// How each fighter is predicted.
     pub fn roles(&self) -> [Role; 2] {
         self.roles
     }
@@ -266,6 +269,7 @@ impl Brain {
         out
     }
 
+    /// Sets the prediction of fighter `i` for the next round.
     pub fn set_prediction(&mut self, i: usize, p: Prediction) {
         self.pending[i] = Some(p);
     }

@@ -23,6 +23,7 @@ pub enum ControllerKind {
 }
 
 impl ControllerKind {
+    /// Parses a controller name: `external`, `replay`, `scripted` or `policy`.
     pub fn parse(s: &str) -> Result<ControllerKind, String> {
         match s {
             "external" => Ok(ControllerKind::External),
@@ -32,6 +33,7 @@ impl ControllerKind {
             _ => Err(format!("unknown controller `{s}` (external, replay, scripted, policy)")),
         }
     }
+    /// The controller's name, as [`ControllerKind::parse`] takes it.
     pub fn name(self) -> &'static str {
         match self {
             ControllerKind::External => "external",
@@ -73,6 +75,7 @@ impl ActionMode {
     /// new mode goes last.
     pub const ALL: [ActionMode; 5] = [ActionMode::Pose, ActionMode::Latent, ActionMode::Residual, ActionMode::Sparse, ActionMode::Body];
 
+    /// Parses an action mode name: `body`, `pose`, `latent`, `residual` or `sparse`.
     pub fn parse(s: &str) -> Result<ActionMode, String> {
         Self::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| format!("unknown action mode `{s}` (body, pose, latent, residual, sparse)"))
     }
@@ -87,6 +90,7 @@ impl ActionMode {
         }
     }
 
+    /// The mode's name, as [`ActionMode::parse`] takes it.
     pub fn name(self) -> &'static str {
         match self {
             ActionMode::Body => "body",
@@ -180,13 +184,17 @@ impl RewardWeights {
     }
 }
 
+/// Everything an [`crate::Env`] is built from: the controllers, the action mode, the physics, the episode's
+/// rules and the rewards.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct EnvConfig {
     /// Controllers of red (fighter 0) and blue (fighter 1).
     pub controllers: [ControllerKind; 2],
+    /// What the external fighters' actions are.
     pub action_mode: ActionMode,
     /// Frames each `step` advances: 1 or 4 (one policy round).
     pub frames_per_step: usize,
+    /// The physics settings (mode, tolerance, hits, ring, push-back).
     pub physics: PhysicsConfig,
     /// Episode length before truncation, frames at 30 fps (default 1800 = 60 s).
     pub max_frames: usize,
@@ -194,10 +202,12 @@ pub struct EnvConfig {
     pub start_distance_m: f64,
     /// A fighter whose head stays below this height (m) for `knockdown_frames` is down: terminated.
     pub knockdown_head_height_m: f64,
+    /// Frames the head must stay below `knockdown_head_height_m` for a knockdown.
     pub knockdown_frames: usize,
     /// A fighter whose own motion takes it outside the ring (its proposed pose, before the ropes hold it in)
     /// for this many consecutive frames ends the episode: terminated.
     pub out_of_ring_frames: usize,
+    /// Weights of the reward terms.
     pub rewards: RewardWeights,
     /// Observations divided by the bundled statistics and clipped (see [`crate::observation`]); off, the
     /// raw values.

@@ -40,15 +40,25 @@ pub const FPS: f64 = 30.0;
 /// [`crate::RewardWeights`] for what each pays).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct RewardTerms {
+    /// Impulse of the hits landed, weighted.
     pub hit_landed: f64,
+    /// Impulse of the hits received, weighted (≤ 0).
     pub hit_received: f64,
+    /// Deepest penetration before correction, weighted (≤ 0).
     pub penetration: f64,
+    /// The own motion reaching outside the ring, weighted (≤ 0).
     pub out_of_ring: f64,
+    /// Facing away from the opponent, weighted (≤ 0).
     pub facing_away: f64,
+    /// The knockdown that ended the episode, weighted (won or lost).
     pub knockdown: f64,
+    /// The ring-out that ended the episode, weighted (≤ 0).
     pub ring_out: f64,
+    /// Staying at punching range, weighted.
     pub range: f64,
+    /// Glove speed toward a reachable target, weighted.
     pub glove_speed: f64,
+    /// Gloves held at the guard, weighted.
     pub guard: f64,
 }
 
@@ -69,6 +79,7 @@ impl RewardTerms {
         ]
     }
 
+    /// Sum of the terms: the fighter's reward.
     pub fn total(&self) -> f64 {
         self.named().iter().map(|(_, v)| v).sum()
     }
@@ -77,14 +88,21 @@ impl RewardTerms {
 /// What one step reports besides observations and rewards.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct StepInfo {
+    /// Frames elapsed in the episode.
     pub frame: usize,
+    /// Reward terms of each fighter (red, blue).
     pub terms: [RewardTerms; 2],
+    /// Hits landed by each fighter this step.
     pub hits: [usize; 2],
+    /// Blocks made by each fighter this step.
     pub blocks: [usize; 2],
     /// Penetrating capsule pairs of the proposed poses (before correction) and of the corrected ones.
     pub penetrating_pairs_before: usize,
+    /// Penetrating capsule pairs after correction.
     pub penetrating_pairs_after: usize,
+    /// Deepest penetration before correction, metres.
     pub max_depth_before_m: f64,
+    /// Deepest penetration after correction, metres.
     pub max_depth_after_m: f64,
     /// "knockdown", "out_of_ring" or empty.
     pub termination: &'static str,
@@ -93,10 +111,15 @@ pub struct StepInfo {
 /// The result of one step: one observation and reward per fighter.
 #[derive(Clone, Debug)]
 pub struct Step {
+    /// Each fighter's observation (red, blue), [`crate::OBS_DIM`] numbers.
     pub obs: [Vec<f32>; 2],
+    /// Each fighter's reward.
     pub reward: [f64; 2],
+    /// The episode ended (a knockdown or a ring-out).
     pub terminated: bool,
+    /// The episode reached `max_frames`.
     pub truncated: bool,
+    /// What else the step found.
     pub info: StepInfo,
 }
 
@@ -112,24 +135,38 @@ pub(crate) struct StepOutcome {
 /// Errors a caller can cause.
 #[derive(Debug, thiserror::Error)]
 pub enum EnvError {
+    /// The configuration is invalid.
     #[error("env config: {0}")]
     Config(String),
+    /// The bundled assets (capture, statistics, models) could not be loaded.
     #[error("assets: {0}")]
     Assets(String),
+    /// An action of the wrong length, or with NaN, infinite or out-of-range elements.
     #[error("action for {fighter}: {reason}")]
-    Action { fighter: &'static str, reason: String },
+    Action {
+        /// The fighter's name (`red` or `blue`).
+        fighter: &'static str,
+        /// What is wrong with the action.
+        reason: String,
+    },
+    /// `step` after the episode ended.
     #[error("the episode has ended: call reset() before step()")]
     Ended,
+    /// `step` before the first `reset`.
     #[error("step() before reset()")]
     NotReset,
+    /// `save_bout` of an env that does not record.
     #[error("save_bout: recording is off (build the env with record=True), so there is nothing to save")]
     NotRecording,
+    /// The physics refused a pose or its configuration.
     #[error("physics: {0}")]
     Physics(#[from] ringside_physics::PhysicsError),
+    /// Motion could not be read or written.
     #[error("{0}")]
     Motion(#[from] ringside_motion::MotionError),
 }
 
+/// The fighters' names, by index: red is fighter 0, blue fighter 1.
 pub const FIGHTER_NAMES: [&str; 2] = ["red", "blue"];
 
 /// The largest action element `step` accepts. Every action mode is in units of the data's spread (the
@@ -146,6 +183,7 @@ struct StepAcc {
     terminated: bool,
 }
 
+/// A two-fighter bout environment: `reset`, then `step` with each external fighter's action.
 pub struct Env {
     config: EnvConfig,
     assets: Arc<Assets>,
@@ -182,6 +220,7 @@ pub struct Env {
 }
 
 impl Env {
+    /// An environment of `config` with the bundled assets; call `reset` before stepping.
     pub fn new(config: EnvConfig) -> Result<Env, EnvError> {
         config.validate().map_err(EnvError::Config)?;
         let assets = Assets::bundled().map_err(EnvError::Assets)?;
@@ -253,6 +292,7 @@ impl Env {
         })
     }
 
+    /// The configuration the env was built with.
     pub fn config(&self) -> &EnvConfig {
         &self.config
     }
@@ -694,6 +734,7 @@ impl Env {
         Some(crate::render::render([&m[0], &m[1]], [f[0].pose(), f[1].pose()], width, height))
     }
 
+    /// Writes the recorded bout (poses and physics annotations) to `path` as a bout `.npz`.
     pub fn save_bout(&self, path: &Path) -> Result<(), EnvError> {
         if !self.record {
             return Err(EnvError::NotRecording);

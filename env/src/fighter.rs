@@ -32,7 +32,20 @@ pub enum Controller {
     /// A clip replayed from `next`, looping over its first `frames`, placed by `placement`, then moved by
     /// `shift` (the corrections of the root so far) and by the carried corrections of its arms (a capture
     /// does not react to them, so without the carry each frame's arm would snap back into the opponent).
-    Replay { clip: Arc<Clip>, frames: usize, next: usize, placement: Placement, shift: DVec3, arms: ArmCarry },
+    Replay {
+        /// The clip replayed.
+        clip: Arc<Clip>,
+        /// Frames of the clip in the loop.
+        frames: usize,
+        /// The clip frame shown next.
+        next: usize,
+        /// Where the clip is placed in the ring.
+        placement: Placement,
+        /// The root corrections so far, metres.
+        shift: DVec3,
+        /// The arm corrections carried from frame to frame.
+        arms: ArmCarry,
+    },
     /// The scripted boxer (its own seeded generator and state machine).
     Scripted(Box<ScriptedFighter>),
 }
@@ -41,13 +54,18 @@ pub enum Controller {
 /// previous frame and, when it is a scripted boxer, its [`Cues`] (mode, punch onset).
 #[derive(Clone, Copy, Debug)]
 pub struct Opponent<'a> {
+    /// The opponent's pose on the previous frame.
     pub pose: &'a Pose,
+    /// What the scripted opponent is doing, when it is one.
     pub cues: Option<Cues>,
 }
 
+/// One fighter of the env: its controller and its current state.
 #[derive(Clone, Debug)]
 pub struct Fighter {
+    /// Who proposes its frames.
     pub kind: ControllerKind,
+    /// The controller itself and its state.
     pub controller: Controller,
     /// Bone offsets for reconstruction, measured at reset.
     pub skeleton: Skeleton,
@@ -116,10 +134,12 @@ impl Fighter {
         }
     }
 
+    /// The current root frame.
     pub fn root(&self) -> &RootFrame {
         &self.state.root
     }
 
+    /// The current global pose.
     pub fn pose(&self) -> &Pose {
         &self.state.pose
     }

@@ -2,6 +2,8 @@
 //! `step`), its observations and rewards, a batched [`VecEnv`], and the scripted boxer and synthetic
 //! sparring generator ([`sparring`]).
 
+#![warn(missing_docs)]
+
 pub mod body;
 pub mod brain;
 pub mod chunk_blend;

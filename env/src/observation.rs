@@ -25,10 +25,15 @@ use ringside_motion::root::root_frame;
 
 use crate::fighter::Fighter;
 
+/// Offset of the contact and hit summary in an observation.
 pub const CONTACT_OFFSET: usize = AGENT_DIM + OPPONENT_DIM + ROOT_INFO_DIM;
+/// Length of the contact and hit summary.
 pub const CONTACT_DIM: usize = 8;
+/// Offset of the ring block in an observation.
 pub const RING_OFFSET: usize = CONTACT_OFFSET + CONTACT_DIM;
+/// Length of the ring block.
 pub const RING_DIM: usize = 4;
+/// Offset of the time element in an observation.
 pub const TIME_OFFSET: usize = RING_OFFSET + RING_DIM;
 /// Length of one fighter's observation.
 pub const OBS_DIM: usize = TIME_OFFSET + 1;
@@ -44,7 +49,9 @@ pub const STD_FLOOR: f32 = 1e-3;
 pub struct ObservationStats {
     /// What the statistics were measured on (bouts, controllers, frames).
     pub fitted_on: String,
+    /// Mean of each observation element.
     pub mean: Vec<f32>,
+    /// Standard deviation of each observation element, floored at [`STD_FLOOR`].
     pub std: Vec<f32>,
 }
 
@@ -86,13 +93,21 @@ pub fn observation_stats() -> &'static ObservationStats {
 /// The per-fighter figures of the last step that enter the observation and the reward.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepContact {
+    /// Penetrating capsule pairs the fighter is in.
     pub penetrating_pairs: f32,
+    /// Deepest penetration of those pairs, metres.
     pub max_depth_m: f32,
+    /// Hits the fighter landed.
     pub hits_landed: f32,
+    /// Hits the fighter received.
     pub hits_received: f32,
+    /// Blocks the fighter made.
     pub blocks: f32,
+    /// Impulse of the hits landed, N·s.
     pub impulse_landed_ns: f32,
+    /// Impulse of the hits received, N·s.
     pub impulse_received_ns: f32,
+    /// Whether the physics corrected the fighter's pose.
     pub corrected: bool,
 }
 

@@ -8,8 +8,11 @@ use ringside_motion::Pose;
 /// An RGB image, row-major (height, width, 3).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {
+    /// Width, pixels.
     pub width: usize,
+    /// Height, pixels.
     pub height: usize,
+    /// RGB bytes, `height × width × 3`.
     pub pixels: Vec<u8>,
 }
 

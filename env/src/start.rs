@@ -25,8 +25,11 @@ pub const STANDING_FRAMES_30FPS: usize = 2230 * 30 / 100;
 /// normalise `pose` actions (mean and std of the capture's Eq. 2 features).
 #[derive(Debug)]
 pub struct Assets {
+    /// The bundled capture, as a clip.
     pub capture: Arc<Clip>,
+    /// The capture mirrored left to right (the other stance).
     pub mirror: Arc<Clip>,
+    /// Mean and standard deviation of the capture's agent features, for `pose` actions.
     pub action_stats: Normalizer,
 }
 
@@ -35,6 +38,7 @@ fn capture_path() -> Result<PathBuf, String> {
 }
 
 impl Assets {
+    /// Loads a capture BVH (with a built-in joint map) as the assets.
     pub fn load(path: &Path) -> Result<Assets, String> {
         let bvh = Bvh::read(path).map_err(|e| e.to_string())?;
         let map = JointMap::detect(&bvh).ok_or_else(|| format!("{}: no built-in joint map fits", path.display()))?;
@@ -55,7 +59,9 @@ impl Assets {
 /// A rigid motion of the ground plane: a yaw about +Y then a translation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Placement {
+    /// The yaw, about +Y.
     pub rotation: DMat3,
+    /// The translation on the ground, metres.
     pub translation: DVec3,
 }
 
@@ -67,6 +73,7 @@ impl Placement {
         Placement { rotation, translation: DVec3::new(at.x, 0.0, at.z) - rotation * r.position }
     }
 
+    /// `pose` placed by this motion.
     pub fn apply(&self, pose: &Pose) -> Pose {
         pose.rotated(&self.rotation).translated(self.translation)
     }

@@ -35,6 +35,7 @@ impl Slot {
     }
 }
 
+/// Several envs stepped together (in parallel, with batched policy predictions), as one flat batch.
 pub struct VecEnv {
     slots: Vec<Slot>,
     externals: Vec<usize>,
@@ -45,6 +46,7 @@ pub struct VecEnv {
     /// libtorch threads of a batched prediction (1 by default, see [`VecEnv::set_policy_threads`]).
     policy_threads: usize,
     pool: Option<rayon::ThreadPool>,
+    /// The step infos of the last step, one per env.
     pub infos: Vec<StepInfo>,
     /// `step` before the first `reset` is an error, as in the single env.
     was_reset: bool,
@@ -57,9 +59,13 @@ pub const MAX_THREADS: usize = 256;
 /// What a batched step writes, reused between steps.
 #[derive(Clone, Debug, Default)]
 pub struct VecStep {
+    /// Observations, one row of [`crate::OBS_DIM`] per external fighter.
     pub obs: Vec<f32>,
+    /// Rewards, one per external fighter.
     pub rewards: Vec<f64>,
+    /// Terminated flags, one per external fighter.
     pub terminated: Vec<bool>,
+    /// Truncated flags, one per external fighter.
     pub truncated: Vec<bool>,
 }
 
@@ -130,10 +136,12 @@ impl VecEnv {
         Ok(())
     }
 
+    /// Number of envs.
     pub fn num_envs(&self) -> usize {
         self.slots.len()
     }
 
+    /// Length of one external fighter's action.
     pub fn action_dim(&self) -> usize {
         self.action_dim
     }

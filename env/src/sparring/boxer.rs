@@ -32,10 +32,13 @@ pub struct Style {
     pub defence: f64,
     /// Reaction latency: mean and standard deviation in seconds (clipped to 0.1..0.45 s).
     pub reaction_mean_s: f64,
+    /// Standard deviation of the reaction latency, seconds.
     pub reaction_sd_s: f64,
     /// Shares of the reactions: block (high guard), slip, duck; the rest steps back.
     pub block: f64,
+    /// Share of the reactions that slip.
     pub slip: f64,
+    /// Share of the reactions that duck.
     pub duck: f64,
     /// Probability of circling (a side step) rather than waiting in guard when in range.
     pub footwork: f64,
@@ -119,6 +122,7 @@ impl Style {
         })
     }
 
+    /// The preset names [`Style::preset`] takes.
     pub const PRESETS: [&'static str; 4] = ["outboxer", "pressure", "counter", "brawler"];
 
     /// A preset drawn at random with every number jittered by up to ±15 %.
@@ -142,24 +146,38 @@ impl Style {
 /// What a boxer is doing, for its decisions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
+    /// In guard, waiting.
     Idle,
+    /// Stepping (keeping range or circling).
     Step,
+    /// Throwing a punch.
     Attack,
+    /// Defending (block, slip, duck or step back).
     Defend,
+    /// Reacting to a landed hit.
     Hit,
+    /// Knocked down.
     Down,
+    /// Getting up after a knockdown.
     GetUp,
 }
 
 /// A punch in flight.
 #[derive(Clone, Copy, Debug)]
 pub struct Punch {
+    /// The punch's clip in the library.
     pub clip: usize,
+    /// The punching hand's joint index.
     pub hand: usize,
+    /// Frame of the clip at full extension.
     pub apex: usize,
+    /// Aimed at the body rather than the head.
     pub to_body: bool,
+    /// Aim error drawn from the style's accuracy, metres.
     pub error: DVec3,
+    /// Whether the punch has landed, been blocked or missed.
     pub resolved: bool,
+    /// Closest the fist came to the head sphere's surface so far, metres.
     pub closest_head_m: f64,
 }
 
@@ -167,19 +185,26 @@ pub struct Punch {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
+    /// Landed on the head.
     HitHead,
+    /// Landed on the body.
     HitBody,
+    /// Met the guard.
     Blocked,
 }
 
 /// What the opponent shows a boxer at decision time.
 #[derive(Clone, Copy, Debug)]
 pub struct View {
+    /// The opponent's root position on the ground, metres.
     pub root: DVec3,
+    /// The opponent's mode.
     pub mode: Mode,
     /// The opponent began a punch this frame, with this hand joint.
     pub attack_onset: Option<usize>,
+    /// The opponent's head centre, metres.
     pub head: DVec3,
+    /// The opponent's chest, metres.
     pub chest: DVec3,
     /// Lateral position of the opponent's punching hand in this boxer's root frame (+ = its left).
     pub hand_lateral: f64,
@@ -188,13 +213,19 @@ pub struct View {
 /// One fighter: style, synthesised body and behaviour state.
 #[derive(Clone, Debug)]
 pub struct Boxer {
+    /// The boxer's style.
     pub style: Style,
+    /// The boxer's stance.
     pub stance: Stance,
+    /// The synthesised body: clip playback, root and pose.
     pub body: Body,
+    /// The current action label.
     pub action: Action,
+    /// What the boxer is doing.
     pub mode: Mode,
     idle_until: usize,
     pending: Option<(usize, f64)>,
+    /// The punch in flight, if any.
     pub punch: Option<Punch>,
     next_attack_at: usize,
     combo_next: bool,
@@ -204,7 +235,9 @@ pub struct Boxer {
     pub abandoned: Vec<Punch>,
     /// A punch being set up: clip, and the frame by which it is thrown whatever the heading.
     planned: Option<(usize, usize)>,
+    /// Damage taken since the last knockdown (a heavy hit counts more); past the style's `chin`, it goes down.
     pub damage: f64,
+    /// Knockdowns so far in the bout.
     pub knockdowns: u32,
     /// The boxer began a punch on this frame (for the opponent and the statistics).
     pub attack_onset: Option<usize>,
@@ -233,6 +266,7 @@ const PUNCHES: [Action; 4] = [
 ];
 
 impl Boxer {
+    /// A boxer of `style` and `stance`, starting in guard at `root` facing `yaw` (radians).
     pub fn new(
         lib: &Library,
         style: Style,

@@ -27,6 +27,7 @@ use std::sync::Arc;
 /// A hit needs the fist closing on the target faster than this (m/s), like the physics crate's default.
 const MIN_CLOSING_MPS: f64 = 1.5;
 
+/// The fighters' names, by index.
 pub const FIGHTER_NAMES: [&str; 2] = ["red", "blue"];
 
 /// How punches are decided to land, be blocked or miss.
@@ -43,6 +44,7 @@ pub enum ContactModel {
 }
 
 impl ContactModel {
+    /// The model's name, as `--contacts` takes it.
     pub fn name(self) -> &'static str {
         match self {
             ContactModel::Physics => "physics",
@@ -54,10 +56,13 @@ impl ContactModel {
 /// Options of one bout.
 #[derive(Clone, Debug)]
 pub struct BoutOptions {
+    /// Length of the bout, seconds.
     pub seconds: f64,
+    /// Seed of the bout's random draws.
     pub seed: u64,
     /// Stance of both fighters; `None` draws one per bout (both the same, so they face each other square).
     pub stance: Option<Stance>,
+    /// How punches are decided to land.
     pub contacts: ContactModel,
     /// Half side, metres, of the square the midpoint between the two starts is drawn from (0: the ring's
     /// centre). Off-centre starts put fighters near the ropes and in the corners, so a set shows them
@@ -66,6 +71,7 @@ pub struct BoutOptions {
 }
 
 impl BoutOptions {
+    /// Options of a bout of `seconds` seconds drawn from `seed`, with the defaults for the rest.
     pub fn new(seconds: f64, seed: u64) -> BoutOptions {
         BoutOptions {
             seconds,
@@ -129,9 +135,13 @@ fn pair_mut(boxers: &mut [Boxer], a: usize) -> (&mut Boxer, &mut Boxer) {
 /// A punch event of a bout.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct PunchEvent {
+    /// Frame of the punch's onset.
     pub frame: usize,
+    /// Fighter who threw it (0 red, 1 blue).
     pub attacker: usize,
+    /// The punch's action label name.
     pub action: &'static str,
+    /// How it ended; `None` for a miss.
     pub outcome: Option<Outcome>,
     /// Closest the fist came to the surface of the head sphere over the test window, metres (negative:
     /// overlapping).
@@ -143,16 +153,23 @@ pub struct PunchEvent {
 /// A generated bout before it is written.
 #[derive(Clone, Debug)]
 pub struct SynthBout {
+    /// The bout's seed.
     pub seed: u64,
+    /// Each fighter's style.
     pub styles: [Style; 2],
+    /// The stance both fighters box in.
     pub stance: Stance,
+    /// Each fighter's poses, one per frame.
     pub fighters: [Vec<Pose>; 2],
     /// Action label id of each fighter on each frame.
     pub labels: [Vec<i32>; 2],
     /// Whether the fighter began an action on the frame (a new clip or layer; repeated labels count).
     pub onsets: [Vec<bool>; 2],
+    /// Every punch thrown, in order.
     pub punches: Vec<PunchEvent>,
+    /// Knockdowns of each fighter.
     pub knockdowns: [u32; 2],
+    /// How punches were decided to land.
     pub contacts: ContactModel,
 }
 
@@ -298,8 +315,8 @@ fn segment_distance(p: DVec3, a: DVec3, b: DVec3) -> f64 {
 }
 
 /// The geometric contact test of one fist against the defender: a fist touching the defender's gloves (wrist
-/// to fist centre, radius [`FOREARM_RADIUS_M`]) is a block; touching the head sphere or the torso capsule while closing faster than [`MIN_CLOSING_MPS`] is a
-/// hit.
+/// to fist centre, radius [`FOREARM_RADIUS_M`]) is a block; touching the head sphere or the torso capsule
+/// while closing faster than `MIN_CLOSING_MPS` (1.5 m/s) is a hit.
 pub fn contact(prev: &Pose, pose: &Pose, hand: usize, defender: &Pose) -> Option<Outcome> {
     let fist = fist_of(pose, hand);
     let velocity = (fist - fist_of(prev, hand)) * FPS;
@@ -332,6 +349,7 @@ pub fn contact(prev: &Pose, pose: &Pose, hand: usize, defender: &Pose) -> Option
 }
 
 impl SynthBout {
+    /// Number of frames.
     pub fn frames(&self) -> usize {
         self.labels[0].len()
     }

@@ -9,26 +9,44 @@ use serde::Deserialize;
 /// bout stores `Action as i32`; the names are in the bout metadata under `action_label_names`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Action {
+    /// In guard, standing.
     Guard = 0,
+    /// A step forward.
     StepForward,
+    /// A step back.
     StepBack,
+    /// A step to the fighter's left.
     StepLeft,
+    /// A step to the fighter's right.
     StepRight,
+    /// A turn on the spot.
     Pivot,
+    /// A lead-hand straight punch.
     Jab,
+    /// A rear-hand straight punch.
     Cross,
+    /// A lead-hand hook.
     LeadHook,
+    /// A lead-hand uppercut.
     LeadUppercut,
+    /// A high guard against a punch.
     Block,
+    /// A slip: the head moved sideways out of the punch's line.
     Slip,
+    /// A duck under the punch.
     Duck,
+    /// The reaction to a light hit.
     HitLight,
+    /// The reaction to a heavy hit.
     HitHeavy,
+    /// Going down, knocked down.
     Down,
+    /// Getting up after a knockdown.
     GetUp,
 }
 
 impl Action {
+    /// Every action, in id order.
     pub const ALL: [Action; 17] = [
         Action::Guard,
         Action::StepForward,
@@ -49,6 +67,7 @@ impl Action {
         Action::GetUp,
     ];
 
+    /// The label's name, as the bout metadata and the labels file write it.
     pub fn name(self) -> &'static str {
         match self {
             Action::Guard => "guard",
@@ -71,14 +90,17 @@ impl Action {
         }
     }
 
+    /// The action of a label name.
     pub fn from_name(name: &str) -> Option<Action> {
         Action::ALL.into_iter().find(|a| a.name() == name)
     }
 
+    /// The label id a bout stores.
     pub fn id(self) -> i32 {
         self as i32
     }
 
+    /// The action of a label id.
     pub fn from_id(id: i32) -> Option<Action> {
         Action::ALL.get(usize::try_from(id).ok()?).copied()
     }
@@ -101,6 +123,7 @@ impl Action {
         self.is_defence()
     }
 
+    /// Steps: the footwork clips.
     pub fn is_step(self) -> bool {
         matches!(
             self,
@@ -122,21 +145,28 @@ impl Action {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum StanceHand {
+    /// The lead hand (left for orthodox).
     Lead,
+    /// The rear hand (right for orthodox).
     Rear,
 }
 
 /// One labelled segment of the capture, frames at the file's rate, `end` exclusive.
 #[derive(Clone, Debug, Deserialize)]
 pub struct Segment {
+    /// The action label's name.
     pub label: String,
+    /// First frame, at the capture's rate.
     pub start: usize,
+    /// End frame (exclusive), at the capture's rate.
     pub end: usize,
     /// Frame of the punch's full extension (punches only).
     #[serde(default)]
     pub apex: Option<usize>,
+    /// Punches: the punching hand.
     #[serde(default)]
     pub hand: Option<StanceHand>,
+    /// The reviewer's notes.
     #[serde(default)]
     pub notes: String,
 }
@@ -145,17 +175,21 @@ pub struct Segment {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Stance {
+    /// Left foot and hand forward.
     Orthodox,
+    /// Right foot and hand forward.
     Southpaw,
 }
 
 impl Stance {
+    /// The stance's name.
     pub fn name(self) -> &'static str {
         match self {
             Stance::Orthodox => "orthodox",
             Stance::Southpaw => "southpaw",
         }
     }
+    /// The other stance (the capture mirrored left to right).
     pub fn mirrored(self) -> Stance {
         match self {
             Stance::Orthodox => Stance::Southpaw,
@@ -167,14 +201,20 @@ impl Stance {
 /// The reviewed labels file.
 #[derive(Clone, Debug, Deserialize)]
 pub struct LabelFile {
+    /// The capture the labels are for.
     pub source: String,
+    /// Frame rate of the capture, frames per second.
     pub fps: f64,
+    /// Frames of the capture.
     pub frames: usize,
+    /// The stance of the capture's boxer.
     pub stance: Stance,
+    /// The labelled segments, in order.
     pub segments: Vec<Segment>,
 }
 
 impl LabelFile {
+    /// Reads and parses a labels file.
     pub fn read(path: &Path) -> Result<LabelFile> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read {}", path.display()))?;

@@ -58,10 +58,13 @@ pub fn key_distance(a: &Key, b: &Key) -> f64 {
 /// A clip of the library.
 #[derive(Clone, Debug)]
 pub struct LibClip {
+    /// The clip's action label.
     pub action: Action,
+    /// The clip's stance.
     pub stance: Stance,
     /// Source range in capture frames (100 fps), end exclusive.
     pub source: (usize, usize),
+    /// The frames, at 30 fps.
     pub frames: Vec<LibFrame>,
     /// Punches: 30-fps frame of full extension.
     pub apex: Option<usize>,
@@ -93,12 +96,15 @@ impl LibClip {
         DQuat::from_rotation_y(-yaw) * (self.apex_wrist - p)
     }
 
+    /// Number of frames.
     pub fn len(&self) -> usize {
         self.frames.len()
     }
+    /// Whether the clip has no frames.
     pub fn is_empty(&self) -> bool {
         self.frames.is_empty()
     }
+    /// Duration in seconds.
     pub fn duration_s(&self) -> f64 {
         self.frames.len() as f64 / FPS
     }
@@ -109,6 +115,7 @@ impl LibClip {
 pub struct Library {
     /// Bone offsets of the capture (the mirror has the same: the capture's skeleton is symmetric).
     pub skeleton: Skeleton,
+    /// Every clip, of both stances.
     pub clips: Vec<LibClip>,
     /// Direction of the opponent in a fighter's root frame, as a heading angle (0 = straight ahead, positive
     /// = to its left), per stance of [`Library::stances`]: the mean direction of the punches' apex wrists.

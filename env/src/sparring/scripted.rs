@@ -39,6 +39,7 @@ use super::{FPS, MIN_ROOT_DISTANCE_M, RING_HALF_M};
 
 /// Heading control of the boxers: gain (1/s) and the fastest correction (rad/s).
 pub const STEER_GAIN: f64 = 3.0;
+/// The fastest heading correction, rad/s.
 pub const STEER_MAX: f64 = 2.5;
 /// Roots are pushed back inside this half-width of the ring.
 pub const RING_SOFT_M: f64 = RING_HALF_M - 0.35;
@@ -219,13 +220,16 @@ pub fn separate_from(me: &mut DVec3, other: DVec3) {
 /// mode and the hand of a punch it began this frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Cues {
+    /// The boxer's mode.
     pub mode: Mode,
+    /// The hand joint of a punch the boxer began this frame.
     pub attack_onset: Option<usize>,
 }
 
 /// A glove closing on the boxer's head faster than this (m/s) from within [`PERCEIVE_RANGE_M`] is seen as
 /// a punch (an opponent that is not scripted).
 pub const PERCEIVE_SPEED_MPS: f64 = 2.0;
+/// Range within which a glove closing fast is seen as a punch, metres.
 pub const PERCEIVE_RANGE_M: f64 = 1.3;
 /// Frames a perceived punch counts as an attack after its glove last closed fast (0.5 s).
 pub const PERCEIVE_HOLD_FRAMES: usize = 15;
@@ -251,6 +255,7 @@ pub fn bundled_library() -> Result<Arc<Library>, String> {
 #[derive(Clone)]
 pub struct ScriptedFighter {
     lib: Arc<Library>,
+    /// The boxer: its style, body and behaviour state.
     pub boxer: Boxer,
     rng: Pcg64Mcg,
     /// Fighter index (0 red, 1 blue).
@@ -324,6 +329,7 @@ impl ScriptedFighter {
         &self.boxer.body.pose
     }
 
+    /// The clip library the boxer plays from.
     pub fn library(&self) -> &Arc<Library> {
         &self.lib
     }

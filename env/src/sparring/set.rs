@@ -14,13 +14,20 @@ use super::stats::{capture_reference, Figures, Stats};
 use super::FPS;
 use ringside_motion::formats::atomic_write::{write_file_atomically, StagedDir};
 
+/// What a sparring set is: how many bouts, how long, the seed, where it goes and how punches land.
 #[derive(Clone, Debug)]
 pub struct SetOptions {
+    /// Number of bouts.
     pub bouts: usize,
+    /// Length of each bout, seconds.
     pub seconds: f64,
+    /// Seed of the first bout; each bout's seed follows from it.
     pub seed: u64,
+    /// The output directory.
     pub out: PathBuf,
+    /// Stance of every bout; `None` draws one per bout.
     pub stance: Option<Stance>,
+    /// How punches are decided to land.
     pub contacts: ContactModel,
     /// See [`BoutOptions::start_offset_m`].
     pub start_offset_m: f64,
@@ -29,14 +36,19 @@ pub struct SetOptions {
 /// What a set run measured.
 #[derive(Clone, Debug)]
 pub struct SetReport {
+    /// The figures of the whole set.
     pub figures: Figures,
     /// Foot sliding (cm/frame) and jitter of the real capture at 30 fps.
     pub capture: (f64, f64),
     /// Wall seconds spent generating (not writing) and writing.
     pub generate_s: f64,
+    /// Wall seconds spent writing.
     pub write_s: f64,
+    /// Seconds of motion generated.
     pub generated_s: f64,
+    /// The bout files written.
     pub files: Vec<PathBuf>,
+    /// The manifest written beside them.
     pub manifest: PathBuf,
 }
 

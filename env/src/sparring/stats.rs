@@ -21,49 +21,82 @@ const PROBES_PER_ONSET: usize = 10;
 /// Sums over one or more bouts; [`Stats::add`] pools them.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Stats {
+    /// Bouts pooled.
     pub bouts: usize,
+    /// Frames pooled.
     pub frames: usize,
+    /// Seconds pooled.
     pub seconds: f64,
+    /// Frames with the root orientation flagged (spec §6.3).
     pub ro_flagged: usize,
+    /// Sum of the foot slides, cm.
     pub fs_sum_cm: f64,
+    /// Foot contacts the slides were summed over.
     pub fs_contacts: usize,
+    /// Sum of the jitter values (units of 10 m/s³).
     pub jitter_sum: f64,
+    /// Jitter values summed.
     pub jitter_values: usize,
     /// Frames with both roots inside the ring; with every joint of both fighters inside.
     pub in_ring_roots: usize,
+    /// Frames with every joint of both fighters inside the ring.
     pub in_ring_joints: usize,
+    /// Closest the two roots came, metres.
     pub min_root_distance_m: f64,
+    /// Attack onsets.
     pub attack_onsets: usize,
+    /// Attack onsets followed by a defensive onset of the opponent within [`REACTION_WINDOW_S`].
     pub reacted: usize,
+    /// Random probe times, the baseline for the reactions.
     pub probes: usize,
+    /// Probe times followed by a defensive onset within [`REACTION_WINDOW_S`].
     pub probes_reacted: usize,
     /// Per fighter (red, blue): punches thrown, landed, blocked.
     pub thrown: [usize; 2],
+    /// Per fighter: punches that landed.
     pub landed: [usize; 2],
+    /// Per fighter: punches that were blocked.
     pub blocked: [usize; 2],
     /// Per fighter: hand approaches on the opponent's head faster than [`FAST_PUNCH_SPEED_MPS`].
     pub fast_punches: [usize; 2],
+    /// Per fighter: knockdowns.
     pub knockdowns: [u32; 2],
 }
 
 /// The reduced figures.
 #[derive(Clone, Debug, Serialize)]
 pub struct Figures {
+    /// Bouts pooled.
     pub bouts: usize,
+    /// Seconds of motion.
     pub seconds: f64,
+    /// Frames with the root orientation flagged, %.
     pub ro_percent: f64,
+    /// Mean foot slide, cm per frame of contact.
     pub fs_cm_per_frame: f64,
+    /// Mean jitter, units of 10 m/s³.
     pub jitter: f64,
+    /// Frames with both roots inside the ring, %.
     pub in_ring_roots_percent: f64,
+    /// Frames with every joint of both fighters inside the ring, %.
     pub in_ring_joints_percent: f64,
+    /// Closest the two roots came, metres.
     pub min_root_distance_m: f64,
+    /// Attack onsets followed by a defensive reaction, %.
     pub reaction_after_onset_percent: f64,
+    /// Random probe times followed by a defensive onset, %: the chance baseline of the reactions.
     pub reaction_after_random_percent: f64,
+    /// Attack onsets.
     pub attack_onsets: usize,
+    /// Punches landed per fighter per minute.
     pub landed_per_fighter_minute: [f64; 2],
+    /// Punches thrown per fighter per minute.
     pub thrown_per_fighter_minute: [f64; 2],
+    /// Punches blocked per fighter per minute.
     pub blocked_per_fighter_minute: [f64; 2],
+    /// Hand approaches faster than [`FAST_PUNCH_SPEED_MPS`] per fighter per minute.
     pub fast_punches_per_fighter_minute: [f64; 2],
+    /// Knockdowns per fighter.
     pub knockdowns: [u32; 2],
 }
 
@@ -76,6 +109,7 @@ pub fn defensive_onsets(b: &SynthBout, i: usize) -> Vec<usize> {
         .collect()
 }
 
+/// Frames where fighter `i` begins a punch.
 pub fn attack_onsets(b: &SynthBout, i: usize) -> Vec<usize> {
     (0..b.frames())
         .filter(|&t| {
@@ -89,6 +123,7 @@ fn inside(p: glam::DVec3) -> bool {
 }
 
 impl Stats {
+    /// Empty sums (the closest root distance starts at infinity).
     pub fn new() -> Stats {
         Stats {
             min_root_distance_m: f64::INFINITY,
@@ -162,6 +197,7 @@ impl Stats {
         }
     }
 
+    /// Reduces the sums to the figures.
     pub fn figures(&self) -> Figures {
         let pct = |a: usize, b: usize| {
             if b == 0 {

@@ -20,6 +20,7 @@ pub const FIST_OFFSET_M: f64 = 0.08;
 pub const FIST_RADIUS_M: f64 = 0.08;
 /// Head sphere: centre this far above the Head joint along the neck, radius.
 pub const HEAD_CENTRE_M: f64 = 0.09;
+/// Radius of the head sphere, metres.
 pub const HEAD_RADIUS_M: f64 = 0.11;
 /// Torso capsule radius (Spine to Neck).
 pub const TORSO_RADIUS_M: f64 = 0.15;
@@ -48,6 +49,7 @@ fn smoothstep(x: f64) -> f64 {
     x * x * (3.0 - 2.0 * x)
 }
 
+/// The angle `a` wrapped into [−π, π).
 pub fn wrap_angle(a: f64) -> f64 {
     let t = std::f64::consts::TAU;
     a - t * ((a + std::f64::consts::PI) / t).floor()
@@ -61,17 +63,22 @@ pub fn yaw_quat(yaw: f64) -> DQuat {
 /// A clip being played: library index and the next frame to show.
 #[derive(Clone, Copy, Debug)]
 pub struct Playback {
+    /// Index of the clip in the library.
     pub clip: usize,
+    /// Next frame of the clip to show.
     pub frame: usize,
 }
 
 /// A procedural defensive layer over the base clip.
 #[derive(Clone, Copy, Debug)]
 pub struct Overlay {
+    /// The defensive action the layer plays (block, slip or duck).
     pub kind: Action,
     /// Slip: +1 leans to the fighter's right, −1 to its left.
     pub side: f64,
+    /// Frames of the layer played so far.
     pub frame: usize,
+    /// Length of the layer, frames.
     pub duration: usize,
     /// Set when the layer is cut short: its envelope then and the frames of fade-out done.
     pub cut: Option<(f64, usize)>,
@@ -81,6 +88,7 @@ pub struct Overlay {
 const CUT_FRAMES: usize = 5;
 
 impl Overlay {
+    /// A layer of `kind` leaning to `side` (slips), lasting `duration` frames.
     pub fn new(kind: Action, side: f64, duration: usize) -> Overlay {
         Overlay {
             kind,
@@ -118,7 +126,9 @@ pub struct Aim {
 pub struct Body {
     /// Ground position of the root (y = 0) and heading (0 = facing +Z).
     pub root: DVec3,
+    /// Heading, radians about +Y (0 = facing +Z).
     pub yaw: f64,
+    /// The clip being played.
     pub cur: Playback,
     /// Clip being faded out and frames of fade done.
     prev: Option<(Playback, usize, usize)>,
@@ -126,7 +136,9 @@ pub struct Body {
     hold: Option<LibFrame>,
     /// The root follows the current clip alone during the fade.
     own_root: bool,
+    /// The defensive layer over the clip, if any.
     pub overlay: Option<Overlay>,
+    /// The aim of the punch being thrown, if any.
     pub aim: Option<Aim>,
     /// Correction last applied by the aim (hand, vector), and one being faded out after a cut (hand,
     /// vector, frames done).
@@ -136,12 +148,14 @@ pub struct Body {
     locked_for: [usize; 2],
     /// Extra root velocity from landed hits (m/s), following `impulse`, which decays.
     pub push: DVec3,
+    /// Impulse of landed hits that the push follows, decaying, m/s.
     pub impulse: DVec3,
     /// Recent turning of the clips, radians (see `step_root`).
     pub twist: f64,
     /// Extra heading for the punch being set up or thrown (its apex direction differs from the mean), and
     /// the value it is moving toward.
     pub yaw_offset: f64,
+    /// The heading offset `yaw_offset` moves toward, radians.
     pub yaw_offset_goal: f64,
     locks: [Option<DVec3>; 2],
     release: [DVec3; 2],
@@ -151,11 +165,14 @@ pub struct Body {
     /// Frame of the current clip shown by the last `step_root`.
     pub shown: usize,
     envelope: Option<(Action, f64, f64)>,
+    /// The current pose.
     pub pose: Pose,
+    /// The previous frame's pose.
     pub prev_pose: Pose,
 }
 
 impl Body {
+    /// A body playing `clip` of `lib` from `start_frame`, its root at `root` facing `yaw` (radians).
     pub fn new(lib: &Library, clip: usize, start_frame: usize, root: DVec3, yaw: f64) -> Body {
         let frame = lib.clips[clip].frames[start_frame.min(lib.clips[clip].len() - 1)];
         let mut body = Body {
