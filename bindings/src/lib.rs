@@ -1,8 +1,10 @@
 //! ringside-py: the native part of the Python package `ringside` (`ringside._ringside`). The Gymnasium,
-//! PettingZoo and vector-env classes are thin Python layers over [`PyEnv`] and [`PyVecEnv`]
+//! PettingZoo and vector-env classes are thin Python layers over the native classes `Env` and `VecEnv`
 //! (bindings/python/ringside). Every error becomes a Python exception; nothing panics across. Each class
 //! holds its Rust state behind a mutex, so an object may be used from any Python thread (one call at a
 //! time).
+
+#![warn(missing_docs)]
 
 use std::sync::{Mutex, MutexGuard};
 
