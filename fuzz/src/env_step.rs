@@ -71,6 +71,9 @@ fn config(mode: u8, opponent: u8, physics: u8) -> EnvConfig {
     cfg
 }
 
+/// Resets an env (one per action mode, opponent and physics mode, built once) and steps it with the actions
+/// decoded from `data`; panics if an accepted step gives a non-finite observation or reward, or if a step
+/// fails other than by refusing its action.
 pub fn env_step(data: &[u8]) {
     let Some(input) = crate::structured::<Input>(data) else { return };
     let key = (input.mode % ActionMode::ALL.len() as u8, input.opponent % 4, input.physics % 3);

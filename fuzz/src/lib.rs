@@ -5,6 +5,8 @@
 //! Each function panics only on a bug: a reader may refuse any input with an error, but it may not panic,
 //! abort, or accept a file that its own writer then cannot write and read back.
 
+#![warn(missing_docs)]
+
 use std::io::Cursor;
 use std::path::Path;
 
