@@ -48,6 +48,24 @@ def concrete(synopsis):
     return words
 
 
+def table_commands(text):
+    """The `ringside ...` code spans of the "command" column of the Markdown tables in `text` (outside code
+    blocks), each as one line; `\\|` in a cell is a literal `|`."""
+    text = re.sub(r"```.*?```", "", text, flags=re.S)
+    column = None
+    for line in text.splitlines():
+        if not line.startswith("|"):
+            column = None
+            continue
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip())[1:-1]]
+        if column is None:
+            column = cells.index("command") if "command" in cells else -1
+        elif column >= 0 and column < len(cells) and not re.fullmatch(r"[-:| ]+", line):
+            for span in re.findall(r"`([^`]+)`", cells[column]):
+                if span.startswith("ringside "):
+                    yield span.replace("\\|", "|")
+
+
 def command_lines():
     for page in PAGES:
         for block in blocks(page, "sh"):
@@ -55,6 +73,8 @@ def command_lines():
                 line = line.strip()
                 if line.startswith("ringside "):
                     yield page, line
+        for line in table_commands(page.read_text()):
+            yield page, line
 
 
 def parses(ringside_bin, words):
@@ -81,6 +101,20 @@ def test_a_broken_command_line_fails_the_check(ringside_bin):
     assert ok
     with pytest.raises(ValueError, match="unknown placeholder"):
         concrete("ringside bout --frames FRAMES")
+
+
+def test_the_commands_of_a_table_are_found():
+    table = """| figure | value | command |
+|---|---|---|
+| a | `ringside bout` | `ringside bout --seed K`, then `ringside study IN.npz OUT.npz` (`--json`) |
+| b \\| c | 1 | `ringside view A \\| B`; `cargo test` |
+
+| name | use |
+|---|---|
+| x | `ringside physics` |
+"""
+    assert list(table_commands(table)) == ["ringside bout --seed K", "ringside study IN.npz OUT.npz", "ringside view A | B"]
+    assert any(page.name == "benchmarks.md" for page, _ in command_lines())
 
 
 def python_blocks():
