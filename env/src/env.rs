@@ -414,7 +414,7 @@ impl Env {
         if self.record {
             self.recorded.push([*red.pose(), *blue.pose()]);
             if self.config.physics.mode != Mode::Off {
-                self.stored = Some(StoredDetector::new(&[*red.pose(), *blue.pose()], FPS)?);
+                self.stored = Some(StoredDetector::new(&[*red.pose(), *blue.pose()], FPS, self.config.physics.mode == Mode::Dynamic)?);
             }
         }
         self.fighters = Some([red, blue]);
@@ -693,7 +693,12 @@ impl Env {
         // as "no contact"), and says so.
         let computed = self.config.physics.mode != Mode::Off;
         if computed {
-            let (floats, ints) = self.annotations.clone().into_arrays();
+            let mut annotations = self.annotations.clone();
+            if let Some(p) = &self.physics {
+                // Hits of the last frames, whose contact windows the bout's end cut short.
+                annotations.push_impacts(&p.pending_impacts());
+            }
+            let (floats, ints) = annotations.into_arrays();
             bout.arrays = floats;
             bout.int_arrays = ints;
             if let Some(d) = &self.stored {

@@ -8,7 +8,9 @@
 //! | `blocks` | (B, 12) | as `hits`, with the blocking capsule's region (3 arm) |
 //! | `floor_penetration` | (T, 2) | per fighter, depth of the lowest foot point below y = 0, m |
 //! | `ring_violation` | int32 (T, 2) | per fighter, 1 when the written (corrected) pose reaches outside the ring |
-//! | `correction_displacement` | (T, 2) | mean and max joint displacement the correction introduced, m |
+//! | `correction_displacement` | (T, 2) | mean and max joint displacement the correction introduced, m (mode `dynamic`: the tracking error, simulated against target) |
+//! | `dynamic` | (T, 14), mode `dynamic` only | per fighter (7 columns each, fighter 0 first): residual force N, residual torque N·m, residual force / body weight, residual work J, mean joint tracking error m, worst joint's error m, fallen (1/0) |
+//! | `impacts` | (I, 10), mode `dynamic` only | hit frame, attacker, hand, target capsule, peak force N, impulse N·s, glove speed m/s, effective mass kg, head acceleration g, head rotational acceleration rad/s² ([`crate::dynamic::impacts`]) |
 
 use std::collections::BTreeMap;
 
@@ -16,6 +18,7 @@ use ndarray::{ArrayD, IxDyn};
 
 use crate::body::Region;
 use crate::contacts::PenetrationSummary;
+use crate::dynamic::HitImpact;
 use crate::pipeline::FrameReport;
 
 /// Columns of a row of the `contacts` array (see the table above).
@@ -46,7 +49,14 @@ pub struct Annotations {
     floor: Vec<f32>,
     ring: Vec<i32>,
     displacement: Vec<f32>,
+    dynamic: Vec<f32>,
+    impacts: Vec<f32>,
 }
+
+/// Columns of a row of the `dynamic` array (see the table above).
+pub const DYNAMIC_COLUMNS: usize = 14;
+/// Columns of a row of the `impacts` array (see the table above).
+pub const IMPACT_COLUMNS: usize = 10;
 
 fn summary_row(out: &mut Vec<f32>, s: &PenetrationSummary) {
     out.extend([s.count as f32, s.max_depth_m as f32, s.total_depth_m as f32]);
@@ -76,6 +86,23 @@ impl Annotations {
         self.floor.extend(r.floor.penetration_m.map(|v| v as f32));
         self.ring.extend(r.ring.violation.map(|v| v as i32));
         self.displacement.extend([r.mean_joint_displacement_m as f32, r.max_joint_displacement_m as f32]);
+        if let Some(d) = &r.dynamic {
+            for f in 0..2 {
+                self.dynamic.extend([d.assist_force_n[f], d.assist_torque_nm[f], d.assist_fraction_bw[f], d.assist_work_j[f]].map(|v| v as f32));
+                self.dynamic.extend([d.tracking_error_m[f] as f32, d.max_joint_error_m[f] as f32, d.fallen[f] as u8 as f32]);
+            }
+        }
+        self.push_impacts(&r.impacts);
+    }
+
+    /// Appends the physics of hits (a frame's closed windows, or those still open at the bout's end).
+    pub fn push_impacts(&mut self, impacts: &[HitImpact]) {
+        for i in impacts {
+            self.impacts.extend([i.frame as f32, i.attacker as f32, i.hand.index() as f32, i.target.capsule as f32]);
+            self.impacts.extend(
+                [i.peak_force_n, i.impulse_ns, i.glove_speed_mps, i.effective_mass_kg, i.head_accel_g, i.head_rot_accel_radps2].map(|v| v as f32),
+            );
+        }
     }
 
     /// Number of frames pushed so far.
@@ -97,6 +124,10 @@ impl Annotations {
         f.insert("blocks".to_string(), table(self.blocks, EVENT_COLUMNS));
         f.insert("floor_penetration".to_string(), table(self.floor, 2));
         f.insert("correction_displacement".to_string(), table(self.displacement, 2));
+        if !self.dynamic.is_empty() {
+            f.insert("dynamic".to_string(), table(self.dynamic, DYNAMIC_COLUMNS));
+            f.insert("impacts".to_string(), table(self.impacts, IMPACT_COLUMNS));
+        }
         let mut i = BTreeMap::new();
         i.insert(
             "ring_violation".to_string(),

@@ -3,7 +3,8 @@
 //! Definitions (design.md "Physics definitions", made precise here):
 //!
 //! * A glove is *touching* on a frame when one of the cross-fighter contacts of that frame (before
-//!   correction) pairs it, with `depth_m > 0`, with a *target* (a capsule of region Head, Neck or Torso) or
+//!   correction) pairs it, with `depth_m > 0` (with `depth_m > −margin` for simulated bodies, which do
+//!   not overlap: [`HitDetector::touch_depth_m`]), with a *target* (a capsule of region Head, Neck or Torso) or
 //!   a *guard* capsule (Hand or Forearm) of the other fighter. Its *onset* is a touching frame after a
 //!   frame on which it was not touching.
 //! * Closing speed of a contact: each capsule's deepest point sits at a parameter `t` along its segment;
@@ -133,6 +134,10 @@ pub struct HitDetector {
     pub speed_threshold_mps: f64,
     /// Per-hand cooldown after a hit or a block, s.
     pub cooldown_s: f64,
+    /// A contact touches when its depth exceeds this, metres: 0 for posed bodies (they overlap where they
+    /// meet), minus the contact margin for simulated ones (mode `dynamic`: the solver keeps them from
+    /// overlapping, so a glove on a head rests at depth 0 or a hair below it).
+    pub touch_depth_m: f64,
     /// Seconds of cooldown left, `[fighter][hand]`.
     cooldown_left: [[f64; 2]; 2],
     touching_prev: [[bool; 2]; 2],
@@ -146,6 +151,7 @@ impl HitDetector {
         HitDetector {
             speed_threshold_mps,
             cooldown_s,
+            touch_depth_m: 0.0,
             cooldown_left: [[0.0; 2]; 2],
             touching_prev: [[false; 2]; 2],
             hits: Vec::with_capacity(4),
@@ -200,7 +206,7 @@ impl HitDetector {
                 let mut touching = false;
                 let mut best_block: Option<Candidate> = None;
                 let mut best_hit: Option<Candidate> = None;
-                for c in contacts.iter().filter(|c| c.depth_m > 0.0) {
+                for c in contacts.iter().filter(|c| c.depth_m > self.touch_depth_m) {
                     let (mine, other, t_mine, t_other, n) = if attacker == 0 {
                         (c.capsule_a, c.capsule_b, c.param_a, c.param_b, c.normal)
                     } else {

@@ -66,6 +66,10 @@ pub struct PhysicsConfig {
     pub push_back_tau_s: f64,
     /// Settings of mode `dynamic` (ignored by the others).
     pub dynamic: DynamicParams,
+    /// Count a glove as touching within the contact margin, as mode `dynamic` does (its simulated bodies
+    /// do not overlap): set it to re-detect a bout that was simulated (`ringside physics BOUT --mode
+    /// detect` does, from the bout's metadata). Mode `dynamic` always does.
+    pub touch_within_margin: bool,
 }
 
 impl Default for PhysicsConfig {
@@ -81,6 +85,7 @@ impl Default for PhysicsConfig {
             push_back_max_speed_mps: 1.0,
             push_back_tau_s: 0.2,
             dynamic: DynamicParams::default(),
+            touch_within_margin: false,
         }
     }
 }
@@ -189,7 +194,13 @@ impl Physics {
             config,
             models: [a, b],
             world,
-            hits: HitDetector::new(config.hit_speed_threshold_mps, config.cooldown_s),
+            hits: {
+                let mut h = HitDetector::new(config.hit_speed_threshold_mps, config.cooldown_s);
+                if config.mode == Mode::Dynamic || config.touch_within_margin {
+                    h.touch_depth_m = -config.contact_margin_m;
+                }
+                h
+            },
             corrector: Corrector::new(),
             prev_segments: None,
             report: FrameReport { contacts: Vec::with_capacity(64), ..Default::default() },
@@ -225,9 +236,14 @@ impl Physics {
     }
 
     /// Mode `dynamic`: the hits whose contact window is still open, ended as they stand (the end of a
-    /// bout).
+    /// bout), and forgotten.
     pub fn flush_impacts(&mut self) -> Vec<HitImpact> {
         self.impacts.flush()
+    }
+
+    /// Mode `dynamic`: the hits whose contact window is still open, as they stand (kept open).
+    pub fn pending_impacts(&self) -> Vec<HitImpact> {
+        self.impacts.clone().flush()
     }
 
     /// Current push-back speed of each fighter, m/s.
@@ -333,13 +349,20 @@ impl Physics {
     /// One frame of mode `dynamic` (see the module doc); `frame` is already counted.
     fn step_dynamic(&mut self, poses: &mut [Pose; 2], dt_s: f64, frame: u64) -> Result<&FrameReport> {
         let models = [&*self.models[0], &*self.models[1]];
-        let targets = *poses;
+        let mut targets = *poses;
         let r = &mut self.report;
         let mut segs = [[Segment::default(); N_CAPSULES]; 2];
         models[0].place(&targets[0], &mut segs[0]);
         models[1].place(&targets[1], &mut segs[1]);
         r.penetration_before = PenetrationSummary::of(self.world.contacts_of_segments(&segs));
         r.ring_proposed = ring_report(&self.config.ring, models, &targets, &segs);
+        if self.config.dynamic.resolve_targets {
+            let params = self.config.correction();
+            let roped = take_back_inside(&self.config.ring, models, &mut targets);
+            let mut stats = self.corrector.resolve(&mut self.world, &mut targets, None, &params);
+            stats.rope_m = roped;
+            r.correction = stats;
+        }
         if self.dynamic.is_none() {
             let world = DynamicWorld::new(self.models.clone(), self.config.dynamic, &self.config.ring, &targets)?;
             self.dynamic = Some(Box::new(world));

@@ -40,11 +40,13 @@ pub struct StoredDetector {
 }
 
 impl StoredDetector {
-    /// Starts on the file's first frame (detected at once); `fps` is the file's rate.
-    pub fn new(first: &[Pose; 2], fps: f64) -> Result<StoredDetector, PhysicsError> {
+    /// Starts on the file's first frame (detected at once); `fps` is the file's rate. `simulated`: the
+    /// bout runs mode `dynamic`, whose gloves touch within the contact margin
+    /// ([`PhysicsConfig::touch_within_margin`]).
+    pub fn new(first: &[Pose; 2], fps: f64, simulated: bool) -> Result<StoredDetector, PhysicsError> {
         let first = [as_stored(&first[0]), as_stored(&first[1])];
         let models = [Arc::new(BodyModel::from_pose(&first[0])), Arc::new(BodyModel::from_pose(&first[1]))];
-        let physics = Physics::new(models[0].clone(), models[1].clone(), PhysicsConfig { mode: Mode::Detect, ..PhysicsConfig::default() })?;
+        let physics = Physics::new(models[0].clone(), models[1].clone(), PhysicsConfig { mode: Mode::Detect, touch_within_margin: simulated, ..PhysicsConfig::default() })?;
         let mut d = StoredDetector { physics, annotations: Annotations::default(), frame: 0, dt_s: 1.0 / fps };
         d.push(&first)?;
         Ok(d)

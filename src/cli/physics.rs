@@ -24,7 +24,8 @@ use crate::progress::bar;
 pub struct Args {
     /// A two-fighter bout (.npz, or a DuoBox .npy).
     pub bout: PathBuf,
-    /// detect: report only; resolve: report and correct; off: pass through.
+    /// detect: report only; resolve: report and correct; dynamic: the poses as targets of simulated
+    /// bodies (a tracker); off: pass through.
     #[arg(long, default_value = "resolve", value_parser = parse_mode)]
     pub mode: Mode,
     /// Write the (corrected) bout with its physics annotations here (.npz).
@@ -215,7 +216,10 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
 
 pub fn run(args: Args) -> Result<()> {
     let bout = open(&args.bout, &args.bvh)?.bout;
-    let config = PhysicsConfig { mode: args.mode, tolerance_m: args.tolerance, ..PhysicsConfig::default() };
+    // A simulated bout's gloves rest on what they hit rather than overlapping it: re-detected, they touch
+    // within the contact margin, as the simulation counted them.
+    let simulated = bout.metadata.get("physics_mode").and_then(|m| m.as_str()) == Some("dynamic");
+    let config = PhysicsConfig { mode: args.mode, tolerance_m: args.tolerance, touch_within_margin: simulated, ..PhysicsConfig::default() };
     let (frames, ann, summary) = run_bout(&bout, config, args.volume)?;
     if let Some(out) = &args.out {
         let mut written = bout.clone();
@@ -239,9 +243,9 @@ pub fn run(args: Args) -> Result<()> {
             written.arrays.extend(floats);
             written.int_arrays.extend(ints);
         }
-        if args.mode == Mode::Resolve && !frames.is_empty() {
-            // The corrected rows moved: their own detection, as a re-read of this file finds it.
-            let mut d = StoredDetector::new(&frames[0], bout.fps)?;
+        if matches!(args.mode, Mode::Resolve | Mode::Dynamic) && !frames.is_empty() {
+            // The corrected (or simulated) rows moved: their own detection, as a re-read of this file finds it.
+            let mut d = StoredDetector::new(&frames[0], bout.fps, args.mode == Mode::Dynamic)?;
             for f in &frames[1..] {
                 d.push(f)?;
             }

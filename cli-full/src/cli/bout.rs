@@ -10,6 +10,7 @@ use ringside_motion::rigid::max_bone_error_m;
 use ringside_motion::skeleton::HIPS;
 use ringside_motion::{Pose, Skeleton};
 use ringside_physics::correction::Mode;
+use ringside_physics::dynamic::{summarize, DynamicSummary};
 use ringside_physics::volume::{penetration_volumes_cm3, summarize_penetration};
 use ringside_physics::{ContactWorld, PenetrationSummary, Ring};
 use serde_json::json;
@@ -26,9 +27,13 @@ pub struct Args {
     /// Blue's controller: policy, scripted or replay (the bundled capture, mirrored).
     #[arg(long, default_value = "policy", value_parser = ControllerKind::parse)]
     pub blue: ControllerKind,
-    /// Physics mode: resolve (default), detect or off.
+    /// Physics mode: resolve (default), dynamic (simulated bodies with mass), detect or off.
     #[arg(long, default_value = "resolve", value_parser = parse_mode)]
     pub physics: Mode,
+    /// Mode dynamic: the cap of the residual root force that helps a fighter stand, as a fraction of its
+    /// body weight (default 1; 0 is pure physics).
+    #[arg(long)]
+    pub assist: Option<f64>,
     /// Frames to generate (30 fps).
     #[arg(long, default_value_t = 1800)]
     pub frames: usize,
@@ -79,6 +84,12 @@ pub fn run(args: Args) -> Result<()> {
         ..EnvConfig::default()
     };
     config.physics.mode = args.physics;
+    if let Some(a) = args.assist {
+        if args.physics != Mode::Dynamic {
+            anyhow::bail!("--assist applies to --physics dynamic only (this bout runs {})", args.physics.name());
+        }
+        config.physics.dynamic.assist = a;
+    }
     if let Some(m) = &args.model {
         config.policy_model = m.clone();
     }
@@ -124,6 +135,10 @@ pub fn run(args: Args) -> Result<()> {
         Ok(metrics::per_minute(n, bout.frames(), bout.fps))
     };
     let fast = [fast_of(&pos_a, &pos_b)?, fast_of(&pos_b, &pos_a)?];
+    let dynamic = match (bout.arrays.get("dynamic"), bout.arrays.get("impacts")) {
+        (Some(d), Some(i)) => Some(summarize(d, i, bout.arrays.get("hits"), 1, bout.fps)),
+        _ => None,
+    };
     let in_ring = frames.iter().filter(|p| p.iter().all(|q| Ring::default().excess(q.positions[HIPS], 0.0) <= 0.0)).count();
     let summary = json!({
         "out": args.out.display().to_string(), "frames": bout.frames(), "seed": args.seed,
@@ -135,6 +150,7 @@ pub fn run(args: Args) -> Result<()> {
         "max_bone_deviation_mm": bones.max_mm, "frames_with_a_bone_over_1mm": bones.frames_over_1mm,
         "frames_both_roots_in_ring": in_ring, "fast_punches_per_min": fast,
         "positions_sha256": bout.positions_digest(), "numerics": bout.metadata.get("numerics"),
+        "dynamic": dynamic,
     });
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -153,8 +169,31 @@ pub fn run(args: Args) -> Result<()> {
     println!("  root orient (RO) {:.1} %   foot sliding {:.2} cm/frame   jitter {:.1} (10 m/s3)", 100.0 * ro, metrics::mean(&slide), metrics::mean(&jitter));
     println!("  bone lengths: largest deviation {:.3} mm from frame 0, {} frame(s) with a bone more than 1 mm off", bones.max_mm, bones.frames_over_1mm);
     println!("  both roots inside the ring on {} of {} frames", in_ring, bout.frames());
+    if let Some(d) = &dynamic {
+        print_dynamic(d);
+    }
     println!("  positions sha256 {} (numerics {})", summary["positions_sha256"].as_str().unwrap_or(""), summary["numerics"]["mode"].as_str().unwrap_or("unused"));
     Ok(())
+}
+
+/// The simulated bodies' part of the summary: assist, tracking, falls, and the impacts beside Olympic boxers'.
+pub fn print_dynamic(d: &DynamicSummary) {
+    println!(
+        "  assist (residual root force / body weight)  red {:.2}   blue {:.2}   ({:.0} / {:.0} N, {:.0} / {:.0} N m)",
+        d.assist_fraction_bw[0], d.assist_fraction_bw[1], d.assist_force_n[0], d.assist_force_n[1], d.assist_torque_nm[0], d.assist_torque_nm[1]
+    );
+    println!(
+        "  tracking error  red {:.0} mm   blue {:.0} mm   (worst frame {:.0} / {:.0} mm)",
+        d.tracking_error_mm[0], d.tracking_error_mm[1], d.worst_frame_error_mm[0], d.worst_frame_error_mm[1]
+    );
+    println!("  falls  red {}   blue {}   ({} within {} s of a hit taken)", d.falls[0], d.falls[1], d.falls_after_hit, ringside_physics::dynamic::summary::FALL_AFTER_HIT_S);
+    println!("  impacts measured: {} hits, {} to the head", d.hits_measured, d.impacts.first().map_or(0, |m| m.n));
+    if d.impacts.first().is_some_and(|m| m.n > 0) {
+        println!("  impacts of the hits to the head: mean ± sd (Olympic boxers' punches to the face, Walilko et al. 2005)");
+        for m in &d.impacts {
+            println!("    {:<30} {:>8.1} ± {:<8.1} {:<7} (Olympic {:.1} ± {:.1})", m.measure, m.mean, m.sd, m.unit, m.olympic_mean, m.olympic_sd);
+        }
+    }
 }
 
 /// Bone lengths of every frame against each fighter's frame 0 (what a capsule body needs to be rigid).

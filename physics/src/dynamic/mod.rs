@@ -3,13 +3,16 @@
 //! the ropes. What the simulation does is the frame's pose.
 //!
 //! [`params`] (rates, gains, assist, falls) → [`articulation`] (links, masses, soles) → [`world`] (the
-//! Rapier bodies and joints, one frame's step) → [`impacts`] (the physics of each hit).
+//! Rapier bodies and joints, one frame's step) → [`impacts`] (the physics of each hit) → [`summary`] (a
+//! bout's assist, tracking, falls and impact table, from its annotation arrays).
 
 pub mod articulation;
 pub mod impacts;
 pub mod params;
+pub mod summary;
 pub mod world;
 
 pub use params::{DynamicParams, Gains, JointGroup, GLOVE_10OZ_KG, GRAVITY_MPS2};
 pub use impacts::{HitImpact, ImpactTracker, IMPACT_WINDOW_FRAMES, OLYMPIC_PUNCHES};
+pub use summary::{summarize, DynamicSummary, MeasureStats};
 pub use world::{DynamicFrame, DynamicWorld, PairImpulse};

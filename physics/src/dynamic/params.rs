@@ -126,6 +126,11 @@ pub struct DynamicParams {
     pub root_rot_kp_nm_per_rad: f64,
     /// Damping of the residual root torque, N·m·s/rad (default 100).
     pub root_rot_kd_nms_per_rad: f64,
+    /// Whether the controllers' poses are first made to not overlap (mode `resolve`'s correction: the
+    /// ropes, the arms' IK and the roots' separation) before the bodies track them (default true). A
+    /// body tracking a target inside its opponent is pressed into it by its motors and its assist, and
+    /// two fighters whose targets overlap shove each other round the ring.
+    pub resolve_targets: bool,
     /// Mass of each glove, kg, added to the hand (default 0.283: 10 oz).
     pub glove_mass_kg: f64,
     /// Friction coefficient of the soles on the canvas (default 1.0).
@@ -158,6 +163,7 @@ impl Default for DynamicParams {
             root_kd_per_s: 40.0,
             root_rot_kp_nm_per_rad: 3000.0,
             root_rot_kd_nms_per_rad: 100.0,
+            resolve_targets: true,
             glove_mass_kg: GLOVE_10OZ_KG,
             floor_friction: 1.0,
             fall_head_height_m: 0.8,

@@ -22,7 +22,7 @@ use std::sync::Arc;
 use glam::{DMat3, DQuat, DVec3, Quat, Vec3};
 use rapier3d::prelude::{
     ColliderBuilder, Group, InteractionGroups, InteractionTestMode, ImpulseJointHandle, JointAxis, MotorModel,
-    PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, SphericalJointBuilder,
+    ColliderHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, SphericalJointBuilder,
 };
 use ringside_motion::rigid::project_onto_skeleton;
 use ringside_motion::skeleton::{parent, HEAD, HIPS, J, NECK, TOES};
@@ -165,6 +165,19 @@ impl Target {
     }
 }
 
+/// Whether link `l` is `top` or below it.
+fn in_subtree(top: usize, mut l: usize) -> bool {
+    loop {
+        if l == top {
+            return true;
+        }
+        match parent_link(l) {
+            Some(p) => l = p,
+            None => return false,
+        }
+    }
+}
+
 /// Tilt of a pose's trunk (Hips → Neck) from the vertical, rad.
 fn tilt(pose: &Pose) -> f64 {
     let trunk = pose.positions[NECK] - pose.positions[HIPS];
@@ -228,6 +241,9 @@ pub struct DynamicWorld {
     links: [[RigidBodyHandle; N_LINKS]; 2],
     joints: [[Option<ImpulseJointHandle>; N_LINKS]; 2],
     mass_kg: [f64; 2],
+    floor: ColliderHandle,
+    /// Each fighter's soles (left, right): collider, and heel and toe ends in the ankle link's frame.
+    soles: [[(ColliderHandle, DVec3, DVec3); 2]; 2],
     prev: [Target; 2],
     head_vel: [(Vec3, Vec3); 2],
     frame: DynamicFrame,
@@ -248,13 +264,13 @@ impl DynamicWorld {
         world.integration_parameters.num_solver_iterations = params.solver_substeps as usize;
         let floor_groups = InteractionGroups::new(Group::GROUP_3, Group::GROUP_1 | Group::GROUP_2, InteractionTestMode::And);
         let rope_groups = InteractionGroups::new(Group::GROUP_4, Group::GROUP_1 | Group::GROUP_2, InteractionTestMode::And);
-        let floor = world.bodies.insert(RigidBodyBuilder::fixed().translation(Vec3::new(0.0, -0.5, 0.0)));
-        world.colliders.insert_with_parent(
+        let floor_body = world.bodies.insert(RigidBodyBuilder::fixed().translation(Vec3::new(0.0, -0.5, 0.0)));
+        let floor = world.colliders.insert_with_parent(
             ColliderBuilder::cuboid(20.0, 0.5, 20.0)
                 .friction(params.floor_friction as f32)
                 .collision_groups(floor_groups)
                 .user_data(ENVIRONMENT),
-            floor,
+            floor_body,
             &mut world.bodies,
         );
         // The ropes: four walls just outside the ring's edge.
@@ -269,6 +285,7 @@ impl DynamicWorld {
         }
         let mut links = [[RigidBodyHandle::invalid(); N_LINKS]; 2];
         let mut joints = [[None; N_LINKS]; 2];
+        let mut sole_handles = [[(ColliderHandle::invalid(), DVec3::ZERO, DVec3::ZERO); 2]; 2];
         let mut prev = [Target { root: DVec3::ZERO, root_rot: DQuat::IDENTITY, local: [DQuat::IDENTITY; J] }; 2];
         for f in 0..2 {
             let model = &models[f];
@@ -305,7 +322,7 @@ impl DynamicWorld {
                 }
                 if let Some(side) = TOES.iter().position(|&t| parent(t) == Some(j)) {
                     let (heel, toe) = sole[side];
-                    world.colliders.insert_with_parent(
+                    let handle = world.colliders.insert_with_parent(
                         ColliderBuilder::capsule_from_endpoints(f32v(heel), f32v(toe), SOLE_RADIUS_M as f32)
                             .density(0.0)
                             .friction(params.floor_friction as f32)
@@ -314,6 +331,7 @@ impl DynamicWorld {
                         body,
                         &mut world.bodies,
                     );
+                    sole_handles[f][side] = (handle, heel, toe);
                 }
             }
             for l in 1..N_LINKS {
@@ -337,6 +355,8 @@ impl DynamicWorld {
             links,
             joints,
             mass_kg,
+            floor,
+            soles: sole_handles,
             prev,
             head_vel: [(Vec3::ZERO, Vec3::ZERO); 2],
             frame: DynamicFrame::default(),
@@ -360,6 +380,18 @@ impl DynamicWorld {
     /// The last frame's report.
     pub fn frame(&self) -> &DynamicFrame {
         &self.frame
+    }
+
+    /// Fighter `f`'s centre of mass, metres (world).
+    pub fn centre_of_mass(&self, f: usize) -> DVec3 {
+        let (mut sum, mut mass) = (DVec3::ZERO, 0.0);
+        for &h in &self.links[f] {
+            let b = &self.world.bodies[h];
+            let m = b.mass() as f64;
+            sum += f64v(b.center_of_mass()) * m;
+            mass += m;
+        }
+        sum / mass.max(1e-9)
     }
 
     /// Each fighter's glove speeds (left, right), m/s: the hand links' speed.
@@ -408,6 +440,7 @@ impl DynamicWorld {
             for f in 0..2 {
                 let t = self.prev[f].lerp(&cur[f], a);
                 self.drive_joints(f, &t, &joint_omega[f]);
+                self.feedforward(f);
                 let (force, torque, capped, power) = self.assist(f, &t, root_vel[f], root_omega[f]);
                 frame.assist_force_n[f] += force / steps as f64;
                 frame.assist_torque_nm[f] += torque / steps as f64;
@@ -480,6 +513,86 @@ impl DynamicWorld {
         }
     }
 
+    /// The static part of the joint torques, applied on top of the PD motors as equal and opposite torques
+    /// on each joint's two links: every joint holds the weight of the links below it and, in a standing
+    /// leg, passes the floor's support up to the trunk. The body's weight is shared between the soles on
+    /// the floor by where the centre of mass stands between them (all on one, when one is down). Without
+    /// it the PD motors hold a pose only by erring from it, and a body that sags a few millimetres a frame
+    /// hands a policy reacting to its own history a crouch that deepens frame by frame.
+    fn feedforward(&mut self, f: usize) {
+        let g = DVec3::new(0.0, -GRAVITY_MPS2, 0.0);
+        let mut mass = [0.0f64; N_LINKS];
+        let mut moment = [DVec3::ZERO; N_LINKS];
+        let mut origin = [DVec3::ZERO; N_LINKS];
+        let mut com = DVec3::ZERO;
+        for l in 0..N_LINKS {
+            let b = &self.world.bodies[self.links[f][l]];
+            mass[l] = b.mass() as f64;
+            moment[l] = f64v(b.center_of_mass()) * mass[l];
+            origin[l] = f64v(b.translation());
+            com += moment[l];
+        }
+        // Subtree sums, children before parents (links are in parent-before-child order).
+        for l in (1..N_LINKS).rev() {
+            let p = parent_link(l).expect("non-root link");
+            mass[p] += mass[l];
+            moment[p] += moment[l];
+        }
+        com /= mass[0].max(1e-9);
+        // The soles on the floor and where on each the weight acts.
+        let mut support: [Option<DVec3>; 2] = [None, None];
+        for side in 0..2 {
+            let (handle, heel, toe) = self.soles[f][side];
+            let touching = self.world.narrow_phase.contact_pair(self.floor, handle).is_some_and(|p| p.has_any_active_contact());
+            if touching {
+                let ankle = &self.world.bodies[self.links[f][link_of_joint(parent(TOES[side]).expect("ankle")).expect("ankle link")]];
+                let (p, q) = (f64v(ankle.translation()), f64q(*ankle.rotation()));
+                let (a, b) = (p + q * heel, p + q * toe);
+                let flat = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
+                let seg = crate::body::Segment::new(flat(a), flat(b));
+                support[side] = Some(seg.at(seg.closest_param(flat(com))));
+            }
+        }
+        let weight = -g * mass[0];
+        let forces: [Option<(DVec3, DVec3)>; 2] = match support {
+            [Some(l), Some(r)] => {
+                let d = r - l;
+                let t = if d.length_squared() > 1e-12 { ((DVec3::new(com.x, 0.0, com.z) - l).dot(d) / d.length_squared()).clamp(0.0, 1.0) } else { 0.5 };
+                [Some((l, weight * (1.0 - t))), Some((r, weight * t))]
+            }
+            [Some(l), None] => [Some((l, weight)), None],
+            [None, Some(r)] => [None, Some((r, weight))],
+            [None, None] => [None, None],
+        };
+        let mut torque = [DVec3::ZERO; N_LINKS];
+        for l in 1..N_LINKS {
+            let pj = origin[l];
+            // The moment about the joint of the subtree's weight and of the floor's push on its sole.
+            let mut m = (moment[l] - pj * mass[l]).cross(g);
+            for (side, force) in forces.iter().enumerate() {
+                if let Some((at, force)) = force {
+                    if in_subtree(l, link_of_joint(parent(TOES[side]).expect("ankle")).expect("ankle link")) {
+                        m += (*at - pj).cross(*force);
+                    }
+                }
+            }
+            let limit = self.params.gains[JointGroup::of_joint(LINK_JOINTS[l]).expect("group").index()].max_torque_nm;
+            let t = -m;
+            torque[l] = if t.length() > limit { t * (limit / t.length()) } else { t };
+        }
+        let mut on_link = [DVec3::ZERO; N_LINKS];
+        for l in 1..N_LINKS {
+            on_link[l] += torque[l];
+            on_link[parent_link(l).expect("non-root link")] -= torque[l];
+        }
+        for l in 0..N_LINKS {
+            let b = &mut self.world.bodies[self.links[f][l]];
+            b.reset_forces(false);
+            b.reset_torques(false);
+            b.add_torque(f32v(on_link[l]), true);
+        }
+    }
+
     /// Applies fighter `f`'s residual root force and torque for this step; returns their sizes (N, N·m),
     /// whether either was capped, and the force's power (W, absolute).
     fn assist(&mut self, f: usize, t: &Target, v_target: DVec3, w_target: DVec3) -> (f64, f64, bool, f64) {
@@ -501,8 +614,6 @@ impl DynamicWorld {
             torque *= cap_torque / torque.length();
             capped = true;
         }
-        body.reset_forces(false);
-        body.reset_torques(false);
         body.add_force(f32v(force), true);
         body.add_torque(f32v(torque), true);
         (force.length(), torque.length(), capped, force.dot(v).abs())
@@ -545,6 +656,8 @@ impl DynamicWorld {
         for (l, &j) in LINK_JOINTS.iter().enumerate() {
             let b = &self.world.bodies[self.links[f][l]];
             out.positions[j] = f64v(b.translation());
+            // Rounded to float32, as a bout file keeps them (positions are Rapier's float32 already): a
+            // written dynamic bout holds exactly the poses its hits were found on.
             out.rotations[j] = DMat3::from_quat(f64q(*b.rotation()).normalize());
         }
         for &toe in &TOES {
@@ -552,6 +665,6 @@ impl DynamicWorld {
             out.positions[toe] = out.positions[ankle] + out.rotations[ankle] * self.models[f].skeleton.offsets[toe];
             out.rotations[toe] = out.rotations[ankle] * DMat3::from_quat(t.local[toe]);
         }
-        out
+        crate::stored::as_stored(&out)
     }
 }
