@@ -27,6 +27,8 @@ enum Command {
     Report(cli::report::Args),
     /// Run the physics over a two-fighter bout: contacts, penetration, hits, blocks; correct it (mode resolve).
     Physics(cli::physics::Args),
+    /// Track one fighter's motion with a simulated body (mode dynamic's): joint error, the assist it needs, falls.
+    Track(cli::track::Args),
     /// Compare Rapier's contacts with MuJoCo's on the same capsules.
     Crosscheck(cli::crosscheck::Args),
     /// Physical-plausibility figures of sets of bouts (files or folders), per bout and pooled, side by side with --against.
@@ -79,6 +81,7 @@ fn main() -> ExitCode {
         Command::Report(a) => cli::report::run(a),
         Command::Physics(a) => cli::physics::run(a),
         Command::Crosscheck(a) => cli::crosscheck::run(a),
+        Command::Track(a) => cli::track::run(a),
         Command::Study(a) => cli::study::run(a),
         Command::View(a) => cli::view::run(a),
         Command::Windows(a) => cli::windows::run(a),

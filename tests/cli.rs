@@ -549,3 +549,57 @@ fn bench_policy_and_train_time_each_case_again_unpinned_in_the_same_run() {
         assert!(rows[0][native].is_null(), "bench {which} unpinned: {}", rows[0]);
     }
 }
+
+#[test]
+fn a_dynamic_bout_s_hits_are_found_again_by_detect_on_its_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("dynamic.npz");
+    let o = ringside(&["bout", "--red", "scripted", "--blue", "scripted", "--physics", "dynamic", "--frames", "900", "--seed", "1", "--out", out.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["frames"], 901);
+    let hits = v["hits"].clone();
+    assert!(hits[0].as_u64().unwrap() + hits[1].as_u64().unwrap() > 0, "{v}");
+    let d = &v["dynamic"];
+    assert_eq!(d["frames"], 900, "{d}");
+    assert_eq!(d["hits_measured"], hits[0].as_u64().unwrap() + hits[1].as_u64().unwrap(), "every hit gets its impact measures: {d}");
+    for f in 0..2 {
+        let err = d["tracking_error_mm"][f].as_f64().unwrap();
+        assert!(err > 0.0 && err < 100.0, "{d}");
+    }
+    assert!(v["max_depth_m"].as_f64().unwrap() <= 0.02, "{v}");
+    // Re-detected on the file: the same hits, on the same frames (the file's `hits` against the stored ones).
+    let again = ringside(&["physics", out.to_str().unwrap(), "--mode", "detect", "--json"]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    let w: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(w["hits"], hits);
+    let npz = std::fs::File::open(&out).unwrap();
+    let mut z = ndarray_npy::NpzReader::new(npz).unwrap();
+    let frames = |z: &mut ndarray_npy::NpzReader<std::fs::File>, k: &str| -> Vec<(u32, u32)> {
+        let a: ndarray::Array2<f32> = z.by_name(k).unwrap();
+        a.rows().into_iter().map(|r| (r[0] as u32, r[1] as u32)).collect()
+    };
+    let scored = frames(&mut z, "hits.npy");
+    // The bout's annotations start at frame 1 (frame 0 is the starting frame); the stored ones at frame 0.
+    let stored: Vec<(u32, u32)> = frames(&mut z, "stored_hits.npy");
+    assert_eq!(scored, stored);
+}
+
+#[test]
+fn track_reports_the_capture_and_refuses_bad_settings_by_name() {
+    let o = ringside(&["track", &capture(), "--seconds", "10", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["frames"], 300);
+    let mean = v["mean_error_mm"].as_f64().unwrap();
+    assert!(mean > 1.0 && mean <= 30.0, "{v}");
+    assert!(v["first_fall_s"].is_null(), "{v}");
+    let unassisted = ringside(&["track", &capture(), "--seconds", "10", "--assist", "0", "--json"]);
+    let u: serde_json::Value = serde_json::from_slice(&unassisted.stdout).unwrap();
+    assert!(u["first_fall_s"].as_f64().is_some_and(|t| t > 0.0 && t < 10.0), "{u}");
+    assert_clean_error(&ringside(&["track", &capture(), "--rate", "10"]), &["rate_hz", "10"]);
+    assert_clean_error(&ringside(&["track", &capture(), "--assist", "nan"]), &["assist"]);
+    assert_clean_error(&ringside(&["track", &capture(), "--mass", "0"]), &["--mass", "0"]);
+    assert_clean_error(&ringside(&["track", &capture(), "--fighter", "1"]), &["no fighter 1"]);
+    assert_clean_error(&ringside(&["bout", "--assist", "0.5"]), &["--assist", "dynamic"]);
+}

@@ -11,6 +11,7 @@ pub mod error;
 pub mod features;
 pub mod formats;
 pub mod kinematics;
+pub mod looping;
 pub mod metrics;
 pub mod normalize;
 pub mod pose;

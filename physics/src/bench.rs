@@ -118,6 +118,13 @@ pub struct BenchResult {
     pub mean_joint_displacement_m: f64,
     /// Largest joint displacement over the bout, metres.
     pub max_joint_displacement_m: f64,
+    /// Mean wall time of one `Physics::step` in mode `dynamic` (simulated bodies at the default rate,
+    /// contacts and hits of the simulated poses), microseconds; one pass whatever `repeats` says.
+    pub dynamic_us_per_frame: f64,
+    /// Deepest penetration of the simulated poses, metres.
+    pub dynamic_max_depth_m: f64,
+    /// Hits on the simulated poses.
+    pub dynamic_hits: usize,
     /// Mean collision queries per frame in mode `resolve`.
     pub queries_per_frame: f64,
     /// Hits detected over the bout (mode `resolve`).
@@ -132,10 +139,12 @@ pub fn bench(bout: &Bout, config: &PhysicsConfig, repeats: usize) -> Result<Benc
     let repeats = repeats.max(1);
     let dt = 1.0 / bout.fps;
     let mut out = BenchResult { frames: bout.frames.len(), repeats, ..Default::default() };
-    for mode in [Mode::Detect, Mode::Resolve] {
+    for mode in [Mode::Detect, Mode::Resolve, Mode::Dynamic] {
         let cfg = PhysicsConfig { mode, ..*config };
         let mut elapsed = 0.0;
-        for rep in 0..repeats {
+        // A dynamic pass costs about a hundred resolve passes: one is enough to time it.
+        let passes = if mode == Mode::Dynamic { 1 } else { repeats };
+        for rep in 0..passes {
             let mut physics = Physics::new(bout.models[0].clone(), bout.models[1].clone(), cfg)?;
             let first_queries = physics.world_mut().queries();
             let mut poses_buf = bout.frames.clone();
@@ -153,15 +162,20 @@ pub fn bench(bout: &Bout, config: &PhysicsConfig, repeats: usize) -> Result<Benc
                     out.hits += report.hits.len();
                     out.blocks += report.blocks.len();
                 }
+                if mode == Mode::Dynamic {
+                    out.dynamic_max_depth_m = out.dynamic_max_depth_m.max(report.penetration_after.max_depth_m);
+                    out.dynamic_hits += report.hits.len();
+                }
             }
             elapsed += start.elapsed().as_secs_f64();
             if rep == 0 && mode == Mode::Resolve {
                 out.queries_per_frame = (physics.world_mut().queries() - first_queries) as f64 / bout.frames.len().max(1) as f64;
             }
         }
-        let us = elapsed * 1e6 / (repeats * bout.frames.len().max(1)) as f64;
+        let us = elapsed * 1e6 / (passes * bout.frames.len().max(1)) as f64;
         match mode {
             Mode::Detect => out.detect_us_per_frame = us,
+            Mode::Dynamic => out.dynamic_us_per_frame = us,
             _ => out.resolve_us_per_frame = us,
         }
     }

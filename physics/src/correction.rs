@@ -602,6 +602,8 @@ mod tests {
     #[test]
     fn mode_parses() {
         assert_eq!("detect".parse::<Mode>(), Ok(Mode::Detect));
-        assert!("dynamic".parse::<Mode>().unwrap_err().contains("dynamic"));
+        assert_eq!("dynamic".parse::<Mode>(), Ok(Mode::Dynamic));
+        let err = "kinematic".parse::<Mode>().unwrap_err();
+        assert!(err.contains("kinematic") && err.contains("dynamic"), "{err}");
     }
 }

@@ -9,5 +9,6 @@ pub mod physics;
 pub mod report;
 pub mod study;
 pub mod study_plots;
+pub mod track;
 pub mod view;
 pub mod windows;

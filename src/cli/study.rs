@@ -11,6 +11,9 @@ use anyhow::{bail, Context, Result};
 use ringside_motion::rigid::max_bone_error_m;
 use ringside_motion::{Pose, Skeleton};
 use ringside_physics::correction::Mode;
+use ndarray::ArrayD;
+use ringside_physics::dynamic::summary::impact_stats;
+use ringside_physics::dynamic::{summarize, MeasureStats};
 use ringside_physics::PhysicsConfig;
 use serde::Serialize;
 
@@ -91,6 +94,20 @@ pub struct Figures {
     pub ground_penetration_cm: f64,
     /// Mean over frames and fighters of how far the lowest joint is above FLOAT_TOLERANCE_M, cm.
     pub floating_cm: f64,
+    /// Simulated bouts (physics `dynamic`): the mean residual root force over body weight (both fighters).
+    pub assist_bw: Option<f64>,
+    /// ... the residual work, J (both fighters).
+    pub assist_work_j: Option<f64>,
+    /// ... the mean joint tracking error, mm (both fighters).
+    pub tracking_error_mm: Option<f64>,
+    /// ... falls, and those within 1 s of a hit taken.
+    pub falls: Option<usize>,
+    pub falls_after_hit: Option<usize>,
+    /// ... the impact measures of the hits to the head, beside Olympic boxers' punches.
+    pub impacts: Vec<MeasureStats>,
+    /// The `impacts` rows (for pooling).
+    #[serde(skip)]
+    pub impact_rows: Option<ArrayD<f32>>,
     /// The bout's per-frame series (empty for a pooled row), for the plots.
     #[serde(skip)]
     pub timeline: Timeline,
@@ -103,8 +120,15 @@ pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
     if bout.fighters.len() != 2 {
         bail!("{name}: a study needs two-fighter bouts; this one has {} fighter(s)", bout.fighters.len());
     }
-    let config = PhysicsConfig { mode: Mode::Detect, ..PhysicsConfig::default() };
+    // A simulated bout's gloves touch within the contact margin (they do not overlap what they hit).
+    let simulated = bout.metadata.get("physics_mode").and_then(|m| m.as_str()) == Some("dynamic");
+    let config = PhysicsConfig { mode: Mode::Detect, touch_within_margin: simulated, ..PhysicsConfig::default() };
     let (_, _, s) = run_bout(&bout, config, true).with_context(|| name.clone())?;
+    let first_frame = bout.metadata.get("annotations_first_frame").and_then(|v| v.as_u64()).unwrap_or(0) as usize;
+    let dynamic = match (bout.arrays.get("dynamic"), bout.arrays.get("impacts")) {
+        (Some(d), Some(i)) => Some((summarize(d, i, bout.arrays.get("hits"), first_frame, bout.fps), i.clone())),
+        _ => None,
+    };
     let volume = s.volume_before.as_ref().expect("run_bout measures the volume when asked");
     let impact = s.impact_after.as_ref().expect("run_bout measures the contact impact when asked");
     let n = s.frames;
@@ -152,6 +176,13 @@ pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
         max_root_step_cm: 100.0 * root_step,
         ground_penetration_cm: 100.0 * below / (2 * n) as f64,
         floating_cm: 100.0 * above / (2 * n) as f64,
+        assist_bw: dynamic.as_ref().map(|(d, _)| 0.5 * (d.assist_fraction_bw[0] + d.assist_fraction_bw[1])),
+        assist_work_j: dynamic.as_ref().map(|(d, _)| d.assist_work_j[0] + d.assist_work_j[1]),
+        tracking_error_mm: dynamic.as_ref().map(|(d, _)| 0.5 * (d.tracking_error_mm[0] + d.tracking_error_mm[1])),
+        falls: dynamic.as_ref().map(|(d, _)| d.falls[0] + d.falls[1]),
+        falls_after_hit: dynamic.as_ref().map(|(d, _)| d.falls_after_hit),
+        impacts: dynamic.as_ref().map(|(d, _)| d.impacts.clone()).unwrap_or_default(),
+        impact_rows: dynamic.map(|(_, i)| i),
         timeline: s.timeline,
     })
 }
@@ -165,6 +196,16 @@ pub fn pool(name: &str, bouts: &[Figures]) -> Figures {
     let volume_frames = sum(&|b| b.volume_frames);
     let volume_total: f64 = bouts.iter().map(|b| b.mean_volume_cm3.unwrap_or(0.0) * b.volume_frames as f64).sum();
     let (of, of_ab) = (sum(&|b| b.of), sum(&|b| b.of_ab));
+    // The simulated figures pool over the simulated bouts only.
+    let sim: Vec<&Figures> = bouts.iter().filter(|b| b.assist_bw.is_some()).collect();
+    let sim_frames: usize = sim.iter().map(|b| b.frames).sum();
+    let sim_weighted = |f: &dyn Fn(&Figures) -> Option<f64>| {
+        (!sim.is_empty()).then(|| sim.iter().map(|b| f(b).unwrap_or(0.0) * b.frames as f64).sum::<f64>() / sim_frames.max(1) as f64)
+    };
+    let sim_sum = |f: &dyn Fn(&Figures) -> Option<usize>| (!sim.is_empty()).then(|| sim.iter().filter_map(|b| f(b)).sum::<usize>());
+    let rows: Vec<ndarray::ArrayView2<f32>> =
+        sim.iter().filter_map(|b| b.impact_rows.as_ref()).filter_map(|a| a.view().into_dimensionality::<ndarray::Ix2>().ok()).collect();
+    let impact_rows = (!rows.is_empty()).then(|| ndarray::concatenate(ndarray::Axis(0), &rows).map(|a| a.into_dyn()).ok()).flatten();
     Figures {
         name: name.to_string(),
         bouts: bouts.len(),
@@ -188,6 +229,13 @@ pub fn pool(name: &str, bouts: &[Figures]) -> Figures {
         max_root_step_cm: max(&|b| b.max_root_step_cm),
         ground_penetration_cm: weighted(&|b| b.ground_penetration_cm),
         floating_cm: weighted(&|b| b.floating_cm),
+        assist_bw: sim_weighted(&|b| b.assist_bw),
+        assist_work_j: (!sim.is_empty()).then(|| sim.iter().filter_map(|b| b.assist_work_j).sum()),
+        tracking_error_mm: sim_weighted(&|b| b.tracking_error_mm),
+        falls: sim_sum(&|b| b.falls),
+        falls_after_hit: sim_sum(&|b| b.falls_after_hit),
+        impacts: impact_rows.as_ref().map(impact_stats).unwrap_or_default(),
+        impact_rows,
         timeline: Timeline::default(),
     }
 }
@@ -269,6 +317,9 @@ const COLUMNS: &[Column] = &[
     ("root step cm", |f| format!("{:.1}", f.max_root_step_cm)),
     ("ground pen cm", |f| format!("{:.3}", f.ground_penetration_cm)),
     ("float cm", |f| format!("{:.3}", f.floating_cm)),
+    ("assist BW", |f| opt(f.assist_bw, 3)),
+    ("track mm", |f| opt(f.tracking_error_mm, 1)),
+    ("falls", |f| f.falls.map_or_else(|| "-".into(), |n| format!("{n} ({} after a hit)", f.falls_after_hit.unwrap_or(0)))),
 ];
 
 fn rows(set: &Set) -> Vec<&Figures> {
@@ -284,6 +335,7 @@ fn print_table(sets: &[Set], markdown: bool) {
             .map(|f| std::iter::once(f.name.clone()).chain(COLUMNS.iter().map(|c| (c.1)(f))).collect())
             .collect();
         print_grid(&format!("set {}", set.name), &header, &body, markdown);
+        print_impacts(set, markdown);
     }
     if let [a, b] = sets {
         // The paper's layout: one row per figure, the sets side by side.
@@ -292,6 +344,30 @@ fn print_table(sets: &[Set], markdown: bool) {
             COLUMNS.iter().map(|c| vec![c.0.to_string(), (c.1)(&a.pooled), (c.1)(&b.pooled)]).collect();
         print_grid("side by side", &header, &body, markdown);
     }
+}
+
+/// A simulated set's impacts pooled, beside the Olympic boxers' punches to the face.
+fn print_impacts(set: &Set, markdown: bool) {
+    let m = &set.pooled.impacts;
+    if m.first().is_none_or(|x| x.n == 0) {
+        return;
+    }
+    let header: Vec<String> = ["measure", "hits to the head", "mean", "sd", "median", "max", "Olympic boxers (Walilko et al. 2005)"].map(String::from).to_vec();
+    let body: Vec<Vec<String>> = m
+        .iter()
+        .map(|x| {
+            vec![
+                format!("{} ({})", x.measure, x.unit),
+                x.n.to_string(),
+                format!("{:.1}", x.mean),
+                format!("{:.1}", x.sd),
+                format!("{:.1}", x.median),
+                format!("{:.1}", x.max),
+                format!("{:.1} ± {:.1}", x.olympic_mean, x.olympic_sd),
+            ]
+        })
+        .collect();
+    print_grid(&format!("set {}: impacts, pooled", set.name), &header, &body, markdown);
 }
 
 fn print_grid(title: &str, header: &[String], body: &[Vec<String>], markdown: bool) {

@@ -8,6 +8,7 @@ use ringside_motion::Pose;
 use ringside_physics::bench::{bench, capture_bout, BenchResult};
 use ringside_physics::body::{Segment, N_CAPSULES};
 use ringside_env::{ControllerKind, EnvConfig, VecEnv};
+use ringside_physics::correction::Mode;
 use ringside_physics::{BodyModel, ContactWorld, PhysicsConfig};
 use serde_json::json;
 
@@ -53,6 +54,8 @@ pub struct EnvArgs {
 pub enum Pairing {
     /// Scripted vs scripted (target 100 000 frames/s on 2 cores).
     Scripted,
+    /// Scripted vs scripted in physics `dynamic`, simulated bodies (target 2 000 frames/s on 2 cores).
+    ScriptedDynamic,
     /// Replay vs replay.
     Replay,
     /// External (body actions, the default) vs replay.
@@ -127,6 +130,9 @@ fn physics(args: PhysicsArgs) -> Result<()> {
     let report = json!({
         "frames": result.frames, "repeats": args.repeats, "capsules_per_fighter": N_CAPSULES,
         "detect_us_per_frame": result.detect_us_per_frame, "resolve_us_per_frame": result.resolve_us_per_frame,
+        "dynamic_us_per_frame": result.dynamic_us_per_frame, "dynamic_over_resolve": result.dynamic_us_per_frame / result.resolve_us_per_frame,
+        "dynamic_seconds_per_60_s_bout": result.dynamic_us_per_frame * 1800.0 / 1e6, "dynamic_rate_hz": PhysicsConfig::default().dynamic.rate_hz,
+        "dynamic_max_depth_m": result.dynamic_max_depth_m,
         "rapier_collision_us_per_frame": rapier_us, "mujoco_collision_us_per_frame": mujoco,
         "rapier_over_mujoco": mujoco.map(|m| rapier_us / m),
         "query_as_run_us_per_frame": query_us, "share_of_queries_running_rapier": rapier_share,
@@ -140,6 +146,15 @@ fn physics(args: PhysicsArgs) -> Result<()> {
     println!("bench physics: the capture against a mirrored copy, {} frames x {} repeats, one thread", result.frames, args.repeats);
     println!("  detect  (contacts, hits, floor, ring)    {:>8.2} us/frame", result.detect_us_per_frame);
     println!("  resolve (detect + correction)            {:>8.2} us/frame", result.resolve_us_per_frame);
+    println!(
+        "  dynamic (simulated bodies, {} Hz)        {:>8.1} us/frame ({:.0}x resolve): a 60 s bout in {:.2} s on one core ({:.0}x real time; target 30x); deepest {:.2} cm",
+        PhysicsConfig::default().dynamic.rate_hz,
+        result.dynamic_us_per_frame,
+        result.dynamic_us_per_frame / result.resolve_us_per_frame,
+        result.dynamic_us_per_frame * 1800.0 / 1e6,
+        1e6 / 30.0 / result.dynamic_us_per_frame,
+        100.0 * result.dynamic_max_depth_m
+    );
     println!(
         "    resolve result: deepest penetration after correction {:.2} cm, mean joint displacement {:.2} cm",
         100.0 * result.max_depth_after_m,
@@ -163,11 +178,12 @@ fn physics(args: PhysicsArgs) -> Result<()> {
 
 /// Frames per second of one controller pairing through the vector env.
 fn env_fps(controllers: [ControllerKind; 2], args: &EnvArgs) -> Result<f64> {
-    env_fps_with(controllers, args, true, 1)
+    env_fps_with(controllers, args, true, 1, Mode::Resolve)
 }
 
-fn env_fps_with(controllers: [ControllerKind; 2], args: &EnvArgs, batched: bool, policy_threads: usize) -> Result<f64> {
-    let config = EnvConfig { controllers, max_frames: 1800, ..EnvConfig::default() };
+fn env_fps_with(controllers: [ControllerKind; 2], args: &EnvArgs, batched: bool, policy_threads: usize, physics: Mode) -> Result<f64> {
+    let mut config = EnvConfig { controllers, max_frames: 1800, ..EnvConfig::default() };
+    config.physics.mode = physics;
     let mut venv = VecEnv::new(config, args.num_envs, args.threads)?;
     venv.set_batched_policy(batched);
     venv.set_policy_threads(policy_threads)?;
@@ -196,12 +212,19 @@ fn env(args: EnvArgs) -> Result<()> {
     let replay = time(Pairing::Replay, [ControllerKind::Replay, ControllerKind::Replay])?;
     let external = time(Pairing::External, [ControllerKind::External, ControllerKind::Replay])?;
     let external_scripted = time(Pairing::ExternalScripted, [ControllerKind::External, ControllerKind::Scripted])?;
+    let scripted_dynamic = if wanted(Pairing::ScriptedDynamic) {
+        // Simulated bodies cost a millisecond a frame: a tenth of the steps.
+        let dynamic_args = EnvArgs { steps: (args.steps / 10).max(4), ..args.clone() };
+        Some(env_fps_with([ControllerKind::Scripted, ControllerKind::Scripted], &dynamic_args, true, 1, Mode::Dynamic)?)
+    } else {
+        None
+    };
     let (policy, policy_unbatched, policy_torch_threads) = if wanted(Pairing::Policy) {
         // The policy is slower by orders of magnitude: a tenth of the steps (at least one policy round).
         let policy_args = EnvArgs { steps: (args.steps / 10).max(4), ..args.clone() };
         let pp = [ControllerKind::Policy, ControllerKind::Policy];
-        let torch_threads = (threads > 1).then(|| env_fps_with(pp, &policy_args, true, threads)).transpose()?;
-        (Some(env_fps(pp, &policy_args)?), Some(env_fps_with(pp, &policy_args, false, 1)?), torch_threads)
+        let torch_threads = (threads > 1).then(|| env_fps_with(pp, &policy_args, true, threads, Mode::Resolve)).transpose()?;
+        (Some(env_fps(pp, &policy_args)?), Some(env_fps_with(pp, &policy_args, false, 1, Mode::Resolve)?), torch_threads)
     } else {
         (None, None, None)
     };
@@ -209,7 +232,8 @@ fn env(args: EnvArgs) -> Result<()> {
         "policy_vs_policy_fps": policy, "policy_vs_policy_unbatched_fps": policy_unbatched, "policy_vs_policy_torch_threads_fps": policy_torch_threads, "policy_target_fps": 2_000,"num_envs": args.num_envs, "threads": threads, "steps": args.steps, "rounds": args.rounds, "physics": "resolve",
         "scripted_vs_scripted_fps": scripted, "scripted_target_fps_on_2_cores": 100_000,
         "replay_vs_replay_fps": replay, "external_vs_replay_fps": external,
-        "external_vs_scripted_fps": external_scripted});
+        "external_vs_scripted_fps": external_scripted,
+        "scripted_vs_scripted_dynamic_fps": scripted_dynamic, "scripted_dynamic_target_fps_on_2_cores": 2_000});
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
@@ -230,6 +254,7 @@ fn env(args: EnvArgs) -> Result<()> {
     line("replay vs replay", replay, "");
     line("external (body actions) vs replay", external, "");
     line("external (body actions) vs scripted", external_scripted, "");
+    line("scripted vs scripted, physics dynamic", scripted_dynamic, " (target 2000 on 2 cores)");
     line("policy vs policy (default model)", policy, &format!(" (target 2000), inference batched across the {} bouts", args.num_envs));
     if let (Some(b), Some(u)) = (policy, policy_unbatched) {
         line("policy vs policy, bout by bout", Some(u), &format!(": batching gives {:.2}x", b / u));

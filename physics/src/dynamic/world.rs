@@ -35,6 +35,11 @@ use crate::body::{BodyModel, FOOT_CAPSULES, N_CAPSULES};
 use crate::contacts::Ring;
 use crate::error::{PhysicsError, Result};
 
+/// Natural frequency of the contacts between the fighters, Hz (Rapier's default is 30). Rapier makes a
+/// contact soft in proportion to the masses it joins, and with every link a body of its own a glove is a
+/// 0.9 kg body: at 30 Hz a punch sinks a glove 3 cm into a head; at 90 Hz under 1 cm, still stable at
+/// this rate.
+const CONTACT_FREQUENCY_HZ: f32 = 90.0;
 /// Friction of the body capsules against each other (gloves glance off).
 const BODY_FRICTION: f32 = 0.3;
 /// Height of the rope walls, metres.
@@ -262,6 +267,7 @@ impl DynamicWorld {
         world.gravity = Vec3::new(0.0, -GRAVITY_MPS2 as f32, 0.0);
         world.integration_parameters.dt = (1.0 / params.rate_hz) as f32;
         world.integration_parameters.num_solver_iterations = params.solver_substeps as usize;
+        world.integration_parameters.contact_softness.natural_frequency = CONTACT_FREQUENCY_HZ;
         let floor_groups = InteractionGroups::new(Group::GROUP_3, Group::GROUP_1 | Group::GROUP_2, InteractionTestMode::And);
         let rope_groups = InteractionGroups::new(Group::GROUP_4, Group::GROUP_1 | Group::GROUP_2, InteractionTestMode::And);
         let floor_body = world.bodies.insert(RigidBodyBuilder::fixed().translation(Vec3::new(0.0, -0.5, 0.0)));
