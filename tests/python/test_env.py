@@ -15,7 +15,7 @@ from ringside.gym_env import BoxingEnv
 
 
 @pytest.mark.parametrize("frames_per_step", [1, 4])
-@pytest.mark.parametrize("physics", ["resolve", "detect", "off"])
+@pytest.mark.parametrize("physics", ["resolve", "dynamic", "detect", "off"])
 def test_gymnasium_check_env(frames_per_step, physics):
     env = gym.make("ringside/Boxing-v1", frames_per_step=frames_per_step, physics=physics, max_frames=120)
     check_env(env.unwrapped, skip_render_check=False)

@@ -39,7 +39,7 @@ class BoxingEnv(gymnasium.Env):
       - ``"sparse"``: head and hands targets for the sparse-control model, 27 numbers a frame.
 
     - ``frames_per_step`` (1 or 4; default 4 for latent and residual, which need it, and 1 otherwise),
-      ``max_frames`` (truncation, default 1800 = 60 s at 30 fps), ``physics`` ("resolve", "detect", "off"),
+      ``max_frames`` (truncation, default 1800 = 60 s at 30 fps), ``physics`` ("resolve", "dynamic", "detect", "off"),
       ``start_distance`` (m), ``tolerance`` (m).
     - ``rewards``: weights by term (hit_landed, hit_received, penetration, out_of_ring, facing_away,
       knockdown, ring_out, range, glove_speed, guard; docs/env.md's reward table); each weighted term is in
