@@ -363,6 +363,8 @@ impl Env {
         };
         red.rigid = self.config.rigid_bodies;
         blue.rigid = self.config.rigid_bodies;
+        red.follow_turn = self.config.physics.mode == Mode::Dynamic;
+        blue.follow_turn = self.config.physics.mode == Mode::Dynamic;
         let blend = |i: usize| (predicted[i] && self.config.blend_policy_chunks).then(ChunkBlend::default);
         red.chunk_blend = blend(0);
         blue.chunk_blend = blend(1);

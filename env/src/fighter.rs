@@ -75,6 +75,9 @@ pub struct Fighter {
     pub previous: Pose,
     /// Reconstructed poses are projected onto `skeleton` (see `EnvConfig::rigid_bodies`).
     pub rigid: bool,
+    /// The root turns with the corrected pose's heading as well as moving with its hips (physics
+    /// `dynamic`, whose simulated body can lag its target's turn; a correction never turns a body).
+    pub follow_turn: bool,
     /// The policy's chunks are entered smoothly (a predicted fighter, see `EnvConfig::blend_policy_chunks`).
     pub chunk_blend: Option<ChunkBlend>,
 }
@@ -98,6 +101,7 @@ impl Fighter {
             state: AgentState { root: root_frame(&pose), pose },
             previous: pose,
             rigid: true,
+            follow_turn: false,
             chunk_blend: None,
         }
     }
@@ -113,6 +117,7 @@ impl Fighter {
             state: AgentState { root: root_frame(&pose), pose },
             previous: pose,
             rigid: true,
+            follow_turn: false,
             chunk_blend: None,
         }
     }
@@ -194,6 +199,11 @@ impl Fighter {
         let d = corrected.positions[HIPS] - proposed.positions[HIPS];
         let delta = DVec3::new(d.x, 0.0, d.z);
         root.position += delta;
+        if self.follow_turn {
+            let turn = root_frame(&corrected).yaw() - root_frame(proposed).yaw();
+            let turn = (turn + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            root.rotation = glam::DMat3::from_rotation_y(turn) * root.rotation;
+        }
         match &mut self.controller {
             Controller::Replay { shift, arms, .. } => {
                 *shift += delta;

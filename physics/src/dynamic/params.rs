@@ -98,8 +98,10 @@ pub struct Gains {
 }
 
 const fn gains(kp: f64, max_torque_nm: f64, limit_rad: f64) -> Gains {
-    // kd = kp / 10, as DeepMimic and ScaDiver use.
-    Gains { kp_nm_per_rad: kp, kd_nms_per_rad: kp * 0.1, max_torque_nm, limit_rad }
+    // kd = kp / 20. DeepMimic and ScaDiver use kp / 10; with Rapier's implicit motors that makes every
+    // joint a 0.1 s lag (the motor's time constant is kd / kp), and kp / 20 tracks the capture closer
+    // (docs/dynamic.md).
+    Gains { kp_nm_per_rad: kp, kd_nms_per_rad: kp * 0.05, max_torque_nm, limit_rad }
 }
 
 /// Settings of the dynamic mode. `Default` gives the documented defaults.
