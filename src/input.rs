@@ -29,12 +29,15 @@ pub struct BvhOptions {
 /// `--up`: a given axis, or the one the skeleton stands along.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum UpChoice {
+    /// The axis the skeleton stands along on frame 0 (`--up auto`).
     #[default]
     Auto,
+    /// The axis given (`--up y` or `--up z`).
     Given(UpAxis),
 }
 
 impl UpChoice {
+    /// The given axis, or `None` for the one to detect.
     pub fn axis(self) -> Option<UpAxis> {
         match self {
             UpChoice::Auto => None,
@@ -50,6 +53,7 @@ fn parse_scale(s: &str) -> Result<f64, String> {
     }
 }
 
+/// Parses `--unit`: `cm`, `m`, `mm`, or `in` (also `inch`).
 pub fn parse_unit(s: &str) -> Result<Unit, String> {
     match s {
         "cm" => Ok(Unit::Centimetre),
@@ -60,6 +64,7 @@ pub fn parse_unit(s: &str) -> Result<Unit, String> {
     }
 }
 
+/// Parses `--up`: `y`, `z` (either case) or `auto`.
 pub fn parse_up(s: &str) -> Result<UpChoice, String> {
     match s {
         "y" | "Y" => Ok(UpChoice::Given(UpAxis::Y)),
@@ -72,12 +77,16 @@ pub fn parse_up(s: &str) -> Result<UpChoice, String> {
 /// The file formats the CLI reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
+    /// A BVH motion capture file (`.bvh`), retargeted onto the policy skeleton.
     Bvh,
+    /// A bout file (`.npz`): one or two fighters' poses on the policy skeleton, with annotations.
     BoutNpz,
+    /// A DuoBox raw capture (`.npy`): two subjects, read at [`DUOBOX_FPS`].
     DuoBoxNpy,
 }
 
 impl Format {
+    /// The format named by the file's extension (`.bvh`, `.npz`, `.npy`, any case).
     pub fn of(path: &Path) -> Result<Format> {
         match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
             Some("bvh") => Ok(Format::Bvh),
@@ -87,6 +96,7 @@ impl Format {
         }
     }
 
+    /// The format's name as reports print it (`bvh`, `bout-npz`, `duobox-npy`).
     pub fn name(self) -> &'static str {
         match self {
             Format::Bvh => "bvh",
@@ -98,7 +108,9 @@ impl Format {
 
 /// A file opened as a bout, with what `inspect` reports about its source.
 pub struct Opened {
+    /// The format the file was read as.
     pub format: Format,
+    /// The motion: one or two fighters on the policy skeleton (21 joints, metres, Y-up).
     pub bout: Bout,
     /// Joints of the source hierarchy (21 for files already on the policy skeleton).
     pub source_joints: usize,
@@ -106,9 +118,12 @@ pub struct Opened {
     pub mapping: Option<(String, Vec<(String, String)>)>,
     /// How lengths became metres, and the up axis read (BVH only).
     pub scale: Option<Scale>,
+    /// The up axis the BVH was read with, given or detected (BVH only).
     pub up: Option<UpAxis>,
 }
 
+/// Opens a motion file of any format [`Format::of`] knows as a bout; a BVH is read with `opts`, and
+/// notes and warnings on how it was read (unit, up axis, frame count) go to stderr.
 pub fn open(path: &Path, opts: &BvhOptions) -> Result<Opened> {
     let format = Format::of(path)?;
     match format {
