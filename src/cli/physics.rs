@@ -20,6 +20,7 @@ use serde_json::json;
 use crate::input::{open, BvhOptions};
 use crate::progress::bar;
 
+/// Arguments of `ringside physics`.
 #[derive(clap::Args)]
 pub struct Args {
     /// A two-fighter bout (.npz, or a DuoBox .npy).
@@ -38,6 +39,7 @@ pub struct Args {
     /// contact-impact analysis (slower: milliseconds per frame).
     #[arg(long)]
     pub volume: bool,
+    /// How a BVH input is read.
     #[command(flatten)]
     pub bvh: BvhOptions,
     /// Print JSON instead of text.
@@ -54,23 +56,40 @@ pub fn parse_mode(s: &str) -> Result<Mode, String> {
     s.parse()
 }
 
+/// What the physics found over a bout, before and after its correction (`--json` prints it).
 #[derive(Serialize)]
 pub struct Summary {
+    /// Frames of the bout run through the physics.
     pub frames: usize,
+    /// Frame rate of the bout, frames per second.
     pub fps: f64,
+    /// The physics mode's name (`detect`, `resolve`, `dynamic`, `off`).
     pub mode: &'static str,
+    /// Frames of the input with at least one penetrating capsule pair.
     pub penetrating_frames_before: usize,
+    /// Frames of the output with at least one penetrating capsule pair.
     pub penetrating_frames_after: usize,
+    /// Deepest capsule penetration of the input over the bout, metres.
     pub max_depth_before_m: f64,
+    /// Deepest capsule penetration of the output over the bout, metres.
     pub max_depth_after_m: f64,
+    /// Frames of the output still penetrating deeper than the tolerance.
     pub frames_over_tolerance_after: usize,
+    /// Hits landed by each fighter (red, blue) over the bout.
     pub hits: [usize; 2],
+    /// Blocks made by each fighter (red, blue), counted for the defender.
     pub blocks: [usize; 2],
+    /// Mean over frames of the mean joint displacement the correction introduced, metres.
     pub mean_joint_displacement_m: f64,
+    /// Largest joint displacement the correction introduced over the bout, metres.
     pub max_joint_displacement_m: f64,
+    /// Frames each fighter (red, blue) had its root or a capsule outside the ring.
     pub ring_violation_frames: [usize; 2],
+    /// Penetration volume of the input, with `--volume`.
     pub volume_before: Option<PenetrationVolumeSummary>,
+    /// Penetration volume of the output, with `--volume`.
     pub volume_after: Option<PenetrationVolumeSummary>,
+    /// Contact-impact analysis of the output, with `--volume`.
     pub impact_after: Option<ImpactReport>,
     /// Per-frame series of the input motion, for plots.
     #[serde(skip)]
@@ -214,6 +233,7 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
     Ok((out, ann, s))
 }
 
+/// Runs `ringside physics`: the physics over the bout, the summary printed, the bout written with `--out`.
 pub fn run(args: Args) -> Result<()> {
     let bout = open(&args.bout, &args.bvh)?.bout;
     // A simulated bout's gloves rest on what they hit rather than overlapping it: re-detected, they touch
@@ -270,6 +290,7 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// Prints the summary as text, depths and displacements in centimetres.
 pub fn print_summary(s: &Summary) {
     println!("physics ({}) on {} frames at {} fps", s.mode, s.frames, s.fps);
     println!("  penetrating frames  before {:>6}   after {:>6}", s.penetrating_frames_before, s.penetrating_frames_after);

@@ -14,6 +14,7 @@ use serde::Serialize;
 
 use crate::input::{open, BvhOptions};
 
+/// Arguments of `ringside report`.
 #[derive(clap::Args)]
 pub struct Args {
     /// A .bvh, bout .npz or DuoBox .npy file.
@@ -21,6 +22,7 @@ pub struct Args {
     /// The rate the metrics are computed at (the models' rate).
     #[arg(long, default_value_t = 30.0)]
     pub fps: f64,
+    /// How a BVH input is read.
     #[command(flatten)]
     pub bvh: BvhOptions,
     /// Print JSON instead of text.
@@ -75,6 +77,7 @@ fn round_trip(clip: &Clip) -> RoundTrip {
 /// The motion-quality figures of a bout's fighters resampled to `fps` (spec §6), over the frames all of them
 /// have.
 pub struct Quality {
+    /// Frames at `fps` that every fighter has.
     pub frames: usize,
     /// Mean jitter over frames and fighters, 10 m/s³.
     pub jitter: f64,
@@ -107,6 +110,7 @@ pub fn quality(fighters: &[Clip], fps: f64, name: &str) -> Result<(Vec<Clip>, Qu
     Ok((clips, q))
 }
 
+/// Runs `ringside report`: the metrics and the feature round trip of each fighter, printed.
 pub fn run(args: Args) -> Result<()> {
     let opened = open(&args.file, &args.bvh)?;
     let (clips, q) = quality(&opened.bout.fighters, args.fps, &args.file.display().to_string())?;

@@ -28,6 +28,7 @@ use crate::progress::bar;
 /// so only more than this is off the ground.
 pub const FLOAT_TOLERANCE_M: f64 = 0.05;
 
+/// Arguments of `ringside study`.
 #[derive(clap::Args)]
 pub struct Args {
     /// Bouts (.npz, DuoBox .npy) or folders of them (their .npz and .npy files, sorted by name).
@@ -52,6 +53,7 @@ pub struct Args {
     /// time) and `pooled.png` (each set's distributions).
     #[arg(long)]
     pub plots: Option<PathBuf>,
+    /// How a BVH input is read.
     #[command(flatten)]
     pub bvh: BvhOptions,
 }
@@ -60,35 +62,45 @@ pub struct Args {
 /// summed counts, maxima over bouts).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Figures {
+    /// The bout's path, or the set's name (`A`, `B`) for a pooled row.
     pub name: String,
+    /// Bouts measured (1 for one bout).
     pub bouts: usize,
+    /// Stored frames measured, summed over the bouts.
     pub frames: usize,
     /// Stored frames per second (of the first bout, for a pooled row).
     pub fps: f64,
     /// Frames where the capsule bodies interpenetrate (any depth).
     pub penetration_frames: usize,
+    /// Deepest capsule penetration, cm.
     pub max_depth_cm: f64,
-    /// Table 12: frames whose penetration volume (prisms of 5 cm) is above zero, and the mean volume over
-    /// those frames, cm³.
+    /// Table 12: frames whose penetration volume (prisms of 5 cm) is above zero.
     pub volume_frames: usize,
+    /// Table 12: the mean penetration volume over those frames, cm³ (`None` when there are none).
     pub mean_volume_cm3: Option<f64>,
-    /// Table 13: hand-contact frames, #OF, #OF-AB (both directions pooled) and #OF-AB / #OF.
+    /// Table 13: frames where a hand of one fighter touches the other (both directions pooled).
     pub contact_frames: usize,
+    /// Table 13: #OF, contact frames where the opponent's root moves toward the puncher (both directions).
     pub of: usize,
+    /// Table 13: #OF-AB, #OF frames where the puncher's root also moves away (both directions).
     pub of_ab: usize,
+    /// Table 13: #OF-AB / #OF (`None` when #OF is 0).
     pub of_ab_ratio: Option<f64>,
-    /// Hits and blocks landed, red + blue.
+    /// Hits landed, red + blue.
     pub hits: usize,
+    /// Blocks made, red + blue.
     pub blocks: usize,
-    /// Mean jitter, 10 m/s³, and foot sliding, cm per contact frame, at `--fps`.
+    /// Mean jitter at `--fps`, 10 m/s³.
     pub jitter: f64,
+    /// Mean foot sliding at `--fps`, cm per contact frame.
     pub foot_slide_cm: f64,
     /// Fraction of frames whose headings are more than 45° from facing each other.
     pub root_orient: f64,
     /// The largest difference of a bone's length from its frame-0 length, cm.
     pub max_bone_deviation_cm: f64,
-    /// The largest distance a joint moves in one stored frame, and the root (Hips) alone, cm.
+    /// The largest distance any joint moves in one stored frame, cm.
     pub max_joint_step_cm: f64,
+    /// The largest distance the root (Hips) moves in one stored frame, cm.
     pub max_root_step_cm: f64,
     /// Mean over frames and fighters of how far the lowest joint is below the floor, cm.
     pub ground_penetration_cm: f64,
@@ -100,8 +112,9 @@ pub struct Figures {
     pub assist_work_j: Option<f64>,
     /// ... the mean joint tracking error, mm (both fighters).
     pub tracking_error_mm: Option<f64>,
-    /// ... falls, and those within 1 s of a hit taken.
+    /// ... falls (both fighters).
     pub falls: Option<usize>,
+    /// ... falls within 1 s of a hit taken (both fighters).
     pub falls_after_hit: Option<usize>,
     /// ... the impact measures of the hits to the head, beside Olympic boxers' punches.
     pub impacts: Vec<MeasureStats>,
@@ -427,6 +440,7 @@ fn write_plots(dir: &Path, sets: &[Set]) -> Result<()> {
     Ok(())
 }
 
+/// Runs `ringside study`: measures each set, writes the plots with `--plots`, prints the table (or JSON, CSV).
 pub fn run(args: Args) -> Result<()> {
     if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
         bail!("--fps must be in (0, 1000], got {}", args.fps);

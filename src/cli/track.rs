@@ -25,6 +25,7 @@ const FPS: f64 = 30.0;
 /// How far away the second (unused) body of the dynamic world stands, metres.
 const ELSEWHERE_M: f64 = 100.0;
 
+/// Arguments of `ringside track`.
 #[derive(clap::Args)]
 pub struct Args {
     /// A motion file (.bvh, a bout .npz, a DuoBox .npy).
@@ -45,6 +46,7 @@ pub struct Args {
     /// Body mass, kg.
     #[arg(long, default_value_t = ringside_physics::body::DEFAULT_TOTAL_MASS_KG)]
     pub mass: f64,
+    /// How a BVH input is read.
     #[command(flatten)]
     pub bvh: BvhOptions,
     /// Print JSON instead of text.
@@ -73,8 +75,9 @@ pub struct TrackReport {
     pub joint_error_mm: Vec<(&'static str, f64)>,
     /// Mean residual root force over body weight.
     pub assist_fraction_bw: f64,
-    /// Mean residual root force, N, and torque, N·m.
+    /// Mean residual root force, N.
     pub assist_force_n: f64,
+    /// Mean residual root torque, N·m.
     pub assist_torque_nm: f64,
     /// Residual work, J.
     pub assist_work_j: f64,
@@ -88,6 +91,7 @@ pub struct TrackReport {
     pub us_per_frame: f64,
 }
 
+/// Runs `ringside track`: the chosen fighter's motion tracked by a simulated body, the report printed.
 pub fn run(args: Args) -> Result<()> {
     let opened = open(&args.motion, &args.bvh)?;
     let bout = opened.bout;
