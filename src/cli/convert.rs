@@ -10,6 +10,7 @@ use ringside_motion::resample::resample;
 
 use crate::input::{open, BvhOptions, Format, UpChoice};
 
+/// Arguments of `ringside convert`.
 #[derive(clap::Args)]
 pub struct Args {
     /// One input (any format), or two single-fighter inputs to make a two-fighter bout; then the output.
@@ -30,10 +31,13 @@ pub struct Args {
     /// Up axis of a BVH output: y (the default) or z (Blender's convention).
     #[arg(long, value_parser = crate::input::parse_up)]
     pub out_up: Option<UpChoice>,
+    /// How a BVH input is read.
     #[command(flatten)]
     pub bvh: BvhOptions,
 }
 
+/// Runs `ringside convert`: reads the input (or puts two side by side), resamples it with `--fps`, writes the
+/// output.
 pub fn run(args: Args) -> Result<()> {
     let (out, inputs) = args.files.split_last().expect("clap requires two paths at least");
     let out_format = Format::of(out)?;

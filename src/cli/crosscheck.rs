@@ -13,6 +13,7 @@ use serde_json::json;
 
 use crate::input::{asset, open, BvhOptions};
 
+/// Arguments of `ringside crosscheck`.
 #[derive(clap::Args)]
 pub struct Args {
     /// Two-fighter bouts to check; without any, the bundled capture against mirrored, time-shifted
@@ -26,8 +27,10 @@ pub struct Args {
     /// on it).
     #[arg(long)]
     pub dump: Option<PathBuf>,
+    /// With --dump, write every this many-th frame of each bout (1: all of them).
     #[arg(long, default_value_t = 30)]
     pub dump_every: usize,
+    /// How a BVH input is read.
     #[command(flatten)]
     pub bvh: BvhOptions,
     /// Print JSON instead of text.
@@ -70,6 +73,7 @@ fn agreement(_: &Arc<BodyModel>, _: &Arc<BodyModel>, _: &[[Pose; 2]], _: f64) ->
     anyhow::bail!("this ringside was built without MuJoCo: rebuild with `--features mujoco` (scripts/setup.sh does)")
 }
 
+/// Runs `ringside crosscheck`: each bout's contacts in both engines, agreement per bout and over all.
 pub fn run(args: Args) -> Result<()> {
     let mut sets: Vec<BoutSet> = Vec::new();
     if args.bouts.is_empty() {

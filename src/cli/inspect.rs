@@ -8,10 +8,12 @@ use serde_json::json;
 
 use crate::input::{open, BvhOptions, Format};
 
+/// Arguments of `ringside inspect`.
 #[derive(clap::Args)]
 pub struct Args {
     /// A .bvh, bout .npz or DuoBox .npy file.
     pub file: PathBuf,
+    /// How a BVH input is read.
     #[command(flatten)]
     pub bvh: BvhOptions,
     /// Print JSON instead of text.
@@ -19,6 +21,7 @@ pub struct Args {
     pub json: bool,
 }
 
+/// Runs `ringside inspect`: prints what the file holds.
 pub fn run(args: Args) -> Result<()> {
     let o = open(&args.file, &args.bvh)?;
     let frames = o.bout.frames();

@@ -18,6 +18,7 @@ use crate::input::{open, BvhOptions};
 const TEMPLATE: &str = include_str!("view.html");
 const PLACEHOLDER: &str = "/*BOUT_DATA*/null";
 
+/// Arguments of `ringside view`.
 #[derive(clap::Args)]
 pub struct Args {
     /// A two-fighter bout (.npz, or a DuoBox .npy).
@@ -25,6 +26,7 @@ pub struct Args {
     /// The page to write (default: the bout's path with .html).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// How a BVH input is read.
     #[command(flatten)]
     pub bvh: BvhOptions,
 }
@@ -34,6 +36,8 @@ fn mm(v: f64) -> i64 {
     (v * 1000.0).round() as i64
 }
 
+/// The viewer page of the bout `args` names: the HTML template with the bout's capsules, contacts, hits and
+/// series (detected on the stored poses, none moved) embedded as JSON.
 pub fn page(args: &Args) -> Result<String> {
     let bout = open(&args.bout, &args.bvh)?.bout;
     if bout.fighters.len() != 2 {
@@ -109,6 +113,7 @@ pub fn page(args: &Args) -> Result<String> {
     Ok(TEMPLATE.replacen(PLACEHOLDER, &json, 1))
 }
 
+/// Runs `ringside view`: writes the page to `--out` (default: the bout's path with `.html`).
 pub fn run(args: Args) -> Result<()> {
     let html = page(&args)?;
     let out = args.out.clone().unwrap_or_else(|| args.bout.with_extension("html"));

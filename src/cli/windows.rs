@@ -19,6 +19,7 @@ use super::study::collect;
 /// hold the stage-2 window's 2 latents (8 frames) with room to spare.
 pub const MIN_WINDOW_FRAMES: usize = 40;
 
+/// `--around`: which punches a window is cut around.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Around {
     /// Punches that landed (the bout's `hits`).
@@ -29,6 +30,7 @@ pub enum Around {
     Both,
 }
 
+/// Arguments of `ringside windows`.
 #[derive(clap::Args)]
 pub struct Args {
     /// Bouts with physics annotations (`ringside bout` or `ringside physics` output): files or folders.
@@ -60,8 +62,11 @@ pub struct Args {
 /// One stretch of one bout, frames [first, end).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Window {
+    /// The bout it is cut from.
     pub source: PathBuf,
+    /// Its first frame, in the source's numbering.
     pub first: usize,
+    /// The frame after its last, in the source's numbering.
     pub end: usize,
     /// The punches' frames inside it, in the source's numbering.
     pub events: Vec<usize>,
@@ -72,7 +77,9 @@ pub struct Window {
 /// One punch: its frame and the fighter who threw it (columns 0 and 1 of `hits` and `blocks`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Event {
+    /// The frame of the punch, in the bout's numbering.
     pub frame: usize,
+    /// The fighter who threw it (0 red, 1 blue).
     pub attacker: usize,
 }
 
@@ -194,6 +201,8 @@ fn events_inside(table: &ArrayD<f32>, first: usize, end: usize) -> ArrayD<f32> {
     inside
 }
 
+/// Runs `ringside windows`: cuts the windows of every source, keeps at most `--max`, writes each as a bout
+/// under `--out` (refusing before any write if a file would be overwritten).
 pub fn run(args: Args) -> Result<()> {
     let files = collect(&args.sources)?;
     let mut all = Vec::new();
