@@ -2,6 +2,8 @@
 //! binary and by `ringside-full`, which adds the rest), how input files are opened, progress bars and the
 //! error message.
 
+#![warn(missing_docs)]
+
 pub mod cli;
 pub mod input;
 pub mod progress;
