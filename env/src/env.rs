@@ -214,6 +214,8 @@ pub struct Env {
     seed: u64,
     record: bool,
     recorded: Vec<[Pose; 2]>,
+    /// The last frame's proposed poses, before the physics corrected or simulated them.
+    proposed: Option<[Pose; 2]>,
     annotations: Annotations,
     /// Detection on the recorded (stored) poses, when recording with physics on.
     stored: Option<StoredDetector>,
@@ -287,6 +289,7 @@ impl Env {
             seed: 0,
             record: false,
             recorded: Vec::new(),
+            proposed: None,
             annotations: Annotations::default(),
             stored: None,
         })
@@ -411,6 +414,7 @@ impl Env {
         self.out_frames = [0; 2];
         self.last_contact = [StepContact::default(); 2];
         self.recorded.clear();
+        self.proposed = None;
         self.annotations = Annotations::default();
         self.stored = None;
         if self.record {
@@ -578,6 +582,7 @@ impl Env {
             None => f1.propose(features[1].as_ref(), chunk_start, Opponent { pose: f0.pose(), cues: cues[0] }, FPS),
         };
         let mut poses = [p0, p1];
+        self.proposed = Some(poses);
         let physics = self.physics.as_mut().expect("set at reset");
         let report = physics.step(&mut poses, 1.0 / FPS)?;
         if self.record {
@@ -726,6 +731,18 @@ impl Env {
     /// The policy histories (fed with the corrected poses), when a fighter is policy-driven.
     pub fn brain(&self) -> Option<&Brain> {
         self.brain.as_ref()
+    }
+
+    /// The last frame's poses as the controllers proposed them, before the physics corrected (or, in
+    /// `dynamic`, simulated) them: a policy fighter's prediction, a scripted boxer's intention.
+    pub fn proposed(&self) -> Option<&[Pose; 2]> {
+        self.proposed.as_ref()
+    }
+
+    /// The bout's physics (after a reset), to look into or ablate it: for instance
+    /// [`ringside_physics::dynamic::DynamicWorld::set_fighters_collide`].
+    pub fn physics_mut(&mut self) -> Option<&mut Physics> {
+        self.physics.as_mut()
     }
 
     /// The two fighters' body models (after a reset).

@@ -235,6 +235,11 @@ impl Physics {
         self.dynamic.as_deref()
     }
 
+    /// Mode `dynamic`: the simulated bodies, to ablate them (`None` before the first frame).
+    pub fn dynamic_world_mut(&mut self) -> Option<&mut DynamicWorld> {
+        self.dynamic.as_deref_mut()
+    }
+
     /// Mode `dynamic`: the hits whose contact window is still open, ended as they stand (the end of a
     /// bout), and forgotten.
     pub fn flush_impacts(&mut self) -> Vec<HitImpact> {

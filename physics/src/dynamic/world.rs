@@ -218,18 +218,17 @@ fn decode(data: u128) -> Option<(usize, usize)> {
 }
 
 /// Interaction groups: fighter 0 is group 1, fighter 1 group 2, the floor group 3, the ropes group 4. No
-/// fighter collides with itself.
-fn fighter_groups(f: usize) -> InteractionGroups {
+/// fighter collides with itself; a foot capsule does not touch the floor (the sole stands on it); the two
+/// fighters touch unless `fighters_collide` is off (an ablation).
+fn body_groups(f: usize, capsule: usize, fighters_collide: bool) -> InteractionGroups {
     let own = if f == 0 { Group::GROUP_1 } else { Group::GROUP_2 };
-    let other = if f == 0 { Group::GROUP_2 } else { Group::GROUP_1 };
-    InteractionGroups::new(own, other | Group::GROUP_3 | Group::GROUP_4, InteractionTestMode::And)
-}
-
-/// The foot capsules touch the other fighter and the ropes, not the floor (the soles stand on it).
-fn foot_groups(f: usize) -> InteractionGroups {
-    let own = if f == 0 { Group::GROUP_1 } else { Group::GROUP_2 };
-    let other = if f == 0 { Group::GROUP_2 } else { Group::GROUP_1 };
-    InteractionGroups::new(own, other | Group::GROUP_4, InteractionTestMode::And)
+    let other = match (fighters_collide, f) {
+        (false, _) => Group::NONE,
+        (true, 0) => Group::GROUP_2,
+        (true, _) => Group::GROUP_1,
+    };
+    let env = if FOOT_CAPSULES.contains(&capsule) { Group::GROUP_4 } else { Group::GROUP_3 | Group::GROUP_4 };
+    InteractionGroups::new(own, other | env, InteractionTestMode::And)
 }
 
 /// The soles touch only the floor.
@@ -320,7 +319,7 @@ impl DynamicWorld {
                         ColliderBuilder::capsule_from_endpoints(f32v(a), f32v(b), model.radius(i) as f32)
                             .mass(m as f32)
                             .friction(BODY_FRICTION)
-                            .collision_groups(if FOOT_CAPSULES.contains(&i) { foot_groups(f) } else { fighter_groups(f) })
+                            .collision_groups(body_groups(f, i, true))
                             .user_data(encode(f, i)),
                         body,
                         &mut world.bodies,
@@ -386,6 +385,18 @@ impl DynamicWorld {
     /// The last frame's report.
     pub fn frame(&self) -> &DynamicFrame {
         &self.frame
+    }
+
+    /// Whether the two fighters' bodies collide (default true). Off, a glove passes through what it meets
+    /// and carries no momentum into it: an ablation, to see what a contact changed.
+    pub fn set_fighters_collide(&mut self, on: bool) {
+        for (_, c) in self.world.colliders.iter_mut() {
+            let Some((f, i)) = decode(c.user_data) else { continue };
+            if i >= N_CAPSULES {
+                continue;
+            }
+            c.set_collision_groups(body_groups(f, i, on));
+        }
     }
 
     /// Fighter `f`'s centre of mass, metres (world).
