@@ -51,6 +51,13 @@ pub struct Args {
 /// so that it does not read as sliding feet).
 pub const EASE_OUT_M_PER_FRAME: f64 = 0.002;
 
+/// Whether a bout was made by physics `dynamic` (its metadata says so). A simulated bout's gloves rest on
+/// what they hit rather than overlapping it: re-detected, they touch within the contact margin
+/// ([`PhysicsConfig::touch_within_margin`]), as the simulation counted them.
+pub fn simulated(bout: &Bout) -> bool {
+    bout.metadata.get("physics_mode").and_then(|m| m.as_str()) == Some("dynamic")
+}
+
 /// Physics mode from the command line (the physics crate's own parser).
 pub fn parse_mode(s: &str) -> Result<Mode, String> {
     s.parse()
@@ -112,7 +119,7 @@ pub struct Timeline {
     /// The contacts of each frame: world point and depth (metres; > 0 penetrating, <= 0 within the margin).
     pub contact_points: Vec<Vec<([f64; 3], f64)>>,
     /// The hits of each frame: attacker and world point.
-    pub hit_points: Vec<Vec<(usize, [f64; 3])>>,
+    pub hit_points: Vec<Vec<(usize, [f64; 3], [f64; 3])>>,
 }
 
 /// Runs the physics over every frame of a two-fighter bout: the corrected frames, the annotations, a summary.
@@ -195,7 +202,7 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
         s.timeline.depth_m.push(before.max_depth_m);
         s.timeline.contacts.push(r.contacts.len());
         s.timeline.contact_points.push(r.contacts.iter().map(|c| (c.point.to_array(), c.depth_m)).collect());
-        s.timeline.hit_points.push(r.hits.iter().map(|h| (h.attacker, h.point.to_array())).collect());
+        s.timeline.hit_points.push(r.hits.iter().map(|h| (h.attacker, h.point.to_array(), h.normal.to_array())).collect());
         let mut landed = [0; 2];
         for h in &r.hits {
             landed[h.attacker] += 1;
@@ -236,10 +243,7 @@ pub fn run_bout(bout: &Bout, config: PhysicsConfig, volume: bool) -> Result<(Vec
 /// Runs `ringside physics`: the physics over the bout, the summary printed, the bout written with `--out`.
 pub fn run(args: Args) -> Result<()> {
     let bout = open(&args.bout, &args.bvh)?.bout;
-    // A simulated bout's gloves rest on what they hit rather than overlapping it: re-detected, they touch
-    // within the contact margin, as the simulation counted them.
-    let simulated = bout.metadata.get("physics_mode").and_then(|m| m.as_str()) == Some("dynamic");
-    let config = PhysicsConfig { mode: args.mode, tolerance_m: args.tolerance, touch_within_margin: simulated, ..PhysicsConfig::default() };
+    let config = PhysicsConfig { mode: args.mode, tolerance_m: args.tolerance, touch_within_margin: simulated(&bout), ..PhysicsConfig::default() };
     let (frames, ann, summary) = run_bout(&bout, config, args.volume)?;
     if let Some(out) = &args.out {
         let mut written = bout.clone();

@@ -17,7 +17,7 @@ use ringside_physics::dynamic::{summarize, MeasureStats};
 use ringside_physics::PhysicsConfig;
 use serde::Serialize;
 
-use crate::cli::physics::{run_bout, Timeline};
+use crate::cli::physics::{run_bout, simulated, Timeline};
 use crate::cli::report::quality;
 use crate::cli::study_plots::{bout_chart, bout_chart_path, pooled_chart};
 use crate::input::{open, BvhOptions, Format};
@@ -133,9 +133,7 @@ pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
     if bout.fighters.len() != 2 {
         bail!("{name}: a study needs two-fighter bouts; this one has {} fighter(s)", bout.fighters.len());
     }
-    // A simulated bout's gloves touch within the contact margin (they do not overlap what they hit).
-    let simulated = bout.metadata.get("physics_mode").and_then(|m| m.as_str()) == Some("dynamic");
-    let config = PhysicsConfig { mode: Mode::Detect, touch_within_margin: simulated, ..PhysicsConfig::default() };
+    let config = PhysicsConfig { mode: Mode::Detect, touch_within_margin: simulated(&bout), ..PhysicsConfig::default() };
     let (_, _, s) = run_bout(&bout, config, true).with_context(|| name.clone())?;
     let first_frame = bout.metadata.get("annotations_first_frame").and_then(|v| v.as_u64()).unwrap_or(0) as usize;
     let dynamic = match (bout.arrays.get("dynamic"), bout.arrays.get("impacts")) {

@@ -7,12 +7,13 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use ringside_motion::formats::atomic_write::write_file_atomically;
+use ringside_physics::annotations::{DYNAMIC_COLUMNS, IMPACT_COLUMNS};
 use ringside_physics::body::N_CAPSULES;
 use ringside_physics::correction::Mode;
 use ringside_physics::{BodyModel, PhysicsConfig};
 use serde_json::json;
 
-use crate::cli::physics::run_bout;
+use crate::cli::physics::{run_bout, simulated};
 use crate::input::{open, BvhOptions};
 
 const TEMPLATE: &str = include_str!("view.html");
@@ -44,7 +45,7 @@ pub fn page(args: &Args) -> Result<String> {
         bail!("{}: the viewer needs a two-fighter bout; this one has {}", args.bout.display(), bout.fighters.len());
     }
     // The bout as stored: the physics only measures (detect), it does not move anyone.
-    let config = PhysicsConfig { mode: Mode::Detect, ..PhysicsConfig::default() };
+    let config = PhysicsConfig { mode: Mode::Detect, touch_within_margin: simulated(&bout), ..PhysicsConfig::default() };
     let (_, _, summary) = run_bout(&bout, config, false).with_context(|| args.bout.display().to_string())?;
     let t = &summary.timeline;
     let n = summary.frames;
@@ -67,8 +68,9 @@ pub fn page(args: &Args) -> Result<String> {
         .hit_points
         .iter()
         .enumerate()
-        .flat_map(|(f, hs)| hs.iter().map(move |(a, p)| json!({"frame": f, "attacker": a, "point": p.map(mm)})))
+        .flat_map(|(f, hs)| hs.iter().map(move |(a, p, n)| json!({"frame": f, "attacker": a, "point": p.map(mm), "normal": n.map(mm)})))
         .collect();
+    let dynamic = dynamic_series(&bout, n);
     // The hits and blocks the bout scored as it ran (on the proposed poses, before the correction moved them
     // apart), when it recorded them; the header shows both, since re-detection on the stored poses finds fewer.
     // A block's row names the glove that was blocked (its attacker column); the block is its opponent's, as
@@ -99,6 +101,7 @@ pub fn page(args: &Args) -> Result<String> {
         "depth_cm": t.depth_m.iter().map(|d| (d * 1000.0).round() / 10.0).collect::<Vec<_>>(),
         "contact_count": t.contacts,
         "distance_m": t.root_distance_m.iter().map(|d| (d * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
+        "dynamic": dynamic,
         "summary": {
             "hits": summary.hits,
             "scored_hits": scored_hits,
@@ -111,6 +114,29 @@ pub fn page(args: &Args) -> Result<String> {
     // `</` inside a <script> would end it early; JSON never needs the raw sequence.
     let json = serde_json::to_string(&data)?.replace("</", "<\\/");
     Ok(TEMPLATE.replacen(PLACEHOLDER, &json, 1))
+}
+
+/// A simulated bout's series for the page (physics `dynamic`): each fighter's residual root force over body
+/// weight and whether it is down, per stored frame, and the peak force of each hit (its frame, attacker).
+/// `None` for a bout that was not simulated.
+fn dynamic_series(bout: &ringside_motion::formats::bout::Bout, n: usize) -> Option<serde_json::Value> {
+    let (rows, impacts) = (bout.arrays.get("dynamic")?, bout.arrays.get("impacts")?);
+    if rows.ndim() != 2 || rows.shape()[1] != DYNAMIC_COLUMNS || impacts.ndim() != 2 || impacts.shape()[1] != IMPACT_COLUMNS {
+        return None;
+    }
+    let first = bout.metadata.get("annotations_first_frame").and_then(|v| v.as_u64()).unwrap_or(0) as usize;
+    let (mut assist, mut down) = (vec![[0.0f64; 2]; n], vec![[0u8; 2]; n]);
+    for r in 0..rows.shape()[0] {
+        let Some(t) = (first + r < n).then_some(first + r) else { break };
+        for f in 0..2 {
+            assist[t][f] = (rows[[r, 7 * f + 2]] as f64 * 1000.0).round() / 1000.0;
+            down[t][f] = (rows[[r, 7 * f + 6]] > 0.5) as u8;
+        }
+    }
+    let forces: Vec<serde_json::Value> = (0..impacts.shape()[0])
+        .map(|r| json!({"frame": impacts[[r, 0]] as usize, "attacker": impacts[[r, 1]] as usize, "force_n": impacts[[r, 4]].round()}))
+        .collect();
+    Some(json!({"assist_bw": assist, "down": down, "impacts": forces}))
 }
 
 /// Runs `ringside view`: writes the page to `--out` (default: the bout's path with `.html`).
