@@ -43,6 +43,9 @@ pub struct Args {
     /// Physics steps per second.
     #[arg(long, default_value_t = DynamicParams::default().rate_hz)]
     pub rate: f64,
+    /// Rapier's solver substeps of each physics step.
+    #[arg(long, default_value_t = DynamicParams::default().solver_substeps)]
+    pub substeps: u32,
     /// Body mass, kg.
     #[arg(long, default_value_t = ringside_physics::body::DEFAULT_TOTAL_MASS_KG)]
     pub mass: f64,
@@ -109,7 +112,7 @@ pub fn run(args: Args) -> Result<()> {
     if !(seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0) {
         bail!("--seconds {seconds} must be in (0, 3600]");
     }
-    let params = DynamicParams { assist: args.assist, rate_hz: args.rate, ..DynamicParams::default() };
+    let params = DynamicParams { assist: args.assist, rate_hz: args.rate, solver_substeps: args.substeps, ..DynamicParams::default() };
     params.validate()?;
     let frames = ((seconds * FPS).round() as usize).max(1);
     let away = DVec3::new(ELSEWHERE_M, 0.0, 0.0);
