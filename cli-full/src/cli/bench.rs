@@ -239,7 +239,7 @@ fn env(args: EnvArgs) -> Result<()> {
         return Ok(());
     }
     println!(
-        "bench env: {} bouts, {} thread(s), physics resolve; median of {} rounds of {} steps",
+        "bench env: {} bouts, {} thread(s), physics resolve unless a line says otherwise; median of {} rounds of {} steps",
         args.num_envs,
         threads,
         args.rounds.max(1),
