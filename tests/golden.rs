@@ -102,6 +102,8 @@ fn cases(env: &[(&str, &str)], dir: &Path) -> Vec<Case> {
     vec![
         bout_case("bout_policy_vs_policy", &["bout", "--seed", "3", "--frames", "300"], env, dir),
         bout_case("bout_policy_vs_scripted", &["bout", "--red", "policy", "--blue", "scripted", "--seed", "0", "--frames", "300"], env, dir),
+        // Simulated bodies (Rapier's solver, no libtorch): the same bytes on every machine too.
+        bout_case("bout_scripted_dynamic", &["bout", "--red", "scripted", "--blue", "scripted", "--physics", "dynamic", "--seed", "2", "--frames", "300"], env, dir),
         training_case("training_tiny_1_thread", "1", env, dir),
         training_case("training_tiny_2_threads", "2", env, dir),
     ]
