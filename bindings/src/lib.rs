@@ -47,6 +47,7 @@ fn make_config(
     normalize_observations: bool,
     rigid: bool,
     blend_chunks: bool,
+    assist: Option<f64>,
 ) -> PyResult<EnvConfig> {
     let mut c = EnvConfig::default();
     let controller = |s: &str, who: &str| ControllerKind::parse(s).map_err(|e| PyValueError::new_err(format!("{who}: {e}")));
@@ -62,6 +63,13 @@ fn make_config(
     c.normalize_observations = normalize_observations;
     c.rigid_bodies = rigid;
     c.blend_policy_chunks = blend_chunks;
+    if let Some(a) = assist {
+        if c.physics.mode != Mode::Dynamic {
+            return Err(PyValueError::new_err(format!("assist={a}: applies to physics=\"dynamic\" only (this env runs {:?})", c.physics.mode.name())));
+        }
+        // Range and NaN are checked with the rest of the config (the error names dynamic.assist).
+        c.physics.dynamic.assist = a;
+    }
     if let Some(d) = rewards {
         for (k, v) in d.iter() {
             let key: String = k.extract()?;
@@ -122,7 +130,7 @@ struct PyEnv {
 #[pymethods]
 impl PyEnv {
     #[new]
-    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false, models=None, normalize_observations=true, rigid=true, blend_chunks=true))]
+    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false, models=None, normalize_observations=true, rigid=true, blend_chunks=true, assist=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         red: &str,
@@ -139,8 +147,9 @@ impl PyEnv {
         normalize_observations: bool,
         rigid: bool,
         blend_chunks: bool,
+        assist: Option<f64>,
     ) -> PyResult<Self> {
-        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid, blend_chunks)?;
+        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid, blend_chunks, assist)?;
         let mut env = Env::new(config).map_err(err)?;
         env.set_recording(record);
         Ok(PyEnv { env: Mutex::new(env) })
@@ -235,7 +244,7 @@ struct PyVecEnv {
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, models=None, normalize_observations=true, rigid=true, blend_chunks=true, policy_threads=1))]
+    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, models=None, normalize_observations=true, rigid=true, blend_chunks=true, policy_threads=1, assist=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: usize,
@@ -254,8 +263,9 @@ impl PyVecEnv {
         rigid: bool,
         blend_chunks: bool,
         policy_threads: usize,
+        assist: Option<f64>,
     ) -> PyResult<Self> {
-        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid, blend_chunks)?;
+        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid, blend_chunks, assist)?;
         let mut env = VecEnv::new(config, num_envs, threads).map_err(err)?;
         env.set_policy_threads(policy_threads).map_err(err)?;
         Ok(PyVecEnv { inner: Mutex::new((env, VecStep::default())) })

@@ -235,6 +235,26 @@ def test_bad_input_raises_clear_python_exceptions():
         raw.step(np.zeros(raw.action_dim, dtype=np.float32), None)
     with pytest.raises(ValueError, match="physics"):
         BoxingEnv(physics="rigid")
+    with pytest.raises(ValueError, match="assist.*dynamic"):
+        BoxingEnv(assist=0.5)
+    with pytest.raises(ValueError, match="dynamic.assist"):
+        BoxingEnv(physics="dynamic", assist=float("nan"))
+
+
+def test_the_assist_holds_a_simulated_body_up_and_without_it_the_body_falls():
+    """Physics "dynamic": the agent standing still (zero body action) 2 m from the replayed capture; with the
+    default assist it stays up for 5 s, without it the body falls and the knockdown rule ends the bout."""
+    heads = {}
+    for assist in (1.0, 0.0):
+        env = BoxingEnv(physics="dynamic", assist=assist, action_mode="body", max_frames=150, start_distance=2.0)
+        env.reset(seed=0)
+        for _ in range(150):
+            _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+            if terminated or truncated:
+                break
+        heads[assist] = (terminated, info)
+    assert not heads[1.0][0], heads[1.0][1]
+    assert heads[0.0][0] and heads[0.0][1]["termination"] == "knockdown", heads[0.0][1]
 
 
 def test_ppo_example_smoke_run():

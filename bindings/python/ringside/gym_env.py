@@ -40,7 +40,8 @@ class BoxingEnv(gymnasium.Env):
 
     - ``frames_per_step`` (1 or 4; default 4 for latent and residual, which need it, and 1 otherwise),
       ``max_frames`` (truncation, default 1800 = 60 s at 30 fps), ``physics`` ("resolve", "dynamic", "detect", "off"),
-      ``start_distance`` (m), ``tolerance`` (m).
+      ``start_distance`` (m), ``tolerance`` (m), ``assist`` (physics "dynamic" only: the cap of the residual
+      root force that helps a simulated body stand, in body weights; default 1, 0 is pure physics).
     - ``rewards``: weights by term (hit_landed, hit_received, penetration, out_of_ring, facing_away,
       knockdown, ring_out, range, glove_speed, guard; docs/env.md's reward table); each weighted term is in
       ``info`` as ``reward_<term>``.
@@ -60,19 +61,21 @@ class BoxingEnv(gymnasium.Env):
 
     def __init__(self, opponent="replay", physics="resolve", action_mode="body", frames_per_step=None,
                  max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, render_mode=None,
-                 record=False, models=None, normalize_observations=True, rigid=True, blend_chunks=True):
+                 record=False, models=None, normalize_observations=True, rigid=True, blend_chunks=True, assist=None):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
         self._kwargs = dict(opponent=opponent, physics=physics, action_mode=action_mode,
                             frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
                             tolerance=tolerance, rewards=rewards, render_mode=render_mode, record=record,
-                            models=models, normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks)
+                            models=models, normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks,
+                            assist=assist)
         self.render_mode = render_mode
         frames_per_step = default_frames_per_step(action_mode, frames_per_step)
         self._env = Env(red="external", blue=opponent, physics=physics, action_mode=action_mode,
                         frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
                         tolerance=tolerance, rewards=rewards, models=models, record=record,
-                        normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks)
+                        normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks,
+                        assist=assist)
         self.max_episode_steps = episode_steps(max_frames, frames_per_step)
         self.observation_space = observation_space(normalize_observations)
         self.action_space = action_space(self._env.action_dim)

@@ -28,13 +28,14 @@ class BoxingParallelEnv(ParallelEnv):
 
     def __init__(self, physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, max_cycles=None,
                  start_distance=1.2, tolerance=0.01, rewards=None, render_mode=None, models=None,
-                 normalize_observations=True, rigid=True, blend_chunks=True):
+                 normalize_observations=True, rigid=True, blend_chunks=True, assist=None):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
         self._kwargs = dict(physics=physics, action_mode=action_mode, frames_per_step=frames_per_step,
                             max_frames=max_frames, max_cycles=max_cycles, start_distance=start_distance,
                             tolerance=tolerance, rewards=rewards, render_mode=render_mode, models=models,
-                            normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks)
+                            normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks,
+                            assist=assist)
         self.render_mode = render_mode
         frames_per_step = default_frames_per_step(action_mode, frames_per_step)
         if max_cycles is not None:
@@ -45,7 +46,8 @@ class BoxingParallelEnv(ParallelEnv):
         self._env = Env(red="external", blue="external", physics=physics, action_mode=action_mode,
                         frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
                         tolerance=tolerance, rewards=rewards, models=models,
-                        normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks)
+                        normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks,
+                        assist=assist)
         self.possible_agents = list(AGENTS)
         self.agents = []
         self._obs_space = observation_space(normalize_observations)

@@ -46,7 +46,7 @@ class BoxingVectorEnv(VectorEnv):
 
     def __init__(self, num_envs=1, opponent="replay", physics="resolve", action_mode="body", frames_per_step=None,
                  max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, render_mode=None,
-                 models=None, normalize_observations=True, rigid=True, blend_chunks=True, policy_threads=1):
+                 models=None, normalize_observations=True, rigid=True, blend_chunks=True, policy_threads=1, assist=None):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
         frames_per_step = default_frames_per_step(action_mode, frames_per_step)
@@ -54,7 +54,7 @@ class BoxingVectorEnv(VectorEnv):
                            frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
                            tolerance=tolerance, rewards=rewards, models=models, threads=threads,
                            normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks,
-                           policy_threads=policy_threads)
+                           policy_threads=policy_threads, assist=assist)
         self.num_envs = num_envs
         self.render_mode = render_mode
         self.max_episode_steps = episode_steps(max_frames, frames_per_step)
