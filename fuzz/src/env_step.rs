@@ -58,6 +58,9 @@ thread_local! {
     static ENVS: RefCell<HashMap<(u8, u8, u8), Env>> = RefCell::new(HashMap::new());
 }
 
+/// The physics modes fuzzed (every one: the simulated bodies of `dynamic` included).
+const PHYSICS_MODES: [PhysicsMode; 4] = [PhysicsMode::Resolve, PhysicsMode::Detect, PhysicsMode::Off, PhysicsMode::Dynamic];
+
 fn config(mode: u8, opponent: u8, physics: u8) -> EnvConfig {
     let action_mode = ActionMode::ALL[mode as usize % ActionMode::ALL.len()];
     let opponents = [ControllerKind::Replay, ControllerKind::Scripted, ControllerKind::External, ControllerKind::Policy];
@@ -67,7 +70,7 @@ fn config(mode: u8, opponent: u8, physics: u8) -> EnvConfig {
         frames_per_step: if matches!(action_mode, ActionMode::Latent | ActionMode::Residual) { 4 } else { 1 },
         ..EnvConfig::default()
     };
-    cfg.physics.mode = [PhysicsMode::Resolve, PhysicsMode::Detect, PhysicsMode::Off][physics as usize % 3];
+    cfg.physics.mode = PHYSICS_MODES[physics as usize % PHYSICS_MODES.len()];
     cfg
 }
 
@@ -76,7 +79,7 @@ fn config(mode: u8, opponent: u8, physics: u8) -> EnvConfig {
 /// fails other than by refusing its action.
 pub fn env_step(data: &[u8]) {
     let Some(input) = crate::structured::<Input>(data) else { return };
-    let key = (input.mode % ActionMode::ALL.len() as u8, input.opponent % 4, input.physics % 3);
+    let key = (input.mode % ActionMode::ALL.len() as u8, input.opponent % 4, input.physics % PHYSICS_MODES.len() as u8);
     if std::env::var_os("RINGSIDE_FUZZ_DEBUG").is_some() {
         eprintln!("{key:?} {input:?}");
     }
