@@ -13,7 +13,7 @@ use ringside_motion::{Pose, Skeleton};
 use ringside_physics::correction::Mode;
 use ndarray::ArrayD;
 use ringside_physics::dynamic::summary::impact_stats;
-use ringside_physics::dynamic::{summarize, MeasureStats};
+use ringside_physics::dynamic::{summarize_bout, MeasureStats};
 use ringside_physics::PhysicsConfig;
 use serde::Serialize;
 
@@ -135,11 +135,7 @@ pub fn measure(path: &Path, fps: f64, bvh: &BvhOptions) -> Result<Figures> {
     }
     let config = PhysicsConfig { mode: Mode::Detect, touch_within_margin: simulated(&bout), ..PhysicsConfig::default() };
     let (_, _, s) = run_bout(&bout, config, true).with_context(|| name.clone())?;
-    let first_frame = bout.metadata.get("annotations_first_frame").and_then(|v| v.as_u64()).unwrap_or(0) as usize;
-    let dynamic = match (bout.arrays.get("dynamic"), bout.arrays.get("impacts")) {
-        (Some(d), Some(i)) => Some((summarize(d, i, bout.arrays.get("hits"), first_frame, bout.fps), i.clone())),
-        _ => None,
-    };
+    let dynamic = summarize_bout(&bout).zip(bout.arrays.get("impacts").cloned());
     let volume = s.volume_before.as_ref().expect("run_bout measures the volume when asked");
     let impact = s.impact_after.as_ref().expect("run_bout measures the contact impact when asked");
     let n = s.frames;

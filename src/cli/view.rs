@@ -124,7 +124,7 @@ fn dynamic_series(bout: &ringside_motion::formats::bout::Bout, n: usize) -> Opti
     if rows.ndim() != 2 || rows.shape()[1] != DYNAMIC_COLUMNS || impacts.ndim() != 2 || impacts.shape()[1] != IMPACT_COLUMNS {
         return None;
     }
-    let first = bout.metadata.get("annotations_first_frame").and_then(|v| v.as_u64()).unwrap_or(0) as usize;
+    let first = ringside_physics::dynamic::summary::annotations_first_frame(bout);
     let (mut assist, mut down) = (vec![[0.0f64; 2]; n], vec![[0u8; 2]; n]);
     for r in 0..rows.shape()[0] {
         let Some(t) = (first + r < n).then_some(first + r) else { break };

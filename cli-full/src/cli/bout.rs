@@ -10,7 +10,7 @@ use ringside_motion::rigid::max_bone_error_m;
 use ringside_motion::skeleton::HIPS;
 use ringside_motion::{Pose, Skeleton};
 use ringside_physics::correction::Mode;
-use ringside_physics::dynamic::{summarize, DynamicSummary};
+use ringside_physics::dynamic::{summarize_bout, DynamicSummary};
 use ringside_physics::volume::{penetration_volumes_cm3, summarize_penetration};
 use ringside_physics::{ContactWorld, PenetrationSummary, Ring};
 use serde_json::json;
@@ -135,10 +135,7 @@ pub fn run(args: Args) -> Result<()> {
         Ok(metrics::per_minute(n, bout.frames(), bout.fps))
     };
     let fast = [fast_of(&pos_a, &pos_b)?, fast_of(&pos_b, &pos_a)?];
-    let dynamic = match (bout.arrays.get("dynamic"), bout.arrays.get("impacts")) {
-        (Some(d), Some(i)) => Some(summarize(d, i, bout.arrays.get("hits"), 1, bout.fps)),
-        _ => None,
-    };
+    let dynamic = summarize_bout(&bout);
     let in_ring = frames.iter().filter(|p| p.iter().all(|q| Ring::default().excess(q.positions[HIPS], 0.0) <= 0.0)).count();
     let summary = json!({
         "out": args.out.display().to_string(), "frames": bout.frames(), "seed": args.seed,

@@ -18,7 +18,7 @@
 //! lift the body off its target); they add no mass.
 
 use glam::DVec3;
-use ringside_motion::skeleton::{parent, J, TOES};
+use ringside_motion::skeleton::{parent, TOES};
 use ringside_motion::Pose;
 
 use crate::body::{BodyModel, Placement, HAND_CAPSULES, N_CAPSULES};
@@ -55,15 +55,18 @@ pub fn capsule_in_link(model: &BodyModel, i: usize) -> (DVec3, DVec3) {
     }
 }
 
-/// Mass of each link, kg: its capsules' shares of the body mass, and a glove on each hand.
+/// Mass of capsule `i` in the simulated body, kg: its share of the body mass, and the glove on a glove
+/// capsule.
+pub fn capsule_mass_kg(model: &BodyModel, i: usize, glove_mass_kg: f64) -> f64 {
+    model.capsule(i).mass_kg + if HAND_CAPSULES.contains(&i) { glove_mass_kg } else { 0.0 }
+}
+
+/// Mass of each link, kg: the masses of the capsules it carries.
 pub fn link_masses(model: &BodyModel, glove_mass_kg: f64) -> [f64; N_LINKS] {
     let mut m = [0.0; N_LINKS];
     for i in 0..N_CAPSULES {
         let link = link_of_joint(capsule_joint(model, i)).expect("every capsule rides on a link");
-        m[link] += model.capsule(i).mass_kg;
-        if HAND_CAPSULES.contains(&i) {
-            m[link] += glove_mass_kg;
-        }
+        m[link] += capsule_mass_kg(model, i, glove_mass_kg);
     }
     m
 }
@@ -93,7 +96,28 @@ pub fn soles(first: &Pose) -> [(DVec3, DVec3); 2] {
     out
 }
 
-/// Whether joint `j` has a link of its own (all but the toe bases).
-pub fn has_link(j: usize) -> bool {
-    j < J && !TOES.contains(&j)
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthetic::test_skeleton;
+
+    #[test]
+    fn the_links_carry_the_whole_body_and_the_gloves() {
+        let model = BodyModel::new(&test_skeleton());
+        let m = link_masses(&model, 0.283);
+        assert!((m.iter().sum::<f64>() - (75.0 + 2.0 * 0.283)).abs() < 1e-9, "{m:?}");
+        // Each hand link is the de Leva hand (0.61 %) and its glove.
+        for hand in ringside_motion::skeleton::HANDS {
+            let l = link_of_joint(hand).unwrap();
+            assert!((m[l] - (0.0061 * 75.0 + 0.283)).abs() < 1e-9, "{}", m[l]);
+        }
+        assert!(m.iter().all(|&x| x > 0.0), "a link without mass: {m:?}");
+        // The toe bases have no link; every other joint has one, after its parent's.
+        for &t in &TOES {
+            assert_eq!(link_of_joint(t), None);
+        }
+        for l in 1..N_LINKS {
+            assert!(parent_link(l).unwrap() < l);
+        }
+    }
 }

@@ -113,8 +113,3 @@ pub const OLYMPIC_PUNCHES: [(&str, f64, f64, &str); 5] = [
     ("head linear acceleration", 58.0, 13.0, "g"),
     ("head rotational acceleration", 6343.0, 1789.0, "rad/s²"),
 ];
-
-/// The five measures of [`OLYMPIC_PUNCHES`] of one hit, in that order.
-pub fn measures(i: &HitImpact) -> [f64; 5] {
-    [i.peak_force_n, i.glove_speed_mps, i.effective_mass_kg, i.head_accel_g, i.head_rot_accel_radps2]
-}

@@ -14,5 +14,5 @@ pub mod world;
 
 pub use params::{DynamicParams, Gains, JointGroup, GLOVE_10OZ_KG, GRAVITY_MPS2};
 pub use impacts::{HitImpact, ImpactTracker, IMPACT_WINDOW_FRAMES, OLYMPIC_PUNCHES};
-pub use summary::{summarize, DynamicSummary, MeasureStats};
+pub use summary::{summarize, summarize_bout, DynamicSummary, MeasureStats};
 pub use world::{DynamicFrame, DynamicWorld, PairImpulse};

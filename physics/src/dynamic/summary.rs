@@ -4,6 +4,7 @@
 //! figures for a bout as made and as read back from its file.
 
 use ndarray::ArrayD;
+use ringside_motion::formats::bout::Bout;
 use serde::Serialize;
 
 use super::impacts::OLYMPIC_PUNCHES;
@@ -139,4 +140,17 @@ pub fn summarize(dynamic: &ArrayD<f32>, impacts: &ArrayD<f32>, hits: Option<&Arr
         }
     }
     s
+}
+
+/// The summary of a bout file made with physics `dynamic` (its `dynamic`, `impacts` and `hits` arrays, its
+/// metadata's `annotations_first_frame`); `None` for a bout that was not simulated.
+pub fn summarize_bout(bout: &Bout) -> Option<DynamicSummary> {
+    let (dynamic, impacts) = (bout.arrays.get("dynamic")?, bout.arrays.get("impacts")?);
+    Some(summarize(dynamic, impacts, bout.arrays.get("hits"), annotations_first_frame(bout), bout.fps))
+}
+
+/// The stored frame of a bout file's first annotation row (its metadata's `annotations_first_frame`: 1 for
+/// the env's bouts, whose starting frame is not annotated; 0 when absent).
+pub fn annotations_first_frame(bout: &Bout) -> usize {
+    bout.metadata.get("annotations_first_frame").and_then(|v| v.as_u64()).unwrap_or(0) as usize
 }

@@ -29,7 +29,7 @@ use ringside_motion::skeleton::{parent, HEAD, HIPS, J, NECK, TOES};
 use ringside_motion::Pose;
 use serde::Serialize;
 
-use super::articulation::{capsule_in_link, capsule_joint, link_masses, link_of_joint, parent_link, soles, LINK_JOINTS, N_LINKS, SOLE_RADIUS_M};
+use super::articulation::{capsule_in_link, capsule_joint, capsule_mass_kg, link_of_joint, parent_link, soles, LINK_JOINTS, N_LINKS, SOLE_RADIUS_M};
 use super::params::{DynamicParams, JointGroup, GRAVITY_MPS2};
 use crate::body::{BodyModel, FOOT_CAPSULES, N_CAPSULES};
 use crate::contacts::Ring;
@@ -107,7 +107,7 @@ pub struct DynamicFrame {
 #[derive(Clone, Copy, Debug)]
 struct Target {
     root: DVec3,
-    root_rot: DQuat,
+    /// Every joint's rotation relative to its parent; the root's (Hips) is its global rotation.
     local: [DQuat; J],
 }
 
@@ -138,7 +138,7 @@ impl Target {
                 None => q,
             };
         }
-        (Target { root: rigid.positions[HIPS], root_rot: local[HIPS], local }, rigid)
+        (Target { root: rigid.positions[HIPS], local }, rigid)
     }
 
     fn lerp(&self, to: &Target, a: f64) -> Target {
@@ -146,7 +146,7 @@ impl Target {
         for j in 0..J {
             local[j] = self.local[j].slerp(to.local[j], a);
         }
-        Target { root: self.root.lerp(to.root, a), root_rot: self.root_rot.slerp(to.root_rot, a), local }
+        Target { root: self.root.lerp(to.root, a), local }
     }
 
     /// The global pose of every joint under these rotations (forward kinematics).
@@ -160,7 +160,7 @@ impl Target {
                     out.positions[j] = out.positions[p] + rot[p] * model.skeleton.offsets[j];
                 }
                 None => {
-                    rot[j] = self.root_rot;
+                    rot[j] = self.local[HIPS];
                     out.positions[j] = self.root;
                 }
             }
@@ -291,33 +291,24 @@ impl DynamicWorld {
         let mut links = [[RigidBodyHandle::invalid(); N_LINKS]; 2];
         let mut joints = [[None; N_LINKS]; 2];
         let mut sole_handles = [[(ColliderHandle::invalid(), DVec3::ZERO, DVec3::ZERO); 2]; 2];
-        let mut prev = [Target { root: DVec3::ZERO, root_rot: DQuat::IDENTITY, local: [DQuat::IDENTITY; J] }; 2];
+        let mut prev = [Target { root: DVec3::ZERO, local: [DQuat::IDENTITY; J] }; 2];
         for f in 0..2 {
             let model = &models[f];
             let mut clamped = 0;
             let (target, _) = Target::of(model, &first[f], &params, &mut clamped);
             let start = target.pose(model);
             prev[f] = target;
-            let masses = link_masses(model, params.glove_mass_kg);
             let sole = soles(&start);
             for (l, &j) in LINK_JOINTS.iter().enumerate() {
                 let pose = rapier3d::math::Pose::from_parts(f32v(start.positions[j]), DQuat::from_mat3(&start.rotations[j]).as_quat().normalize());
                 let body = world.bodies.insert(RigidBodyBuilder::dynamic().pose(pose).can_sleep(false));
                 links[f][l] = body;
-                // The link's mass, shared among its capsules by their own masses (the glove goes to the
-                // glove capsule).
-                let own: Vec<usize> = (0..N_CAPSULES).filter(|&i| capsule_joint(model, i) == j).collect();
-                let capsule_sum: f64 = own.iter().map(|&i| model.capsule(i).mass_kg).sum();
-                for &i in &own {
+                // The link's capsules, each with its share of the body mass (the glove on its capsule).
+                for i in (0..N_CAPSULES).filter(|&i| capsule_joint(model, i) == j) {
                     let (a, b) = capsule_in_link(model, i);
-                    let mut m = model.capsule(i).mass_kg;
-                    if crate::body::HAND_CAPSULES.contains(&i) {
-                        m += params.glove_mass_kg;
-                    }
-                    debug_assert!(capsule_sum > 0.0 && masses[l] > 0.0);
                     world.colliders.insert_with_parent(
                         ColliderBuilder::capsule_from_endpoints(f32v(a), f32v(b), model.radius(i) as f32)
-                            .mass(m as f32)
+                            .mass(capsule_mass_kg(model, i, params.glove_mass_kg) as f32)
                             .friction(BODY_FRICTION)
                             .collision_groups(body_groups(f, i, true))
                             .user_data(encode(f, i)),
@@ -449,7 +440,7 @@ impl DynamicWorld {
                 joint_omega[f][j] = rotation_between(self.prev[f].local[j], cur[f].local[j]) / dt_s;
             }
             root_vel[f] = (cur[f].root - self.prev[f].root) / dt_s;
-            root_omega[f] = rotation_between(self.prev[f].root_rot, cur[f].root_rot) / dt_s;
+            root_omega[f] = rotation_between(self.prev[f].local[HIPS], cur[f].local[HIPS]) / dt_s;
         }
         let mut pairs: Vec<PairImpulse> = Vec::new();
         for k in 0..steps {
@@ -484,7 +475,6 @@ impl DynamicWorld {
                     "dynamic physics: fighter {f}'s joint {j} left the finite range (the simulation diverged)"
                 )));
             }
-            let model = &self.models[f];
             frame.assist_fraction_bw[f] = frame.assist_force_n[f] / (self.mass_kg[f] * GRAVITY_MPS2);
             let mut sum = 0.0;
             for j in 0..J {
@@ -502,7 +492,6 @@ impl DynamicWorld {
             let target_tilt = tilt(&rigid[f]);
             frame.fallen[f] = (head.y < p.fall_head_height_m && rigid[f].positions[HEAD].y - head.y > FALL_HEAD_MARGIN_M)
                 || (frame.trunk_tilt_rad[f] > p.fall_tilt_rad && frame.trunk_tilt_rad[f] - target_tilt > FALL_TILT_MARGIN_RAD);
-            let _ = model;
         }
         self.prev = cur;
         *out = poses;
@@ -621,7 +610,7 @@ impl DynamicWorld {
         let (x, v) = (f64v(body.translation()), f64v(body.linvel()));
         let (q, w) = (f64q(*body.rotation()), f64v(body.angvel()));
         let mut force = m * (p.root_kp_per_s2 * (t.root - x) + p.root_kd_per_s * (v_target - v));
-        let mut torque = p.root_rot_kp_nm_per_rad * rotation_between(q, t.root_rot) + p.root_rot_kd_nms_per_rad * (w_target - w);
+        let mut torque = p.root_rot_kp_nm_per_rad * rotation_between(q, t.local[HIPS]) + p.root_rot_kd_nms_per_rad * (w_target - w);
         let mut capped = false;
         if force.length() > cap_force {
             force *= cap_force / force.length();
