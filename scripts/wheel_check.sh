@@ -4,6 +4,14 @@
 # with the checkout's assets/ hidden (a private mount namespace binds an empty folder over it, where the
 # machine allows one), plays a policy-vs-policy bout and a Gymnasium episode. Prints the wheel's size and the
 # figures it measured. Usage: bash scripts/wheel_check.sh [WORK_DIR] (default: a temporary folder, removed after).
+#
+# Dependencies: a fresh install of torch from PyPI needs about 10 GiB of disk while pip unpacks it (torch and its
+# CUDA wheels), and a CI run out of disk fails however good the wheel is. So WHEEL_CHECK_DEPS picks:
+#   fresh   pip installs the wheel with all its dependencies, as a user's `pip install` would;
+#   shared  pip resolves the wheel's dependencies against PyPI (--dry-run: metadata only, nothing unpacked), installs
+#           the wheel alone, and the new environment borrows those dependencies from the checkout's .venv (a .pth
+#           file); the wheel's own files, assets included, still come from the new environment;
+#   auto    (default) fresh when the work folder's disk has WHEEL_CHECK_FRESH_GIB (default 16) GiB free, else shared.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo=$PWD
@@ -22,12 +30,31 @@ echo "wheel_check: $(basename "$wheel"), $(du -h "$wheel" | cut -f1)"
 listing=$(unzip -Z1 "$wheel")
 grep -q "^ringside/assets/models/default/" <<<"$listing" || { echo "wheel_check: the wheel lacks ringside/assets/models/default" >&2; exit 1; }
 
+deps=${WHEEL_CHECK_DEPS:-auto}
+if [ "$deps" = auto ]; then
+  free_gib=$(( $(df -Pk "$work" | awk 'NR==2 {print $4}') / 1024 / 1024 ))
+  if [ "$free_gib" -ge "${WHEEL_CHECK_FRESH_GIB:-16}" ]; then deps=fresh; else deps=shared; fi
+  echo "wheel_check: $free_gib GiB free under $work: dependencies $deps"
+fi
 echo "wheel_check: installing it into a new virtual environment"
 rm -rf "$work/venv"
 python3 -m venv "$work/venv"
+pip=("$work/venv/bin/pip" install -q --disable-pip-version-check --no-cache-dir)
 start=$SECONDS
-"$work/venv/bin/pip" install -q --disable-pip-version-check --no-cache-dir "$wheel"
-echo "wheel_check: installed with its dependencies in $((SECONDS - start)) s"
+case "$deps" in
+  fresh)
+    "${pip[@]}" "$wheel"
+    echo "wheel_check: installed with its dependencies in $((SECONDS - start)) s" ;;
+  shared)
+    [ -x "$repo/.venv/bin/python" ] || { echo "wheel_check: shared dependencies need the checkout's .venv (bash scripts/setup.sh)" >&2; exit 1; }
+    "${pip[@]}" --dry-run --ignore-installed --report "$work/resolved.json" "$wheel"
+    python3 scripts/wheel_resolved.py "$work/resolved.json"
+    "${pip[@]}" --no-deps "$wheel"
+    site=$("$work/venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+    "$repo/.venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])' > "$site/zz_borrowed_deps.pth"
+    echo "wheel_check: installed without its dependencies (borrowed from .venv) in $((SECONDS - start)) s" ;;
+  *) echo "wheel_check: WHEEL_CHECK_DEPS must be auto, fresh or shared, not '$deps'" >&2; exit 1 ;;
+esac
 
 mkdir -p "$work/elsewhere"
 cat > "$work/elsewhere/play.py" <<'EOF'
