@@ -12,7 +12,7 @@ use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArrayDyn, Py
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use ringside_env::{ActionMode, ControllerKind, Env, EnvConfig, EnvError, RewardTerms, StepInfo, VecEnv, VecStep, OBS_DIM};
+use ringside_env::{ActionMode, ControllerKind, Env, EnvConfig, EnvError, RewardTerms, StepInfo, VecEnv, VecStep, BODY_STATE_DIM, OBS_DIM};
 use ringside_physics::correction::Mode;
 
 fn err(e: EnvError) -> PyErr {
@@ -67,8 +67,9 @@ fn make_config(
         if c.physics.mode != Mode::Dynamic {
             return Err(PyValueError::new_err(format!("assist={a}: applies to physics=\"dynamic\" only (this env runs {:?})", c.physics.mode.name())));
         }
-        // Range and NaN are checked with the rest of the config (the error names dynamic.assist).
-        c.physics.dynamic.assist = a;
+        // The agents' own assist; range and NaN are checked with the rest of the config (the error names
+        // agent_assist).
+        c.agent_assist = Some(a);
     }
     if let Some(d) = rewards {
         for (k, v) in d.iter() {
@@ -155,9 +156,16 @@ impl PyEnv {
         Ok(PyEnv { env: Mutex::new(env) })
     }
 
+    /// Length of one fighter's observation: OBS_DIM, and BODY_STATE_DIM more in physics "dynamic".
     #[getter]
-    fn obs_dim(&self) -> usize {
-        OBS_DIM
+    fn obs_dim(&self) -> PyResult<usize> {
+        Ok(locked(&self.env)?.obs_dim())
+    }
+
+    /// Changes the assist (physics "dynamic" only; body weights, 0 to 10) from the next frame on and for
+    /// the bouts after the next reset (a curriculum).
+    fn set_assist(&self, assist: f64) -> PyResult<()> {
+        locked(&self.env)?.set_assist(assist).map_err(err)
     }
 
     #[getter]
@@ -281,6 +289,17 @@ impl PyVecEnv {
         Ok(locked(&self.inner)?.0.action_dim())
     }
 
+    /// Length of one fighter's observation (see Env.obs_dim).
+    #[getter]
+    fn obs_dim(&self) -> PyResult<usize> {
+        Ok(locked(&self.inner)?.0.obs_dim())
+    }
+
+    /// Changes every bout's assist (see Env.set_assist).
+    fn set_assist(&self, assist: f64) -> PyResult<()> {
+        locked(&self.inner)?.0.set_assist(assist).map_err(err)
+    }
+
     #[getter]
     fn externals(&self) -> PyResult<Vec<usize>> {
         Ok(locked(&self.inner)?.0.externals().to_vec())
@@ -297,7 +316,8 @@ impl PyVecEnv {
         let mut g = locked(&self.inner)?;
         let n = g.0.num_envs();
         let s = g.0.reset(seed).map_err(err)?;
-        Ok(PyArray1::from_vec(py, s.obs).reshape([n, 2, OBS_DIM])?)
+        let dim = g.0.obs_dim();
+        Ok(PyArray1::from_vec(py, s.obs).reshape([n, 2, dim])?)
     }
 
     /// `actions` (num_envs, externals, action_dim) float32 → (obs, rewards (num_envs, 2), terminated,
@@ -321,7 +341,7 @@ impl PyVecEnv {
         let g = locked(&self.inner)?;
         let out = &g.1;
         Ok((
-            PyArray1::from_slice(py, &out.obs).reshape([n, 2, OBS_DIM])?,
+            PyArray1::from_slice(py, &out.obs).reshape([n, 2, g.0.obs_dim()])?,
             PyArray1::from_slice(py, &out.rewards).reshape([n, 2])?,
             PyArray1::from_slice(py, &out.terminated),
             PyArray1::from_slice(py, &out.truncated),
@@ -358,7 +378,8 @@ impl PyVecEnv {
         let n = g.0.num_envs();
         let mut out = VecStep::default();
         let done = g.0.reset_ended(&mut out).map_err(err)?;
-        Ok((done, PyArray1::from_vec(py, out.obs).reshape([n, 2, OBS_DIM])?))
+        let dim = g.0.obs_dim();
+        Ok((done, PyArray1::from_vec(py, out.obs).reshape([n, 2, dim])?))
     }
 
     /// An RGB image (height, width, 3) uint8 of bout `index`'s current frame.
@@ -414,6 +435,7 @@ fn _ringside(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyEnv>()?;
     m.add_class::<PyVecEnv>()?;
     m.add("OBS_DIM", OBS_DIM)?;
+    m.add("BODY_STATE_DIM", BODY_STATE_DIM)?;
     m.add("OBS_CLIP", ringside_env::observation::OBS_CLIP)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

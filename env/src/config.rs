@@ -134,6 +134,12 @@ pub struct RewardWeights {
     pub glove_speed: f64,
     /// Per frame and glove held within 0.3 m of the fighter's own head (the guard).
     pub guard: f64,
+    /// A hit whose impulse is below this scores nothing in `hit_landed` and `hit_received`, N·s (default 0:
+    /// every hit scores). With the cap, SMPLOlympics' rule for punches (a force threshold and a cap): a
+    /// touch is not a punch, and one hard punch is not worth a bout of them.
+    pub hit_gate_ns: f64,
+    /// A hit's impulse scores up to this, N·s (default 0: no cap).
+    pub hit_cap_ns: f64,
 }
 
 impl Default for RewardWeights {
@@ -149,6 +155,8 @@ impl Default for RewardWeights {
             range: 0.005,
             glove_speed: 0.002,
             guard: 0.001,
+            hit_gate_ns: 0.0,
+            hit_cap_ns: 0.0,
         }
     }
 }
@@ -170,9 +178,32 @@ impl RewardWeights {
         ]
     }
 
-    /// Sets the weight called `name`; the error lists the names.
+    /// The impulse a hit of `impulse_ns` scores: none below the gate, at most the cap (when one is set).
+    pub fn scored_impulse_ns(&self, impulse_ns: f64) -> f64 {
+        if impulse_ns < self.hit_gate_ns {
+            0.0
+        } else if self.hit_cap_ns > 0.0 {
+            impulse_ns.min(self.hit_cap_ns)
+        } else {
+            impulse_ns
+        }
+    }
+
+    /// Sets the weight called `name`, or the hits' gate or cap (`hit_gate_ns`, `hit_cap_ns`: N·s, not
+    /// negative); the error lists the names.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
-        let mut names = Vec::new();
+        if let Some(slot) = match name {
+            "hit_gate_ns" => Some(&mut self.hit_gate_ns),
+            "hit_cap_ns" => Some(&mut self.hit_cap_ns),
+            _ => None,
+        } {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(format!("{name} = {value}: an impulse in N·s, 0 or more"));
+            }
+            *slot = value;
+            return Ok(());
+        }
+        let mut names = vec!["hit_gate_ns", "hit_cap_ns"];
         for (n, slot) in self.named_mut() {
             if n == name {
                 *slot = value;
@@ -220,6 +251,11 @@ pub struct EnvConfig {
     /// the gap fading out over the chunk ([`crate::chunk_blend`]), instead of kinking at every chunk boundary.
     /// Off, the policy's frames as predicted (paper fidelity).
     pub blend_policy_chunks: bool,
+    /// Physics `dynamic`: the external fighters' (the agents') assist, body weights (0 to 10); `None` gives
+    /// them `physics.dynamic.assist`, as the other fighters always have. An agent's curriculum anneals its
+    /// own help; the scripted boxer, the policy and the capture track motion that a body cannot stand on
+    /// without it (docs/dynamic.md).
+    pub agent_assist: Option<f64>,
     /// The reaction policy's model directory (policy fighters, latent and residual actions; default the
     /// bundled `assets/models/default`).
     pub policy_model: PathBuf,
@@ -243,6 +279,7 @@ impl Default for EnvConfig {
             normalize_observations: true,
             rigid_bodies: true,
             blend_policy_chunks: true,
+            agent_assist: None,
             policy_model: bundled_model_dir(DEFAULT_MODEL),
             sparse_model: bundled_model_dir(SPARSE_MODEL),
         }
@@ -278,6 +315,14 @@ impl EnvConfig {
         for (name, v) in w.named_mut() {
             if !v.is_finite() {
                 return Err(format!("rewards.{name} = {v}: must be finite"));
+            }
+        }
+        if let Some(a) = self.agent_assist {
+            if self.physics.mode != ringside_physics::correction::Mode::Dynamic {
+                return Err(format!("agent_assist = {a}: applies to physics dynamic only (this env runs {})", self.physics.mode.name()));
+            }
+            if !(a.is_finite() && (0.0..=10.0).contains(&a)) {
+                return Err(format!("agent_assist = {a}: must be between 0 and 10 body weights"));
             }
         }
         self.physics.validate().map_err(|e| e.to_string())

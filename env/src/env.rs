@@ -14,6 +14,7 @@ use rand_pcg::Pcg64Mcg;
 use ringside_motion::features::{AgentFeature, AGENT_DIM, SPARSE_DIM};
 use ringside_motion::formats::bout::Bout;
 use ringside_motion::metrics;
+use ringside_motion::root::root_frame;
 use ringside_motion::skeleton::HEAD;
 use ringside_motion::{Clip, Pose};
 use ringside_physics::annotations::Annotations;
@@ -30,6 +31,7 @@ use crate::config::{ActionMode, ControllerKind, EnvConfig};
 use crate::fighter::{seed_frames, starting_fighter, Fighter, Opponent};
 use crate::sparring::scripted::bundled_library;
 use crate::sparring::{Library, ScriptedFighter, Style};
+use crate::body_observation::{dynamic_observation_stats, write_body_observation, BODY_STATE_DIM};
 use crate::observation::{observation_stats, write_observation, StepContact, OBS_DIM};
 use crate::start::{Assets, STANDING_FRAMES_30FPS};
 
@@ -221,6 +223,21 @@ pub struct Env {
     stored: Option<StoredDetector>,
 }
 
+/// Hands `config`'s agent assist, if any, to the external fighters' simulated bodies.
+fn give_agent_assist(physics: &mut Physics, config: &EnvConfig) {
+    let Some(a) = config.agent_assist else { return };
+    for f in 0..2 {
+        if config.controllers[f] == ControllerKind::External {
+            physics.set_assist(f, a).expect("validated with the config");
+        }
+    }
+}
+
+/// Length of one fighter's observation under `config` (see [`Env::obs_dim`]).
+pub fn obs_dim(config: &EnvConfig) -> usize {
+    OBS_DIM + if config.physics.mode == Mode::Dynamic { BODY_STATE_DIM } else { 0 }
+}
+
 impl Env {
     /// An environment of `config` with the bundled assets; call `reset` before stepping.
     pub fn new(config: EnvConfig) -> Result<Env, EnvError> {
@@ -317,6 +334,25 @@ impl Env {
         self.action_dim
     }
 
+    /// Length of one fighter's observation: [`OBS_DIM`], and [`BODY_STATE_DIM`] more in physics `dynamic` (the
+    /// simulated body's block, [`crate::body_observation`]).
+    pub fn obs_dim(&self) -> usize {
+        obs_dim(&self.config)
+    }
+
+    /// Changes the external fighters' assist ([`EnvConfig::agent_assist`]: body weights, 0 to 10; physics
+    /// `dynamic` only) from the next frame on, and for the bouts after: a curriculum anneals it while an
+    /// agent trains.
+    pub fn set_assist(&mut self, assist: f64) -> Result<(), EnvError> {
+        let config = EnvConfig { agent_assist: Some(assist), ..self.config.clone() };
+        config.validate().map_err(EnvError::Config)?;
+        self.config.agent_assist = Some(assist);
+        if let Some(physics) = self.physics.as_mut() {
+            give_agent_assist(physics, &self.config);
+        }
+        Ok(())
+    }
+
     /// Starts a bout. The same seed gives the same bout, bit for bit: every random choice comes from one
     /// generator seeded here.
     pub fn reset(&mut self, seed: u64) -> Result<([Vec<f32>; 2], StepInfo), EnvError> {
@@ -373,6 +409,7 @@ impl Env {
         blue.chunk_blend = blend(1);
         let models = [Arc::new(BodyModel::from_pose(red.pose())), Arc::new(BodyModel::from_pose(blue.pose()))];
         let mut physics = Physics::new(models[0].clone(), models[1].clone(), self.config.physics)?;
+        give_agent_assist(&mut physics, &self.config);
         if matches!(self.config.physics.mode, Mode::Resolve | Mode::Dynamic) {
             // The starting frame goes through the correction (or the simulation) too (close starts
             // overlap): every frame of a bout, the first included, is a corrected one.
@@ -428,19 +465,20 @@ impl Env {
     }
 
     fn observations(&self) -> [Vec<f32>; 2] {
-        let mut both = vec![0f32; 2 * OBS_DIM];
+        let dim = self.obs_dim();
+        let mut both = vec![0f32; 2 * dim];
         self.write_observations(&mut both);
-        let blue = both.split_off(OBS_DIM);
+        let blue = both.split_off(dim);
         [both, blue]
     }
 
-    /// Writes both fighters' observations into `out`, red's then blue's (length `2 · OBS_DIM`): normalised
-    /// and clipped unless the config says raw.
+    /// Writes both fighters' observations into `out`, red's then blue's (length `2 · obs_dim()`):
+    /// normalised and clipped unless the config says raw.
     pub(crate) fn write_observations(&self, out: &mut [f32]) {
         self.write_raw_observations(out);
         if self.config.normalize_observations {
-            let stats = observation_stats();
-            for o in out.chunks_mut(OBS_DIM) {
+            let stats = if self.config.physics.mode == Mode::Dynamic { dynamic_observation_stats() } else { observation_stats() };
+            for o in out.chunks_mut(self.obs_dim()) {
                 stats.normalize(o);
             }
         }
@@ -450,9 +488,10 @@ impl Env {
     /// config's normalisation.
     pub fn raw_observations(&self) -> Option<[Vec<f32>; 2]> {
         self.fighters.as_ref()?;
-        let mut both = vec![0f32; 2 * OBS_DIM];
+        let dim = self.obs_dim();
+        let mut both = vec![0f32; 2 * dim];
         self.write_raw_observations(&mut both);
-        let blue = both.split_off(OBS_DIM);
+        let blue = both.split_off(dim);
         Some([both, blue])
     }
 
@@ -460,9 +499,12 @@ impl Env {
         let f = self.fighters.as_ref().expect("reset before observing");
         let t = self.frame as f64 / self.config.max_frames as f64;
         let half = self.config.physics.ring.half_side_m;
-        let (red, blue) = out.split_at_mut(OBS_DIM);
-        for (i, o) in [red, blue].into_iter().enumerate() {
-            write_observation(o, &f[i], &f[1 - i], self.centre, &self.last_contact[i], half, t, FPS);
+        let world = self.physics.as_ref().and_then(|p| p.dynamic_world());
+        for (i, o) in out.chunks_mut(self.obs_dim()).enumerate() {
+            write_observation(&mut o[..OBS_DIM], &f[i], &f[1 - i], self.centre, &self.last_contact[i], half, t, FPS);
+            if let Some(w) = world {
+                write_body_observation(&mut o[OBS_DIM..], w, i, &root_frame(f[i].pose()).rotation, 1.0 / FPS);
+            }
         }
     }
 
@@ -600,8 +642,9 @@ impl Env {
             contact[d].hits_received += 1.0;
             contact[a].impulse_landed_ns += h.impulse_ns as f32;
             contact[d].impulse_received_ns += h.impulse_ns as f32;
-            terms[a].hit_landed += w.hit_landed * h.impulse_ns;
-            terms[d].hit_received -= w.hit_received * h.impulse_ns;
+            let scored = w.scored_impulse_ns(h.impulse_ns);
+            terms[a].hit_landed += w.hit_landed * scored;
+            terms[d].hit_received -= w.hit_received * scored;
         }
         for b in &report.blocks {
             let defender = b.defender();
@@ -633,8 +676,12 @@ impl Env {
                 terms[i].facing_away -= w.facing_away;
             }
             shaping_terms(&w, &fighters[i], &fighters[1 - i], FPS, &mut terms[i]);
-            let head_y = fighters[i].pose().positions[HEAD].y;
-            self.down_frames[i] = if head_y < self.config.knockdown_head_height_m { self.down_frames[i] + 1 } else { 0 };
+            // Down: the head low, in every mode; in physics dynamic also fallen as the simulation defines
+            // it (down where its target is not: a body knocked off its target's feet). A body-mode agent's
+            // targets follow its own state down, so the head rule is the one that sees it on the floor.
+            let head_low = fighters[i].pose().positions[HEAD].y < self.config.knockdown_head_height_m;
+            let down = head_low || physics.dynamic_world().is_some_and(|w| w.frame().fallen[i]);
+            self.down_frames[i] = if down { self.down_frames[i] + 1 } else { 0 };
         }
         self.frame += 1;
         if self.record {

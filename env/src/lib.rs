@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 pub mod body;
+pub mod body_observation;
 pub mod brain;
 pub mod chunk_blend;
 pub mod config;
@@ -19,6 +20,7 @@ pub mod vec_env;
 
 pub use config::{ActionMode, ControllerKind, EnvConfig, RewardWeights};
 pub use fighter::{Fighter, Opponent};
-pub use env::{Env, EnvError, RewardTerms, Step, StepInfo, FIGHTER_NAMES, FPS};
+pub use body_observation::BODY_STATE_DIM;
+pub use env::{obs_dim, Env, EnvError, RewardTerms, Step, StepInfo, FIGHTER_NAMES, FPS};
 pub use observation::OBS_DIM;
 pub use vec_env::{VecEnv, VecStep};

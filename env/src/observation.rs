@@ -56,12 +56,12 @@ pub struct ObservationStats {
 }
 
 impl ObservationStats {
-    /// Mean and floored standard deviation of `rows` (each of length [`OBS_DIM`]), in f64.
-    pub fn fit<'a>(rows: impl Iterator<Item = &'a [f32]>, fitted_on: String) -> ObservationStats {
-        let (mut n, mut sum, mut sq) = (0usize, vec![0f64; OBS_DIM], vec![0f64; OBS_DIM]);
+    /// Mean and floored standard deviation of `rows` (each of length `dim`), in f64.
+    pub fn fit<'a>(rows: impl Iterator<Item = &'a [f32]>, dim: usize, fitted_on: String) -> ObservationStats {
+        let (mut n, mut sum, mut sq) = (0usize, vec![0f64; dim], vec![0f64; dim]);
         for r in rows {
             n += 1;
-            for k in 0..OBS_DIM {
+            for k in 0..dim {
                 sum[k] += r[k] as f64;
                 sq[k] += (r[k] as f64) * (r[k] as f64);
             }
@@ -168,7 +168,7 @@ mod tests {
     #[test]
     fn normalising_standardises_and_clips() {
         let rows: Vec<Vec<f32>> = (0..4).map(|i| vec![i as f32; OBS_DIM]).collect();
-        let s = ObservationStats::fit(rows.iter().map(|r| r.as_slice()), "test".into());
+        let s = ObservationStats::fit(rows.iter().map(|r| r.as_slice()), OBS_DIM, "test".into());
         assert!((s.mean[0] - 1.5).abs() < 1e-6);
         let mut o = vec![1.5 + s.std[0]; OBS_DIM];
         s.normalize(&mut o);

@@ -14,7 +14,6 @@ use ringside_policy::Query;
 use crate::config::{ControllerKind, EnvConfig};
 use crate::brain::{predict_by_model, SharedPolicy};
 use crate::env::{Env, EnvError, StepInfo, StepOutcome};
-use crate::observation::OBS_DIM;
 
 /// One bout of the batch with its autoreset bookkeeping.
 struct Slot {
@@ -24,7 +23,7 @@ struct Slot {
 }
 
 impl Slot {
-    /// Resets the bout with `seed` and writes its first observations into its `(2, OBS_DIM)` row; its next
+    /// Resets the bout with `seed` and writes its first observations into its `(2, obs_dim)` row; its next
     /// episode will be seeded from `seed` by one LCG step.
     fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), EnvError> {
         self.env.start(seed)?;
@@ -59,7 +58,7 @@ pub const MAX_THREADS: usize = 256;
 /// What a batched step writes, reused between steps.
 #[derive(Clone, Debug, Default)]
 pub struct VecStep {
-    /// Observations, one row of [`crate::OBS_DIM`] per external fighter.
+    /// Observations, one row of [`VecEnv::obs_dim`] numbers per fighter.
     pub obs: Vec<f32>,
     /// Rewards, one per external fighter.
     pub rewards: Vec<f64>,
@@ -70,8 +69,8 @@ pub struct VecStep {
 }
 
 impl VecStep {
-    fn sized(n: usize) -> VecStep {
-        VecStep { obs: vec![0.0; n * 2 * OBS_DIM], rewards: vec![0.0; n * 2], terminated: vec![false; n], truncated: vec![false; n] }
+    fn sized(n: usize, obs_dim: usize) -> VecStep {
+        VecStep { obs: vec![0.0; n * 2 * obs_dim], rewards: vec![0.0; n * 2], terminated: vec![false; n], truncated: vec![false; n] }
     }
 }
 
@@ -146,6 +145,19 @@ impl VecEnv {
         self.action_dim
     }
 
+    /// Length of one fighter's observation ([`Env::obs_dim`]).
+    pub fn obs_dim(&self) -> usize {
+        self.slots[0].env.obs_dim()
+    }
+
+    /// Changes every bout's assist ([`Env::set_assist`]).
+    pub fn set_assist(&mut self, assist: f64) -> Result<(), EnvError> {
+        for s in &mut self.slots {
+            s.env.set_assist(assist)?;
+        }
+        Ok(())
+    }
+
     /// Indices of the external fighters (whose actions `step` takes), in order.
     pub fn externals(&self) -> &[usize] {
         &self.externals
@@ -160,11 +172,12 @@ impl VecEnv {
     /// same-step autoreset), writing its first observations into its row of `out.obs`; returns their
     /// indices. Each continues its own seed sequence, as the next-step autoreset would.
     pub fn reset_ended(&mut self, out: &mut VecStep) -> Result<Vec<usize>, EnvError> {
-        if out.obs.len() != self.slots.len() * 2 * OBS_DIM {
-            *out = VecStep::sized(self.slots.len());
+        if out.obs.len() != self.slots.len() * 2 * self.obs_dim() {
+            *out = VecStep::sized(self.slots.len(), self.obs_dim());
         }
         let mut done = Vec::new();
-        for (i, (slot, obs)) in self.slots.iter_mut().zip(out.obs.chunks_mut(2 * OBS_DIM)).enumerate() {
+        let obs_dim = self.obs_dim();
+        for (i, (slot, obs)) in self.slots.iter_mut().zip(out.obs.chunks_mut(2 * obs_dim)).enumerate() {
             if slot.needs_reset {
                 slot.reset(slot.next_seed, obs)?;
                 self.infos[i] = StepInfo::default();
@@ -176,8 +189,9 @@ impl VecEnv {
 
     /// Resets every bout (bout i with seed + i) and returns the observations.
     pub fn reset(&mut self, seed: u64) -> Result<VecStep, EnvError> {
-        let mut out = VecStep::sized(self.slots.len());
-        let items = self.slots.iter_mut().zip(out.obs.chunks_mut(2 * OBS_DIM)).enumerate();
+        let obs_dim = self.obs_dim();
+        let mut out = VecStep::sized(self.slots.len(), obs_dim);
+        let items = self.slots.iter_mut().zip(out.obs.chunks_mut(2 * obs_dim)).enumerate();
         run_all(self.pool.as_ref(), items, |i, (slot, obs)| slot.reset(seed.wrapping_add(i as u64), obs))?;
         self.was_reset = true;
         Ok(out)
@@ -199,8 +213,8 @@ impl VecEnv {
                 reason: format!("expected {} numbers ({n} envs × {} fighters × {}), got {}", n * per_env, self.externals.len(), self.action_dim, actions.len()),
             });
         }
-        if out.rewards.len() != 2 * n {
-            *out = VecStep::sized(n);
+        if out.rewards.len() != 2 * n || out.obs.len() != n * 2 * self.obs_dim() {
+            *out = VecStep::sized(n, self.obs_dim());
         }
         let (externals, action_dim) = (&self.externals, self.action_dim);
         let split = |i: usize| -> [Option<&[f32]>; 2] {
@@ -219,6 +233,7 @@ impl VecEnv {
             }
         }
         let last = self.frames_per_step - 1;
+        let obs_dim = self.obs_dim();
         for k in 0..self.frames_per_step {
             let mut round = vec![false; n];
             for (i, slot) in self.slots.iter_mut().enumerate() {
@@ -230,7 +245,7 @@ impl VecEnv {
             if batched && round.contains(&true) {
                 predict_batched(&mut self.slots, &round, self.policy_threads)?;
             }
-            let items = self.slots.iter_mut().zip(progress.iter_mut()).zip(out.obs.chunks_mut(2 * OBS_DIM)).enumerate();
+            let items = self.slots.iter_mut().zip(progress.iter_mut()).zip(out.obs.chunks_mut(2 * obs_dim)).enumerate();
             run_all(self.pool.as_ref(), items, |i, ((slot, pr), obs)| {
                 if k == 0 && slot.needs_reset {
                     slot.reset(slot.next_seed, obs)?;

@@ -101,16 +101,27 @@ enum Behaviour {
     /// Pose mode, every joint's height feature at its lowest (the crouch that knocked the fighter down and
     /// beat every other behaviour under the old reward).
     PoseCrouch,
+    /// Physics dynamic: body mode, zero action, without the assist: the body falls over by itself.
+    FallOver,
 }
 
-/// Red's return and how its bouts ended, over `seeds`.
-fn returns(b: Behaviour, seeds: std::ops::Range<u64>) -> (f64, Vec<&'static str>) {
+/// Red's return and how its bouts ended, over `seeds`; `dynamic` runs the simulated bodies with
+/// `ringside/BoxingDynamic-v0`'s hit gate and cap.
+fn returns(b: Behaviour, seeds: std::ops::Range<u64>, dynamic: bool) -> (f64, Vec<&'static str>) {
     let (red, mode) = match b {
         Behaviour::Scripted => (ControllerKind::Scripted, ActionMode::Body),
         Behaviour::PoseCrouch => (ControllerKind::External, ActionMode::Pose),
         _ => (ControllerKind::External, ActionMode::Body),
     };
-    let config = EnvConfig { controllers: [red, ControllerKind::Scripted], action_mode: mode, frames_per_step: 4, ..EnvConfig::default() };
+    let mut config = EnvConfig { controllers: [red, ControllerKind::Scripted], action_mode: mode, frames_per_step: 4, ..EnvConfig::default() };
+    if dynamic {
+        config.physics.mode = ringside_physics::correction::Mode::Dynamic;
+        config.rewards.hit_gate_ns = 2.0;
+        config.rewards.hit_cap_ns = 10.0;
+    }
+    if matches!(b, Behaviour::FallOver) {
+        config.agent_assist = Some(0.0);
+    }
     let mut env = Env::new(config).unwrap();
     let action: Vec<f32> = match b {
         Behaviour::WalkOut => {
@@ -145,10 +156,10 @@ fn returns(b: Behaviour, seeds: std::ops::Range<u64>) -> (f64, Vec<&'static str>
 #[test]
 fn the_default_reward_orders_behaviours_as_a_boxer_would() {
     let seeds = 0..3;
-    let (scripted, _) = returns(Behaviour::Scripted, seeds.clone());
-    let (still, still_ends) = returns(Behaviour::StandStill, seeds.clone());
-    let (out, out_ends) = returns(Behaviour::WalkOut, seeds.clone());
-    let (down, down_ends) = returns(Behaviour::PoseCrouch, seeds.clone());
+    let (scripted, _) = returns(Behaviour::Scripted, seeds.clone(), false);
+    let (still, still_ends) = returns(Behaviour::StandStill, seeds.clone(), false);
+    let (out, out_ends) = returns(Behaviour::WalkOut, seeds.clone(), false);
+    let (down, down_ends) = returns(Behaviour::PoseCrouch, seeds.clone(), false);
     println!("returns over 3 bouts: scripted {scripted:.2}, stand still {still:.2}, walk out {out:.2}, self-knockdown {down:.2}");
     assert!(still_ends.iter().all(|e| e.is_empty()), "standing still ended early: {still_ends:?}");
     assert!(out_ends.iter().all(|e| *e == "out_of_ring"), "walking out must leave the ring: {out_ends:?}");
@@ -156,4 +167,22 @@ fn the_default_reward_orders_behaviours_as_a_boxer_would() {
     assert!(scripted > still, "the scripted boxer ({scripted}) must beat standing still ({still})");
     assert!(still > out, "standing still ({still}) must beat walking out of the ring ({out})");
     assert!(still > down, "standing still ({still}) must beat knocking yourself down ({down})");
+}
+
+#[test]
+fn in_physics_dynamic_the_reward_orders_them_too_and_a_fall_is_the_knockdown() {
+    let seeds = 0..3;
+    let (scripted, _) = returns(Behaviour::Scripted, seeds.clone(), true);
+    let (still, still_ends) = returns(Behaviour::StandStill, seeds.clone(), true);
+    let (out, out_ends) = returns(Behaviour::WalkOut, seeds.clone(), true);
+    let (fell, fell_ends) = returns(Behaviour::FallOver, seeds.clone(), true);
+    println!("dynamic, returns over 3 bouts: scripted {scripted:.2}, stand still {still:.2}, walk out {out:.2}, fall over {fell:.2}");
+    assert!(still_ends.iter().all(|e| e.is_empty()), "standing still (with the assist) ended early: {still_ends:?}");
+    // A simulated body walked backwards by its root target is dragged into the ropes, which are walls here,
+    // and may stay pinned there: most bouts, not all, end outside.
+    assert!(out_ends.iter().filter(|e| **e == "out_of_ring").count() >= 2, "walking out must leave the ring: {out_ends:?}");
+    assert!(fell_ends.iter().all(|e| *e == "knockdown"), "a body without the assist must fall and be down: {fell_ends:?}");
+    assert!(scripted > still, "the scripted boxer ({scripted}) must beat standing still ({still})");
+    assert!(still > out, "standing still ({still}) must beat walking out of the ring ({out})");
+    assert!(still > fell, "standing still ({still}) must beat falling over ({fell})");
 }

@@ -182,6 +182,8 @@ pub struct Physics {
     frame: u64,
     /// Mode `dynamic`: the simulated bodies, built at the bout's first frame.
     dynamic: Option<Box<DynamicWorld>>,
+    /// Mode `dynamic`: each fighter's assist where it is not the config's (set before the world exists).
+    assist_bw: [Option<f64>; 2],
     impacts: ImpactTracker,
 }
 
@@ -206,6 +208,7 @@ impl Physics {
             report: FrameReport { contacts: Vec::with_capacity(64), ..Default::default() },
             frame: 0,
             dynamic: None,
+            assist_bw: [None; 2],
             impacts: ImpactTracker::default(),
         })
     }
@@ -228,6 +231,17 @@ impl Physics {
     /// The last step's report.
     pub fn report(&self) -> &FrameReport {
         &self.report
+    }
+
+    /// Mode `dynamic`: gives fighter `f` its own assist cap (body weights, 0 to 10), from the next frame
+    /// on (the world is built on the first frame: it takes the cap then).
+    pub fn set_assist(&mut self, f: usize, assist_bw: f64) -> Result<()> {
+        crate::dynamic::DynamicParams { assist: assist_bw, ..self.config.dynamic }.validate()?;
+        self.assist_bw[f] = Some(assist_bw);
+        if let Some(w) = self.dynamic.as_deref_mut() {
+            w.set_assist(f, assist_bw)?;
+        }
+        Ok(())
     }
 
     /// Mode `dynamic`: the simulated bodies (`None` before the first frame).
@@ -369,7 +383,12 @@ impl Physics {
             r.correction = stats;
         }
         if self.dynamic.is_none() {
-            let world = DynamicWorld::new(self.models.clone(), self.config.dynamic, &self.config.ring, &targets)?;
+            let mut world = DynamicWorld::new(self.models.clone(), self.config.dynamic, &self.config.ring, &targets)?;
+            for (f, a) in self.assist_bw.iter().enumerate() {
+                if let Some(a) = a {
+                    world.set_assist(f, *a)?;
+                }
+            }
             self.dynamic = Some(Box::new(world));
         }
         let world = self.dynamic.as_mut().expect("built above");

@@ -237,7 +237,7 @@ def test_bad_input_raises_clear_python_exceptions():
         BoxingEnv(physics="rigid")
     with pytest.raises(ValueError, match="assist.*dynamic"):
         BoxingEnv(assist=0.5)
-    with pytest.raises(ValueError, match="dynamic.assist"):
+    with pytest.raises(ValueError, match="agent_assist"):
         BoxingEnv(physics="dynamic", assist=float("nan"))
 
 
@@ -255,6 +255,51 @@ def test_the_assist_holds_a_simulated_body_up_and_without_it_the_body_falls():
         heads[assist] = (terminated, info)
     assert not heads[1.0][0], heads[1.0][1]
     assert heads[0.0][0] and heads[0.0][1]["termination"] == "knockdown", heads[0.0][1]
+
+
+@pytest.mark.parametrize("action_mode", ["body", "residual"])
+def test_the_dynamic_id_passes_gymnasium_s_and_sb3_s_checkers(action_mode):
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make("ringside/BoxingDynamic-v0", action_mode=action_mode, max_frames=120)
+    assert env.observation_space.shape == (ringside.OBS_DIM + ringside.BODY_STATE_DIM,)
+    check_env(env.unwrapped, skip_render_check=False)
+    sb3_check_env(gym.make("ringside/BoxingDynamic-v0", action_mode=action_mode, max_frames=120).unwrapped, warn=True)
+
+
+def test_the_dynamic_id_s_defaults_vector_env_and_refusals():
+    env = gym.make("ringside/BoxingDynamic-v0", max_frames=60, rewards={"range": 0.0})
+    kwargs = env.unwrapped._kwargs
+    assert kwargs["physics"] == "dynamic" and kwargs["opponent"] == "scripted"
+    assert kwargs["rewards"] == {"hit_gate_ns": 2.0, "hit_cap_ns": 10.0, "range": 0.0}, "rewards merge into the defaults"
+    with pytest.raises(ValueError, match="Boxing-v1"):
+        gym.make("ringside/BoxingDynamic-v0", physics="resolve")
+    envs = gym.make_vec("ringside/BoxingDynamic-v0", num_envs=2, vectorization_mode="vector_entry_point", max_frames=8)
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (2, ringside.OBS_DIM + ringside.BODY_STATE_DIM)
+    envs.unwrapped.set_assist(0.5)
+    for _ in range(10):
+        obs, rew, term, trunc, info = envs.step(np.zeros(envs.action_space.shape, dtype=np.float32))
+        assert np.isfinite(obs).all() and np.isfinite(rew).all()
+    with pytest.raises(ValueError, match="agent_assist"):
+        envs.unwrapped.set_assist(-1.0)
+    envs.close()
+    # The assist in use is in the observation (raw: body weights), the agent's own.
+    single = gym.make("ringside/BoxingDynamic-v0", max_frames=60, assist=0.3).unwrapped
+    single.reset(seed=0)
+    assert single.raw_observation()[ringside.OBS_DIM + 78] == pytest.approx(0.3)
+    single.set_assist(0.1)
+    single.step(np.zeros(single.action_space.shape, dtype=np.float32))
+    assert single.raw_observation()[ringside.OBS_DIM + 78] == pytest.approx(0.1)
+
+
+def test_pettingzoo_s_tests_pass_on_the_simulated_bodies():
+    from pettingzoo.test import api_test
+    from pettingzoo.utils import parallel_to_aec
+
+    parallel_api_test(ringside.parallel_env(physics="dynamic", max_frames=60), num_cycles=60)
+    parallel_seed_test(lambda: ringside.parallel_env(physics="dynamic", max_frames=60))
+    api_test(parallel_to_aec(ringside.parallel_env(physics="dynamic", max_frames=60)), num_cycles=30)
 
 
 def test_ppo_example_smoke_run():

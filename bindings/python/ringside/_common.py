@@ -7,16 +7,17 @@ import warnings
 import numpy as np
 from gymnasium import spaces
 
-from ringside._ringside import OBS_CLIP, OBS_DIM
+from ringside._ringside import OBS_CLIP
 
 # Every action mode takes values in [-1, 1] (values beyond are clipped; docs/env.md lists each mode).
 ACTION_BOUND = 1.0
 
 
-def observation_space(normalize_observations=True):
-    """Normalised observations are clipped to ±OBS_CLIP; raw ones are unbounded."""
+def observation_space(normalize_observations, obs_dim):
+    """``obs_dim`` numbers (the native env's ``obs_dim``: OBS_DIM, and BODY_STATE_DIM more in physics
+    "dynamic"); normalised observations are clipped to ±OBS_CLIP, raw ones are unbounded."""
     bound = OBS_CLIP if normalize_observations else np.inf
-    return spaces.Box(-bound, bound, shape=(OBS_DIM,), dtype=np.float32)
+    return spaces.Box(-bound, bound, shape=(obs_dim,), dtype=np.float32)
 
 
 def action_space(action_dim):

@@ -77,7 +77,7 @@ class BoxingEnv(gymnasium.Env):
                         normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks,
                         assist=assist)
         self.max_episode_steps = episode_steps(max_frames, frames_per_step)
-        self.observation_space = observation_space(normalize_observations)
+        self.observation_space = observation_space(normalize_observations, self._env.obs_dim)
         self.action_space = action_space(self._env.action_dim)
         self._replay = ReplayState()
         self._spec = None
@@ -104,6 +104,12 @@ class BoxingEnv(gymnasium.Env):
         obs, rewards, terminated, truncated, infos = self._env.step(a, None)
         self._replay.stepped(a)
         return obs[0], float(rewards[0]), terminated, truncated, infos[0]
+
+    def set_assist(self, assist):
+        """Changes the assist (physics "dynamic" only; body weights, 0 to 10) from the next frame on: a
+        curriculum anneals it. A copy or pickle of the env takes the assist in force for its whole replay."""
+        self._env.set_assist(float(assist))
+        self._kwargs["assist"] = float(assist)
 
     def raw_observation(self):
         """The agent's current observation before normalisation (metres, m/s, counts)."""

@@ -14,7 +14,7 @@ from ringside._common import (
     default_frames_per_step,
     observation_space,
 )
-from ringside._ringside import OBS_DIM, Env
+from ringside._ringside import Env
 
 AGENTS = ["red", "blue"]
 
@@ -50,10 +50,10 @@ class BoxingParallelEnv(ParallelEnv):
                         assist=assist)
         self.possible_agents = list(AGENTS)
         self.agents = []
-        self._obs_space = observation_space(normalize_observations)
+        self._obs_space = observation_space(normalize_observations, self._env.obs_dim)
         self._act_space = action_space(self._env.action_dim)
         bound = self._obs_space.high[0]
-        self.state_space = spaces.Box(-bound, bound, shape=(2 * OBS_DIM,), dtype=np.float32)
+        self.state_space = spaces.Box(-bound, bound, shape=(2 * self._env.obs_dim,), dtype=np.float32)
         self._rng = np.random.default_rng()
         self._obs = None
         self._replay = ReplayState()

@@ -5,6 +5,7 @@ observation is in ``infos[i]["terminal_observation"]`` and the returned one is t
 :class:`ringside.vector.BoxingVectorEnv`'s. Requires ``stable-baselines3``."""
 
 import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv as Sb3VecEnv
 
 from ringside._common import as_action, default_frames_per_step, action_space, observation_space
@@ -15,7 +16,7 @@ class BoxingSB3VecEnv(Sb3VecEnv):
     def __init__(self, n_envs=8, opponent="scripted", threads=0, seed=0, render_mode=None, **kwargs):
         kwargs["frames_per_step"] = default_frames_per_step(kwargs.get("action_mode", "body"), kwargs.get("frames_per_step"))
         self._native = VecEnv(n_envs, red="external", blue=opponent, threads=threads, **kwargs)
-        super().__init__(n_envs, observation_space(kwargs.get("normalize_observations", True)),
+        super().__init__(n_envs, observation_space(kwargs.get("normalize_observations", True), self._native.obs_dim),
                          action_space(self._native.action_dim))
         self.render_mode = render_mode
         self._seed = seed
@@ -57,6 +58,10 @@ class BoxingSB3VecEnv(Sb3VecEnv):
             self._seed = int(seed)
         return [None if seed is None else int(seed) + i for i in range(self.num_envs)]
 
+    def set_assist(self, assist):
+        """Changes every bout's assist (physics "dynamic" only; body weights, 0 to 10) from the next frame on."""
+        self._native.set_assist(float(assist))
+
     def close(self):
         pass
 
@@ -77,3 +82,29 @@ class BoxingSB3VecEnv(Sb3VecEnv):
 
     def env_is_wrapped(self, wrapper_class, indices=None):
         return [False for _ in self._get_indices(indices)]
+
+
+def assist_at(progress, start=1.0, end=0.0, until=0.8):
+    """A linear assist schedule: ``start`` body weights at the beginning of training, ``end`` once
+    ``progress`` (the share of training done, 0 to 1) reaches ``until``, held after."""
+    if until <= 0:
+        return end
+    return start + (end - start) * min(max(progress, 0.0), until) / until
+
+
+class AssistSchedule(BaseCallback):
+    """An SB3 callback that anneals a physics "dynamic" env's assist along :func:`assist_at` (at every
+    rollout's start), so an agent learns to stand with less and less help. Works on
+    :class:`BoxingSB3VecEnv` and any SB3 wrapper of it (``VecMonitor``, ``VecNormalize``)."""
+
+    def __init__(self, total_timesteps, start=1.0, end=0.0, until=0.8):
+        super().__init__()
+        self.total, self.start, self.end, self.until = total_timesteps, start, end, until
+        self.assist = start
+
+    def _on_rollout_start(self):
+        self.assist = assist_at(self.num_timesteps / max(self.total, 1), self.start, self.end, self.until)
+        self.training_env.unwrapped.set_assist(self.assist)
+
+    def _on_step(self):
+        return True

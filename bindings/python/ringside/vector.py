@@ -58,7 +58,7 @@ class BoxingVectorEnv(VectorEnv):
         self.num_envs = num_envs
         self.render_mode = render_mode
         self.max_episode_steps = episode_steps(max_frames, frames_per_step)
-        self.single_observation_space = observation_space(normalize_observations)
+        self.single_observation_space = observation_space(normalize_observations, self._env.obs_dim)
         self.single_action_space = action_space(self._env.action_dim)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
@@ -78,6 +78,10 @@ class BoxingVectorEnv(VectorEnv):
         a = as_action(actions, self.action_space.shape, "actions")
         obs, rewards, terminated, truncated = self._env.step(a.reshape(self.num_envs, 1, -1))
         return obs[:, 0], rewards[:, 0].astype(np.float64), terminated, truncated, vector_infos(self._env)
+
+    def set_assist(self, assist):
+        """Changes every bout's assist (physics "dynamic" only; body weights, 0 to 10) from the next frame on."""
+        self._env.set_assist(float(assist))
 
     def render(self):
         if self.render_mode == "rgb_array":

@@ -99,6 +99,8 @@ pub struct DynamicFrame {
     pub head_peak_accel_g: [f64; 2],
     /// Largest rotational acceleration of the head link over the frame's steps, rad/s².
     pub head_peak_rot_accel_radps2: [f64; 2],
+    /// Mean normal force of the floor on each sole (left, right) over the frame's steps, N, per fighter.
+    pub sole_force_n: [[f64; 2]; 2],
     /// Cross-fighter capsule pairs in contact this frame, sorted by pair.
     pub pairs: Vec<PairImpulse>,
 }
@@ -250,6 +252,8 @@ pub struct DynamicWorld {
     soles: [[(ColliderHandle, DVec3, DVec3); 2]; 2],
     prev: [Target; 2],
     head_vel: [(Vec3, Vec3); 2],
+    /// Each fighter's assist cap, body weights.
+    assist_bw: [f64; 2],
     frame: DynamicFrame,
 }
 
@@ -355,6 +359,7 @@ impl DynamicWorld {
             soles: sole_handles,
             prev,
             head_vel: [(Vec3::ZERO, Vec3::ZERO); 2],
+            assist_bw: [params.assist; 2],
             frame: DynamicFrame::default(),
         };
         for f in 0..2 {
@@ -400,6 +405,36 @@ impl DynamicWorld {
             mass += m;
         }
         sum / mass.max(1e-9)
+    }
+
+    /// The two fighters' body models.
+    pub fn models(&self) -> &[Arc<BodyModel>; 2] {
+        &self.models
+    }
+
+    /// Changes fighter `f`'s assist cap (body weights, 0 to 10) from the next step on: a curriculum anneals
+    /// an agent's.
+    pub fn set_assist(&mut self, f: usize, assist: f64) -> Result<()> {
+        DynamicParams { assist, ..self.params }.validate()?;
+        self.assist_bw[f] = assist;
+        Ok(())
+    }
+
+    /// Fighter `f`'s assist cap, body weights (the params' `assist` unless [`DynamicWorld::set_assist`]
+    /// changed it).
+    pub fn assist_bw(&self, f: usize) -> f64 {
+        self.assist_bw[f]
+    }
+
+    /// Every link's linear velocity (of its centre of mass, m/s) and angular velocity (rad/s) of fighter
+    /// `f`, world frame, in link order ([`LINK_JOINTS`]).
+    pub fn link_velocities(&self, f: usize) -> [(DVec3, DVec3); N_LINKS] {
+        let mut out = [(DVec3::ZERO, DVec3::ZERO); N_LINKS];
+        for (l, o) in out.iter_mut().enumerate() {
+            let b = &self.world.bodies[self.links[f][l]];
+            *o = (f64v(b.linvel()), f64v(b.angvel()));
+        }
+        out
     }
 
     /// Each fighter's glove speeds (left, right), m/s: the hand links' speed.
@@ -457,6 +492,12 @@ impl DynamicWorld {
             }
             self.world.step();
             self.collect_contacts(h, &mut pairs);
+            for f in 0..2 {
+                for side in 0..2 {
+                    let impulse = self.world.narrow_phase.contact_pair(self.floor, self.soles[f][side].0).map_or(0.0, |p| p.total_impulse_magnitude() as f64);
+                    frame.sole_force_n[f][side] += impulse / h / steps as f64;
+                }
+            }
             for f in 0..2 {
                 let (v, w) = self.head_velocity(f);
                 let (v0, w0) = self.head_vel[f];
@@ -604,7 +645,7 @@ impl DynamicWorld {
     fn assist(&mut self, f: usize, t: &Target, v_target: DVec3, w_target: DVec3) -> (f64, f64, bool, f64) {
         let p = &self.params;
         let m = self.mass_kg[f];
-        let cap_force = p.assist * m * GRAVITY_MPS2;
+        let cap_force = self.assist_bw[f] * m * GRAVITY_MPS2;
         let cap_torque = cap_force * 1.0;
         let body = &mut self.world.bodies[self.links[f][0]];
         let (x, v) = (f64v(body.translation()), f64v(body.linvel()));
