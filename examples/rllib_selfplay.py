@@ -18,7 +18,9 @@ so nothing else needs registering on the workers; the bundled assets ship inside
 
 Each iteration prints env steps sampled and their rate (sampling and learning), each fighter's episode
 return and learner statistics; at the end a sampling-only measurement (all env runners at once) gives the
-env steps per second the runners deliver; ``--json FILE`` writes every figure.
+env steps per second the runners deliver; ``--json FILE`` writes every figure. ``--physics dynamic`` runs
+both on the simulated bodies (``ringside/BoxingDynamic-v0``'s task: its observations, its gated and capped
+hits, a fall is a knockdown).
 """
 
 import argparse
@@ -49,13 +51,14 @@ def build_config(args):
                   lr=3e-4, gamma=0.99, lambda_=0.95, clip_param=0.2, entropy_coeff=0.0)
         .debugging(seed=args.seed)
     )
-    bout = dict(action_mode="body", physics="resolve", max_frames=args.bout_frames)
+    bout = bout_config(args)
     if args.single_agent:
         import ringside
 
         # Gymnasium imports `ringside` before the `:` in every env runner, then builds the native vector env
         # (all bouts of a runner stepped in Rust) from the id's vector_entry_point.
-        config = config.environment(ringside.ENV_ID, env_config=dict(bout, opponent="scripted"))
+        env_id = ringside.DYNAMIC_ENV_ID if args.physics == "dynamic" else ringside.ENV_ID
+        config = config.environment(env_id, env_config=dict(bout, opponent="scripted"))
         config = config.env_runners(gym_env_vectorize_mode="vector_entry_point")
         config = config.rl_module(rl_module_spec=RLModuleSpec(model_config=model))
     else:
@@ -68,6 +71,17 @@ def build_config(args):
         config = config.rl_module(rl_module_spec=MultiRLModuleSpec(rl_module_specs={
             "red": RLModuleSpec(model_config=model), "blue": RLModuleSpec(model_config=model)}))
     return config
+
+
+def bout_config(args):
+    """The bouts both runs play: body actions, ``--bout-frames`` frames, ``--physics`` (dynamic: the dynamic
+    id's rewards, which the self-play env takes by hand)."""
+    bout = dict(action_mode="body", physics=args.physics, max_frames=args.bout_frames)
+    if args.physics == "dynamic":
+        from ringside.dynamic import DYNAMIC_REWARDS
+
+        bout["rewards"] = dict(DYNAMIC_REWARDS)
+    return bout
 
 
 def figures(result, modules):
@@ -109,6 +123,7 @@ def main():
     p.add_argument("--epochs", type=int, default=4)
     p.add_argument("--bout-frames", type=int, default=300, help="frames per bout (30 fps)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--physics", default="resolve", choices=["resolve", "dynamic"])
     p.add_argument("--single-agent", action="store_true", help="red alone against the scripted boxer, native vector env")
     p.add_argument("--address", default=None, help="a running Ray cluster ('auto'); default: start a local one")
     p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local cluster (default: Ray's count)")
@@ -190,10 +205,10 @@ def bare_env_throughput(args, steps=4000):
     import numpy as np
     import ringside
 
-    bout = dict(action_mode="body", physics="resolve", max_frames=args.bout_frames)
+    bout = bout_config(args)
     rng = np.random.default_rng(0)
     if args.single_agent:
-        env = gym.make_vec(ringside.ENV_ID, num_envs=args.envs_per_runner, vectorization_mode="vector_entry_point",
+        env = gym.make_vec(ringside.DYNAMIC_ENV_ID if args.physics == "dynamic" else ringside.ENV_ID, num_envs=args.envs_per_runner, vectorization_mode="vector_entry_point",
                            opponent="scripted", **bout)
         env.reset(seed=0)
         shape = env.action_space.shape
