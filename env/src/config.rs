@@ -203,7 +203,7 @@ impl RewardWeights {
             *slot = value;
             return Ok(());
         }
-        let mut names = vec!["hit_gate_ns", "hit_cap_ns"];
+        let mut names = Vec::new();
         for (n, slot) in self.named_mut() {
             if n == name {
                 *slot = value;
@@ -211,6 +211,7 @@ impl RewardWeights {
             }
             names.push(n);
         }
+        names.extend(["hit_gate_ns", "hit_cap_ns"]);
         Err(format!("unknown reward term {name:?} ({})", names.join(", ")))
     }
 }
