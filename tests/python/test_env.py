@@ -2,6 +2,7 @@
 rendering, saving, and bad input."""
 
 import json
+import pickle
 
 import gymnasium as gym
 import numpy as np
@@ -293,6 +294,33 @@ def test_the_dynamic_id_s_defaults_vector_env_and_refusals():
     assert single.raw_observation()[ringside.OBS_DIM + 78] == pytest.approx(0.1)
 
 
+def test_the_assist_schedule_anneals_the_agent_s_assist_over_training():
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from ringside.dynamic import DYNAMIC_REWARDS
+    from ringside.sb3 import AssistSchedule, BoxingSB3VecEnv, assist_at
+
+    assert assist_at(0.0) == 1.0 and assist_at(0.4) == pytest.approx(0.5) and assist_at(0.8) == 0.0 and assist_at(1.0) == 0.0
+    assert assist_at(0.5, start=0.6, end=0.2, until=0.5) == pytest.approx(0.2)
+    env = VecMonitor(BoxingSB3VecEnv(n_envs=2, physics="dynamic", rewards=DYNAMIC_REWARDS, frames_per_step=4,
+                                     max_frames=40, normalize_observations=False))
+    schedule = AssistSchedule(total_timesteps=96, start=1.0, end=0.0, until=0.5)
+    seen = []
+
+    class Watch(BaseCallback):  # the agent's assist as its raw observation shows it, every step
+        def _on_step(self):
+            seen.append(float(self.locals["new_obs"][0, ringside.OBS_DIM + 78]))
+            return True
+
+    model = PPO("MlpPolicy", env, n_steps=16, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=96, callback=[schedule, Watch()])
+    assert schedule.assist == 0.0
+    assert seen[0] == 1.0 and seen[-1] == 0.0, seen
+    assert all(a >= b - 1e-6 for a, b in zip(seen, seen[1:])), seen
+
+
 def test_pettingzoo_s_tests_pass_on_the_simulated_bodies():
     from pettingzoo.test import api_test
     from pettingzoo.utils import parallel_to_aec
@@ -300,6 +328,12 @@ def test_pettingzoo_s_tests_pass_on_the_simulated_bodies():
     parallel_api_test(ringside.parallel_env(physics="dynamic", max_frames=60), num_cycles=60)
     parallel_seed_test(lambda: ringside.parallel_env(physics="dynamic", max_frames=60))
     api_test(parallel_to_aec(ringside.parallel_env(physics="dynamic", max_frames=60)), num_cycles=30)
+    par = ringside.parallel_env(physics="dynamic", max_frames=60, normalize_observations=False)
+    par.reset(seed=0)
+    par.set_assist(0.5)
+    obs, *_ = par.step({a: np.zeros(par.action_space(a).shape, dtype=np.float32) for a in par.agents})
+    assert [obs[a][ringside.OBS_DIM + 78] for a in ("red", "blue")] == [0.5, 0.5]
+    assert pickle.loads(pickle.dumps(par))._kwargs["assist"] == 0.5
 
 
 def test_ppo_example_smoke_run():

@@ -104,6 +104,12 @@ class BoxingParallelEnv(ParallelEnv):
             self.agents = []
         return out
 
+    def set_assist(self, assist):
+        """Changes both fighters' assist (physics "dynamic" only; body weights, 0 to 10) from the next frame on.
+        A copy or pickle of the env takes the assist in force for its whole replay."""
+        self._env.set_assist(float(assist))
+        self._kwargs["assist"] = float(assist)
+
     def state(self):
         """Both observations, red's then blue's (float32, ``state_space``)."""
         if self._obs is None:
