@@ -63,14 +63,9 @@ fn make_config(
     c.normalize_observations = normalize_observations;
     c.rigid_bodies = rigid;
     c.blend_policy_chunks = blend_chunks;
-    if let Some(a) = assist {
-        if c.physics.mode != Mode::Dynamic {
-            return Err(PyValueError::new_err(format!("assist={a}: applies to physics=\"dynamic\" only (this env runs {:?})", c.physics.mode.name())));
-        }
-        // The agents' own assist; range and NaN are checked with the rest of the config (the error names
-        // agent_assist).
-        c.agent_assist = Some(a);
-    }
+    // The agents' own assist; the physics mode, range and NaN are checked with the rest of the config (the
+    // error names agent_assist).
+    c.agent_assist = assist;
     if let Some(d) = rewards {
         for (k, v) in d.iter() {
             let key: String = k.extract()?;

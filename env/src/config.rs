@@ -319,13 +319,17 @@ impl EnvConfig {
             }
         }
         if let Some(a) = self.agent_assist {
-            if self.physics.mode != ringside_physics::correction::Mode::Dynamic {
-                return Err(format!("agent_assist = {a}: applies to physics dynamic only (this env runs {})", self.physics.mode.name()));
-            }
-            if !(a.is_finite() && (0.0..=10.0).contains(&a)) {
-                return Err(format!("agent_assist = {a}: must be between 0 and 10 body weights"));
-            }
+            self.check_agent_assist(a)?;
         }
         self.physics.validate().map_err(|e| e.to_string())
+    }
+
+    /// Whether `assist` may be this config's agent assist: physics dynamic, and a cap the dynamic mode
+    /// takes (its own check of `assist`, so the range is written once).
+    pub fn check_agent_assist(&self, assist: f64) -> Result<(), String> {
+        if self.physics.mode != ringside_physics::correction::Mode::Dynamic {
+            return Err(format!("agent_assist = {assist}: applies to physics dynamic only (this env runs {})", self.physics.mode.name()));
+        }
+        ringside_physics::dynamic::DynamicParams { assist, ..self.physics.dynamic }.validate().map_err(|e| format!("agent_assist: {e}"))
     }
 }

@@ -344,8 +344,7 @@ impl Env {
     /// `dynamic` only) from the next frame on, and for the bouts after: a curriculum anneals it while an
     /// agent trains.
     pub fn set_assist(&mut self, assist: f64) -> Result<(), EnvError> {
-        let config = EnvConfig { agent_assist: Some(assist), ..self.config.clone() };
-        config.validate().map_err(EnvError::Config)?;
+        self.config.check_agent_assist(assist).map_err(EnvError::Config)?;
         self.config.agent_assist = Some(assist);
         if let Some(physics) = self.physics.as_mut() {
             give_agent_assist(physics, &self.config);

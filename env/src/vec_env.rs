@@ -172,11 +172,11 @@ impl VecEnv {
     /// same-step autoreset), writing its first observations into its row of `out.obs`; returns their
     /// indices. Each continues its own seed sequence, as the next-step autoreset would.
     pub fn reset_ended(&mut self, out: &mut VecStep) -> Result<Vec<usize>, EnvError> {
-        if out.obs.len() != self.slots.len() * 2 * self.obs_dim() {
-            *out = VecStep::sized(self.slots.len(), self.obs_dim());
+        let obs_dim = self.obs_dim();
+        if out.obs.len() != self.slots.len() * 2 * obs_dim {
+            *out = VecStep::sized(self.slots.len(), obs_dim);
         }
         let mut done = Vec::new();
-        let obs_dim = self.obs_dim();
         for (i, (slot, obs)) in self.slots.iter_mut().zip(out.obs.chunks_mut(2 * obs_dim)).enumerate() {
             if slot.needs_reset {
                 slot.reset(slot.next_seed, obs)?;
@@ -213,8 +213,9 @@ impl VecEnv {
                 reason: format!("expected {} numbers ({n} envs × {} fighters × {}), got {}", n * per_env, self.externals.len(), self.action_dim, actions.len()),
             });
         }
-        if out.rewards.len() != 2 * n || out.obs.len() != n * 2 * self.obs_dim() {
-            *out = VecStep::sized(n, self.obs_dim());
+        let obs_dim = self.obs_dim();
+        if out.rewards.len() != 2 * n || out.obs.len() != n * 2 * obs_dim {
+            *out = VecStep::sized(n, obs_dim);
         }
         let (externals, action_dim) = (&self.externals, self.action_dim);
         let split = |i: usize| -> [Option<&[f32]>; 2] {
@@ -233,7 +234,6 @@ impl VecEnv {
             }
         }
         let last = self.frames_per_step - 1;
-        let obs_dim = self.obs_dim();
         for k in 0..self.frames_per_step {
             let mut round = vec![false; n];
             for (i, slot) in self.slots.iter_mut().enumerate() {
