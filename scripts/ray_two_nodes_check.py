@@ -1,0 +1,57 @@
+"""scripts/ray_two_nodes.sh's verdict, from the figures files of its runs (examples/rllib_selfplay.py --json):
+every env runner ran on the worker node, from the worker's venv, with nothing taken from the checkout; the
+self-play run's comparison ran on the head node. Prints the figures the README quotes.
+
+Usage: python scripts/ray_two_nodes_check.py WORKER_VENV CHECKOUT HIDDEN(0|1) SELFPLAY.json [OTHER.json ...]
+"""
+
+import json
+import os
+import sys
+
+
+def check(venv, repo, runs):
+    for run in runs:
+        for i, r in enumerate(run["runners"], 1):
+            where = f"{run['mode']}, env runner {i}"
+            if "ringside_worker" not in r["node_resources"]:
+                sys.exit(f"{where} ran on a node with {r['node_resources']}, not the worker node")
+            for key in ("ringside_file", "assets", "python", "cwd"):
+                if os.path.realpath(r[key]).startswith(repo + os.sep):
+                    sys.exit(f"{where}: {key} {r[key]} is in the checkout")
+            if not r["python"].startswith(venv + os.sep):
+                sys.exit(f"{where}: python {r['python']}, not the worker's venv {venv}")
+            if r["numerics"]["mode"] != "pinned":
+                sys.exit(f"{where}: numerics {r['numerics']}")
+    if not all("ringside_head" in r["node_resources"] for r in runs[0]["compare"]["runners"]):
+        sys.exit("the comparison's env runners were not all on the head node")
+
+
+def report(runs, hidden):
+    selfplay = runs[0]
+    r = selfplay["runners"][0]
+    print(f"ray_two_nodes: every env runner on the worker node ({r['node_ip']}, checkout's assets "
+          f"{'hidden' if hidden else 'visible'}): ringside {os.path.dirname(r['ringside_file'])}, assets {r['assets']}")
+    worker = selfplay["sampling_only"]["env_steps_per_s"]
+    head = selfplay["compare"]["sampling_only"]["env_steps_per_s"]
+    print(f"ray_two_nodes: self-play sampling only, {len(selfplay['runners'])} env runners: {worker:.0f} env steps/s on "
+          f"the worker node, {head:.0f} on the head node ({worker / head:.2f}x), same run")
+    for run in runs:
+        for name, e in run["evaluation"].items():
+            print(f"ray_two_nodes: restored {run['mode']} ({run['physics']}) checkpoint, {name}: return "
+                  f"{e['return']:.2f}, hits landed {e['hits_landed']:.2f}, taken {e['hits_taken']:.2f}, "
+                  f"falls {e['falls']:.2f}")
+
+
+def main():
+    venv, repo, hidden = os.path.realpath(sys.argv[1]), os.path.realpath(sys.argv[2]), sys.argv[3] == "1"
+    runs = []
+    for path in sys.argv[4:]:
+        with open(path) as f:
+            runs.append(json.load(f))
+    check(venv, repo, runs)
+    report(runs, hidden)
+
+
+if __name__ == "__main__":
+    main()
