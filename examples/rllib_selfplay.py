@@ -450,6 +450,7 @@ def parse_args():
                    help="pin every env runner to nodes with this custom resource (ray start --resources)")
     p.add_argument("--compare-on", default=None, metavar="NAME",
                    help="after the run, measure sampling again with the runners on the nodes holding this resource")
+    p.add_argument("--compare-rounds", type=int, default=3, help="alternating sampling rounds of --compare-on")
     p.add_argument("--expect-package-under", default=None, metavar="DIR",
                    help="fail unless every env runner imported ringside and found its assets under DIR")
     p.add_argument("--sample-steps", type=int, default=4000, help="env steps of the sampling-only measurement")
@@ -537,10 +538,9 @@ def main():
         with open(os.path.join(args.checkpoint, TASK_FILE), "w") as f:
             json.dump({k: getattr(args, k) for k in TASK_ARGS}, f, indent=2)
         print(f"checkpoint: {args.checkpoint}", flush=True)
-    states = {m: algo.get_module(m).get_state() for m in modules}
-    algo.stop()
     if args.compare_on:
-        summary["compare"] = compare_placement(args, states, sampling)
+        summary["compare"] = compare_placement(args, algo, modules)
+    algo.stop()
     if args.checkpoint and args.eval_bouts:
         summary["evaluation"] = evaluate(args.checkpoint, args)
     if args.json:
@@ -549,20 +549,28 @@ def main():
     ray.shutdown()
 
 
-def compare_placement(args, states, sampling):
+def compare_placement(args, algo, modules):
     """The same env runners with the same trained weights, placed on the nodes holding ``--compare-on``
-    instead: sampling only, measured right after the first placement's, in the same cluster."""
-    algo = build_config(args, args.compare_on).build_algo()
-    reports = check_runners(algo, argparse.Namespace(**{**vars(args), "runner_resource": args.compare_on,
-                                                        "expect_package_under": None}))
-    algo.set_state({"learner_group": {"learner": {"rl_module": states}}})
-    algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group, inference_only=True)
-    other = sampling_throughput(algo, args)
-    algo.stop()
-    print(f"sampling only, {args.env_runners} env runner(s): on {args.runner_resource or 'the default nodes'} "
-          f"{sampling['env_steps_per_s']:.0f} env steps/s, on {args.compare_on} {other['env_steps_per_s']:.0f} "
-          f"({sampling['env_steps_per_s'] / other['env_steps_per_s']:.2f}x)", flush=True)
-    return {"resource": args.compare_on, "sampling_only": other, "runners": reports}
+    instead, beside the first placement in the same cluster: sampling only, the two placements taking turns
+    (``--compare-rounds``), so that a slow spell of the machine falls on both."""
+    import statistics
+
+    other = build_config(args, args.compare_on).build_algo()
+    reports = check_runners(other, argparse.Namespace(**{**vars(args), "runner_resource": args.compare_on,
+                                                         "expect_package_under": None}))
+    other.set_state({"learner_group": {"learner": {"rl_module": {m: algo.get_module(m).get_state() for m in modules}}}})
+    other.env_runner_group.sync_weights(from_worker_or_learner_group=other.learner_group, inference_only=True)
+    rounds = {"first": [], "other": []}
+    for _ in range(args.compare_rounds):
+        rounds["first"].append(sampling_throughput(algo, args)["env_steps_per_s"])
+        rounds["other"].append(sampling_throughput(other, args)["env_steps_per_s"])
+    other.stop()
+    first, second = statistics.median(rounds["first"]), statistics.median(rounds["other"])
+    print(f"sampling only, {args.env_runners} env runner(s), median of {args.compare_rounds} alternating rounds: "
+          f"on {args.runner_resource or 'the default nodes'} {first:.0f} env steps/s, on {args.compare_on} "
+          f"{second:.0f} ({first / second:.2f}x)", flush=True)
+    return {"resource": args.compare_on, "rounds_env_steps_per_s": rounds, "median_first": first,
+            "median_other": second, "runners": reports}
 
 
 def _mean(xs):

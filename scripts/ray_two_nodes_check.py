@@ -32,10 +32,12 @@ def report(runs, hidden):
     r = selfplay["runners"][0]
     print(f"ray_two_nodes: every env runner on the worker node ({r['node_ip']}, checkout's assets "
           f"{'hidden' if hidden else 'visible'}): ringside {os.path.dirname(r['ringside_file'])}, assets {r['assets']}")
-    worker = selfplay["sampling_only"]["env_steps_per_s"]
-    head = selfplay["compare"]["sampling_only"]["env_steps_per_s"]
-    print(f"ray_two_nodes: self-play sampling only, {len(selfplay['runners'])} env runners: {worker:.0f} env steps/s on "
-          f"the worker node, {head:.0f} on the head node ({worker / head:.2f}x), same run")
+    compare = selfplay["compare"]
+    worker, head = compare["median_first"], compare["median_other"]
+    rounds = len(compare["rounds_env_steps_per_s"]["first"])
+    print(f"ray_two_nodes: self-play sampling only, {len(selfplay['runners'])} env runners, median of {rounds} "
+          f"alternating rounds: {worker:.0f} env steps/s on the worker node, {head:.0f} on the head node "
+          f"({worker / head:.2f}x), same run")
     for run in runs:
         for name, e in run["evaluation"].items():
             print(f"ray_two_nodes: restored {run['mode']} ({run['physics']}) checkpoint, {name}: return "
