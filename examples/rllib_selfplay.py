@@ -269,6 +269,8 @@ def figures(result, modules):
         "iteration_s": result["time_this_iter_s"],
         "env_steps_per_s_iteration": steps / result["time_this_iter_s"],
         "episodes": int(runners.get("num_episodes", 0)),
+        # Agent steps each module acted in (NaN for a module idle this iteration): a league's snapshots show up here.
+        "module_steps": {m: int(v) for m, v in runners.get("num_module_steps_sampled", {}).items() if v == v},
         "modules": {},
     }
     returns = runners.get("module_episode_returns_mean", {})
@@ -505,6 +507,11 @@ def main():
         print(f"iter {row['iteration']}: {row['env_steps_sampled']} env steps in {row['iteration_s']:.1f} s "
               f"({row['env_steps_per_s_iteration']:.0f}/s, sampling and learning), {row['episodes']} episodes  {per}",
               flush=True)
+        frozen = sum(v for m, v in row["module_steps"].items() if m not in modules)
+        if frozen:
+            print(f"  league: snapshots acted in {frozen} of {sum(row['module_steps'].values())} agent steps "
+                  f"({', '.join(f'{m} {v}' for m, v in sorted(row['module_steps'].items()) if m not in modules)})",
+                  flush=True)
         league.after_iteration(algo, row["iteration"])
     wall = time.perf_counter() - t0
     sampling = sampling_throughput(algo, args)
