@@ -111,8 +111,6 @@ def build_config(args, runner_resource=None):
     )
     bout = bout_config(args)
     if args.single_agent:
-        import ringside
-
         # Gymnasium imports `ringside` before the `:` in every env runner, then builds the native vector env
         # (all bouts of a runner stepped in Rust) from the id's vector_entry_point.
         config = config.environment(single_agent_id(args), env_config=dict(bout, opponent="scripted"))

@@ -4,14 +4,16 @@
 # working folder and temporary folder, on loopback only.
 #   head node    the checkout's .venv with .venv/rllib (scripts/setup_rllib.sh), resource ringside_head;
 #   worker node  a new venv outside the checkout holding only the ringside wheel, ray[rllib] (the head's Ray
-#                version) and their dependencies, torch borrowed from the checkout's .venv the way
-#                scripts/wheel_check.sh borrows it (a .pth: no second 2.7 GB download); started from a folder
-#                outside the checkout with the checkout's assets/ hidden (a private mount namespace binds an
-#                empty folder over it, where the machine allows one); resource ringside_worker.
+#                version) and their dependencies; torch, and only torch with what it needs, borrowed from the
+#                checkout's .venv (scripts/borrow_torch.py: links and a .pth, no second 2.7 GB download);
+#                started from a folder outside the checkout, from an empty environment, with the checkout's
+#                assets/ hidden (a private mount namespace binds an empty folder over it, where the machine
+#                allows one); resource ringside_worker.
 # Then examples/rllib_selfplay.py --address HEAD pins every env runner to the worker node, checks inside
-# each runner that it imported ringside and found the assets in the worker's venv, trains, measures
-# sampling there and again with the runners on the head node, saves a checkpoint and evaluates it. Both
-# nodes are stopped on exit, failure included.
+# each runner that it imported ringside and found the assets in the worker's venv, trains self-play,
+# measures sampling there and, in turns, with the runners on the head node, saves a checkpoint and evaluates
+# it; then the single agent in physics dynamic, saved and evaluated. Both nodes are stopped on exit, failure
+# included.
 #
 # Usage: bash scripts/ray_two_nodes.sh [--smoke] [EXTRA ARGS FOR THE EXAMPLE...]
 #   --smoke  one short iteration on 2 env runners (CI); default: 4 iterations of 2000 env steps.
@@ -77,7 +79,7 @@ if ! "$venv/bin/python" -c "import ray, ringside; assert ray.__version__ == '$ra
 fi
 "$venv/bin/pip" install -q --disable-pip-version-check --no-deps --force-reinstall "$wheel"
 site=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
-"${head_py[@]}" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])' > "$site/zz_borrowed_torch.pth"
+"${head_py[@]}" scripts/borrow_torch.py "$work/borrowed-torch" "$site"
 
 stop_nodes   # a cluster a killed run left behind in this work folder
 echo "ray_two_nodes: head node on $head_ip:$port"
