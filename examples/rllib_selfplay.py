@@ -38,13 +38,14 @@ with ``--compare-on RESOURCE``, beside the same runners placed on the nodes that
 import argparse
 import json
 import os
+import re
 import time
 import zlib
 
 MODULE_DIR = os.path.join("learner_group", "learner", "rl_module")
 # Written beside RLlib's files in a checkpoint: the task it was trained on, which --evaluate replays.
 TASK_FILE = "ringside_task.json"
-TASK_ARGS = ("physics", "action_mode", "bout_frames", "single_agent")
+TASK_ARGS = ("physics", "action_mode", "bout_frames", "single_agent", "policy_model")
 
 
 def make_selfplay_env(env_config):
@@ -138,6 +139,9 @@ def bout_config(args):
     """The bouts every run plays: ``--action-mode`` actions, ``--bout-frames`` frames, ``--physics``
     (dynamic: the dynamic id's rewards, which the self-play env takes by hand)."""
     bout = dict(action_mode=args.action_mode, physics=args.physics, max_frames=args.bout_frames)
+    if args.policy_model:
+        # A path, pickled with the config and opened by every env runner on its own node.
+        bout["models"] = {"policy": args.policy_model}
     if args.physics == "dynamic":
         from ringside.dynamic import DYNAMIC_REWARDS
 
@@ -216,6 +220,37 @@ def runner_problems(reports, driver_versions, runner_resource=None, expect_packa
             if not os.path.realpath(r[what]).startswith(root + os.sep):
                 problems.append(f"{where}: {what} is {r[what]}, not under {root}")
     return problems
+
+
+def preflight(args):
+    """Builds the env once on each node that will hold env runners, before RLlib does: a config that a node
+    cannot open (a path only the driver's node has) stops the run here with the node's own error, where
+    RLlib would log it and then fail on an empty list of runners."""
+    import ray
+
+    if args.env_runners == 0:
+        return
+
+    @ray.remote(num_cpus=1, resources={args.runner_resource: 1} if args.runner_resource else {})
+    def build(env_config):
+        if args.single_agent:
+            import gymnasium
+            import ringside  # noqa: F401 (registers the id)
+
+            gymnasium.make(single_agent_id(args), **env_config).close()
+        else:
+            make_selfplay_env(env_config).close()
+
+    config = dict(bout_config(args), opponent="scripted") if args.single_agent else bout_config(args)
+    refused = None
+    for ref in [build.remote(config) for _ in range(args.env_runners)]:
+        try:
+            ray.get(ref)  # each one, so that Ray has no unread error left to print
+        except ray.exceptions.RayTaskError as e:
+            # The cause's message alone: a remote error's text carries the remote traceback before it.
+            refused = refused or re.sub(r"^\w+: ", "", str(e.cause).strip().splitlines()[-1])
+    if refused:
+        raise SystemExit(f"the env cannot be built where the env runners go: {refused}")
 
 
 # --- league --------------------------------------------------------------------------------------------
@@ -440,6 +475,9 @@ def parse_args():
     p.add_argument("--physics", default="resolve", choices=["resolve", "dynamic"])
     p.add_argument("--action-mode", default="body", choices=["body", "residual", "latent"],
                    help="body: the fighter's own joints; residual/latent: steer the reaction policy")
+    p.add_argument("--policy-model", default=None, metavar="DIR",
+                   help="the reaction policy that residual/latent actions steer (default: the bundled one); "
+                        "every node must have it at this path")
     p.add_argument("--single-agent", action="store_true", help="red alone against the scripted boxer, native vector env")
     p.add_argument("--league", type=int, default=0, metavar="K",
                    help="self-play: freeze both policies every K iterations as opponents (0: no league)")
@@ -482,14 +520,14 @@ def main():
                 json.dump({"checkpoint": args.evaluate, "evaluation": results}, f, indent=2)
         return
 
-    bare = bare_env_throughput(args)
-    print(f"bare env (no RLlib, this process, random actions): {bare['env_steps_per_s']:.0f} env steps/s", flush=True)
-
     import ray
 
     # Every Ray worker pins too, when it starts: an env runner builds its torch module before its env.
     ray.init(address=args.address, num_cpus=args.num_cpus, include_dashboard=False, log_to_driver=False,
              runtime_env={"worker_process_setup_hook": pin_numerics})
+    preflight(args)
+    bare = bare_env_throughput(args)
+    print(f"bare env (no RLlib, this process, random actions): {bare['env_steps_per_s']:.0f} env steps/s", flush=True)
     modules = ["default_policy"] if args.single_agent else ["red", "blue"]
     algo = build_config(args, args.runner_resource).build_algo()
     runners = check_runners(algo, args)

@@ -137,6 +137,21 @@ echo "ray_two_nodes: single agent, physics dynamic, the native vector env in eac
 "${example[@]}" --single-agent --physics dynamic "${single[@]}" --checkpoint "$work/checkpoint_single" \
   --json "$work/single.json" 2>&1 | quiet
 
+# A path valid only on the head node: the checkout's bundled policy, which the worker node cannot see. The run
+# must fail, and its error must name the worker node and the path.
+if [ "$expect_hidden" = 1 ]; then
+  echo "ray_two_nodes: a model path only the head node has (this run must fail on the worker node)"
+  if "${example[@]}" --action-mode residual --policy-model "$repo/assets/models/default" --iterations 1 \
+      --batch 200 --minibatch 100 --epochs 1 --bout-frames 100 --sample-steps 200 \
+      >"$work/head_only_path.log" 2>&1; then
+    echo "ray_two_nodes: a run with a model path hidden from the worker node succeeded" >&2; exit 1
+  fi
+  refusal=$(grep -o "the env cannot be built where the env runners go: ringside env on node $worker_ip [^)]*): [^(]*" \
+    "$work/head_only_path.log" | head -1)
+  [ -n "$refusal" ] || { tail -30 "$work/head_only_path.log" >&2; echo "ray_two_nodes: no error naming the worker node" >&2; exit 1; }
+  echo "ray_two_nodes: refused as it should be: $refusal"
+fi
+
 # The runners' own view, from the figures files: the worker node, and nothing from the checkout.
 "${head_py[@]}" scripts/ray_two_nodes_check.py "$venv" "$repo" "$expect_hidden" "$work/selfplay.json" "$work/single.json"
 echo "ray_two_nodes: passed in $((SECONDS - start)) s"
