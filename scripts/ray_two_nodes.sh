@@ -15,7 +15,7 @@
 # it; then the single agent in physics dynamic, saved and evaluated. Both nodes are stopped on exit, failure
 # included.
 #
-# Usage: bash scripts/ray_two_nodes.sh [--smoke] [EXTRA ARGS FOR THE EXAMPLE...]
+# Usage: bash scripts/ray_two_nodes.sh [--smoke] [EXTRA ARGS FOR THE SELF-PLAY RUN...]
 #   --smoke  one short iteration on 2 env runners (CI); default: 4 iterations of 2000 env steps.
 # Environment: RAY_TWO_NODES_DIR (work folder, kept; default a temporary one, removed), RAY_TWO_NODES_PORT
 # (the head's GCS port, default 6390; the head takes the next 6 ports and PORT+100..199 for its workers, the
