@@ -174,7 +174,7 @@ def runner_report(env_runner):
 MUST_MATCH = ("ringside", "ray", "gymnasium")
 
 
-def check_runners(algo, args):
+def check_runners(algo, args, runner_resource, expect_package_under=None):
     """Each env runner's report, with the address and custom resources of its node; stops the run on any of
     :func:`runner_problems`."""
     import ray
@@ -195,7 +195,7 @@ def check_runners(algo, args):
               f"{r['numerics']['mode']}"
               f"{'' if r['numerics']['reference'] else ' (not the reference bits: bouts differ from other machines)'}",
               flush=True)
-    problems = runner_problems(reports, driver, args.runner_resource, args.expect_package_under)
+    problems = runner_problems(reports, driver, runner_resource, expect_package_under)
     if problems:
         raise SystemExit("\n".join(problems))
     return reports
@@ -530,7 +530,7 @@ def main():
     print(f"bare env (no RLlib, this process, random actions): {bare['env_steps_per_s']:.0f} env steps/s", flush=True)
     modules = ["default_policy"] if args.single_agent else ["red", "blue"]
     algo = build_config(args, args.runner_resource).build_algo()
-    runners = check_runners(algo, args)
+    runners = check_runners(algo, args, args.runner_resource, args.expect_package_under)
     league = League(args.league, args.league_size)
     rows = []
     t0 = time.perf_counter()
@@ -599,8 +599,7 @@ def compare_placement(args, algo, modules):
     import statistics
 
     other = build_config(args, args.compare_on).build_algo()
-    reports = check_runners(other, argparse.Namespace(**{**vars(args), "runner_resource": args.compare_on,
-                                                         "expect_package_under": None}))
+    reports = check_runners(other, args, args.compare_on)
     other.set_state({"learner_group": {"learner": {"rl_module": {m: algo.get_module(m).get_state() for m in modules}}}})
     other.env_runner_group.sync_weights(from_worker_or_learner_group=other.learner_group, inference_only=True)
     rounds = {"first": [], "other": []}

@@ -33,6 +33,10 @@ if [ -n "${RAY_TWO_NODES_DIR:-}" ]; then
 else
   work=$(mktemp -d); keep=0
 fi
+case "$work/" in
+  "$repo"/*) echo "ray_two_nodes: RAY_TWO_NODES_DIR=$work is inside the checkout; the worker node must be outside it" >&2
+             exit 2 ;;
+esac
 mkdir -p "$work"
 port=${RAY_TWO_NODES_PORT:-6390}
 # Two loopback addresses, one a node. Ray replaces 127.0.0.1 (and localhost) by the host's routable address;

@@ -1,6 +1,6 @@
 """scripts/ray_two_nodes.sh's verdict, from the figures files of its runs (examples/rllib_selfplay.py --json):
-every env runner ran on the worker node, from the worker's venv, with nothing taken from the checkout; the
-self-play run's comparison ran on the head node. Prints the figures the README quotes.
+every env runner ran the worker's own interpreter, outside the checkout, on pinned numerics (the example has
+checked their nodes and package origins already). Prints the figures the docs quote.
 
 Usage: python scripts/ray_two_nodes_check.py WORKER_VENV CHECKOUT HIDDEN(0|1) SELFPLAY.json [OTHER.json ...]
 """
@@ -11,20 +11,19 @@ import sys
 
 
 def check(venv, repo, runs):
+    """What the example does not enforce itself. It already refused any runner off its pinned node (the worker
+    node, or the head node for the comparison) and any `ringside` or assets outside the worker's venv
+    (--runner-resource, --compare-on, --expect-package-under); here: the interpreter, the working folder
+    and the numerics."""
     for run in runs:
         for i, r in enumerate(run["runners"], 1):
             where = f"{run['mode']}, env runner {i}"
-            if "ringside_worker" not in r["node_resources"]:
-                sys.exit(f"{where} ran on a node with {r['node_resources']}, not the worker node")
-            for key in ("ringside_file", "assets", "python", "cwd"):
-                if os.path.realpath(r[key]).startswith(repo + os.sep):
-                    sys.exit(f"{where}: {key} {r[key]} is in the checkout")
             if not r["python"].startswith(venv + os.sep):
                 sys.exit(f"{where}: python {r['python']}, not the worker's venv {venv}")
+            if os.path.realpath(r["cwd"]).startswith(repo + os.sep):
+                sys.exit(f"{where}: working folder {r['cwd']} is in the checkout")
             if r["numerics"]["mode"] != "pinned":
                 sys.exit(f"{where}: numerics {r['numerics']}")
-    if not all("ringside_head" in r["node_resources"] for r in runs[0]["compare"]["runners"]):
-        sys.exit("the comparison's env runners were not all on the head node")
 
 
 def report(runs, hidden):
