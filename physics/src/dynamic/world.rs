@@ -239,6 +239,41 @@ fn sole_groups(f: usize) -> InteractionGroups {
     InteractionGroups::new(own, Group::GROUP_3, InteractionTestMode::And)
 }
 
+/// Signed distance of `p` from the boundary of the convex hull of `pts` (positive inside; a hull of one or two
+/// points has no inside, and the distance is then negative).
+fn signed_distance_to_hull(pts: &[(f64, f64)], p: (f64, f64)) -> f64 {
+    let mut v: Vec<(f64, f64)> = pts.to_vec();
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    v.dedup();
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
+    // Andrew's monotone chain, counter-clockwise.
+    let mut hull: Vec<(f64, f64)> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 { Box::new(v.iter()) } else { Box::new(v.iter().rev()) };
+        for &q in iter {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    let seg_dist = |a: (f64, f64), b: (f64, f64)| {
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len2 = dx * dx + dy * dy;
+        let t = if len2 > 0.0 { (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+        ((p.0 - a.0 - t * dx).powi(2) + (p.1 - a.1 - t * dy).powi(2)).sqrt()
+    };
+    let n = hull.len();
+    if n == 0 {
+        return f64::NEG_INFINITY;
+    }
+    let edge = (0..n).map(|i| seg_dist(hull[i], hull[(i + 1) % n])).fold(f64::INFINITY, f64::min);
+    let inside = n >= 3 && (0..n).all(|i| cross(hull[i], hull[(i + 1) % n], p) >= 0.0);
+    if inside { edge } else { -edge }
+}
+
 /// Both fighters' simulated bodies, the floor and the ropes.
 pub struct DynamicWorld {
     params: DynamicParams,
@@ -405,6 +440,31 @@ impl DynamicWorld {
             mass += m;
         }
         sum / mass.max(1e-9)
+    }
+
+    /// How far fighter `f`'s centre of mass lies inside its support, metres, on the floor's plane: the signed
+    /// distance of its projection from the edge of the convex hull of the soles that touch the floor (each
+    /// widened by its radius), positive inside. `None` when no sole touches. A rigid body standing still
+    /// stays up only with a positive margin; one near 0 tips over at the smallest sway.
+    pub fn balance_margin_m(&self, f: usize) -> Option<f64> {
+        let mut pts: Vec<(f64, f64)> = Vec::new();
+        for side in 0..2 {
+            let (handle, heel, toe) = self.soles[f][side];
+            if !self.world.narrow_phase.contact_pair(self.floor, handle).is_some_and(|p| p.has_any_active_contact()) {
+                continue;
+            }
+            let ankle = &self.world.bodies[self.links[f][link_of_joint(parent(TOES[side]).expect("ankle")).expect("ankle link")]];
+            let (p, q) = (f64v(ankle.translation()), f64q(*ankle.rotation()));
+            for end in [heel, toe] {
+                let w = p + q * end;
+                pts.push((w.x, w.z));
+            }
+        }
+        if pts.is_empty() {
+            return None;
+        }
+        let com = self.centre_of_mass(f);
+        Some(signed_distance_to_hull(&pts, (com.x, com.z)) + SOLE_RADIUS_M)
     }
 
     /// The two fighters' body models.
@@ -713,5 +773,26 @@ impl DynamicWorld {
             out.rotations[toe] = out.rotations[ankle] * DMat3::from_quat(t.local[toe]);
         }
         crate::stored::as_stored(&out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::signed_distance_to_hull;
+
+    #[test]
+    fn the_hull_distance_is_positive_inside_and_negative_outside() {
+        // Two soles, 0.2 m long, 0.3 m apart: the hull is the 0.3 × 0.2 rectangle.
+        let soles = [(0.0, 0.0), (0.0, 0.2), (0.3, 0.0), (0.3, 0.2)];
+        assert!((signed_distance_to_hull(&soles, (0.15, 0.1)) - 0.1).abs() < 1e-12);
+        assert!((signed_distance_to_hull(&soles, (0.05, 0.1)) - 0.05).abs() < 1e-12);
+        assert!((signed_distance_to_hull(&soles, (0.15, 0.25)) + 0.05).abs() < 1e-12);
+        assert!((signed_distance_to_hull(&soles, (-0.03, -0.04)) + 0.05).abs() < 1e-12);
+        // A staggered stance: the hull's edge from one toe to the other runs diagonally.
+        let staggered = [(0.2, -0.15), (0.2, 0.0), (-0.2, 0.1), (-0.2, 0.25)];
+        let on_the_diagonal = (0.0, 0.125);
+        assert!(signed_distance_to_hull(&staggered, on_the_diagonal).abs() < 1e-12);
+        // One sole on the floor: a segment, with no inside.
+        assert!((signed_distance_to_hull(&[(0.0, 0.0), (0.0, 0.2)], (0.1, 0.1)) + 0.1).abs() < 1e-12);
     }
 }
