@@ -1,25 +1,36 @@
-"""Chooses a policy checkpoint by the main job, on seeds other than the reported ones: plays `ringside bout`
-(policy vs policy, physics `resolve`) with each model on each seed and ranks the models by whole bouts
-(no early end), then hits landed per fighter per bout, then the least foot sliding. Prints a table and the
-choice; with --json writes the ranking there. With --scripted each model also plays red against the scripted
-boxer on the same seeds, and the table shows hits landed and taken there (#11 asks at least half as many landed
-as taken) and RO; those figures are reported, not ranked on.
+"""Chooses the main job's policy under the project's protocol: models are compared on validation seeds only
+(main-job seeds 1000-1019 by default), never on the test seeds the model card reports (2000-2049) nor on the
+README's example (0-4).
 
-  .venv/bin/python scripts/select_checkpoint.py out/train/diffusion_at4000 out/train/diffusion \\
-      [--seeds 10-19] [--frames 1800] [--scripted] [--bouts-dir out/train/selection] [--json out/train/selection.json]
+Each model (optionally at several sampler temperatures, `--temperatures`) plays `ringside bout` policy vs
+policy (physics `resolve`) and, red, against the scripted boxer, on every seed. The ranking is, in order:
+bouts whole with both roots in the ring; how many of the boxing targets it meets (hits landed per fighter
+per bout, fast punches per fighter-minute against half the sparring data's, landed at least as many as taken
+against the scripted boxer, RO); then hits per fighter; then fast punches. Prints a Markdown table and the
+choice; with --json writes every figure and the ranking.
+
+  .venv/bin/python scripts/select_checkpoint.py assets/models/default checkpoints/previous_default \\
+      [--temperatures 1.0,1.2] [--seeds 1000-1019] [--frames 1800] [--bouts-dir DIR] [--json OUT.json]
 """
 import argparse
 import json
 import subprocess
 import sys
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
+# The sparring data's fast punches per fighter-minute (`ringside synth --bouts 40 --seconds 60 --seed 0
+# --stats`, the same count as `ringside bout --json`'s `fast_punches_per_min`).
+DATA_FAST_PUNCHES = 18.4
+# The targets of the policy's boxing (issue #40).
+HITS_TARGET = 5.0
+RO_TARGET = 0.08
 
 
 def seed_list(text):
-    """`10-19` or `10,12,15`."""
+    """`1000-1019` or `10,12,15`."""
     try:
         if "-" in text:
             lo, hi = text.split("-", 1)
@@ -33,7 +44,37 @@ def seed_list(text):
     return seeds
 
 
-def play(bin_path, model, seed, frames, out, blue="policy"):
+def temperature_list(text):
+    try:
+        ts = [float(t) for t in text.split(",") if t]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--temperatures {text!r}: expected numbers separated by commas")
+    if not ts or any(not (0.0 < t <= 4.0) for t in ts):
+        raise argparse.ArgumentTypeError(f"--temperatures {text!r}: each must be in (0, 4]")
+    return ts
+
+
+def own_temperature(model):
+    return float(json.loads((model / "config.json").read_text())["stage2"].get("sample_temperature", 1.0))
+
+
+def at_temperature(model, temperature, where):
+    """`model` itself when it already samples at `temperature`, else a copy in `where` (links to its files and
+    a config.json that differs in `stage2.sample_temperature` only)."""
+    if own_temperature(model) == temperature:
+        return model
+    out = where / f"{model.name}_t{temperature:g}"
+    out.mkdir(parents=True)
+    for f in model.iterdir():
+        if f.name != "config.json":
+            (out / f.name).symlink_to(f.resolve())
+    cfg = json.loads((model / "config.json").read_text())
+    cfg["stage2"]["sample_temperature"] = temperature
+    (out / "config.json").write_text(json.dumps(cfg, indent=2) + "\n")
+    return out
+
+
+def play(bin_path, model, seed, frames, out, blue):
     r = subprocess.run([str(bin_path), "bout", "--model", str(model), "--seed", str(seed), "--frames", str(frames),
                         "--blue", blue, "--out", str(out), "--json"], capture_output=True, text=True)
     if r.returncode != 0:
@@ -41,13 +82,18 @@ def play(bin_path, model, seed, frames, out, blue="policy"):
     return json.loads(r.stdout)
 
 
-def score(bouts):
+def score(bouts, frames):
     n = len(bouts)
+    mean = lambda f: sum(f(b) for b in bouts) / n
     return {
-        "whole_bouts": sum(b["ended"] == "" for b in bouts),
         "bouts": n,
-        "hits_per_fighter": sum(sum(b["hits"]) for b in bouts) / (2 * n),
-        "foot_slide_cm": sum(b["foot_slide_cm"] for b in bouts) / n,
+        "whole_bouts": sum(b["ended"] == "" and b["frames"] == frames + 1 for b in bouts),
+        "roots_in_ring_bouts": sum(b["frames_both_roots_in_ring"] == b["frames"] for b in bouts),
+        "hits_per_fighter": mean(lambda b: sum(b["hits"]) / 2),
+        "fast_punches_per_fighter_minute": mean(lambda b: sum(b["fast_punches_per_min"]) / 2),
+        "root_orient": mean(lambda b: b["root_orient"]),
+        "foot_slide_cm": mean(lambda b: b["foot_slide_cm"]),
+        "jitter": mean(lambda b: b["jitter"]),
         "ended_early": {str(b["seed"]): f'{b["ended"]} at {b["frames"]}' for b in bouts if b["ended"]},
     }
 
@@ -64,14 +110,27 @@ def score_scripted(bouts):
     }
 
 
+def targets(row, data_fast):
+    met = {
+        "hits": row["hits_per_fighter"] >= HITS_TARGET,
+        "fast_punches": row["fast_punches_per_fighter_minute"] >= data_fast / 2,
+        "scripted": row["scripted_landed"] >= row["scripted_taken"],
+        "root_orient": row["root_orient"] <= RO_TARGET,
+    }
+    return met
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("models", nargs="+", type=Path)
-    ap.add_argument("--seeds", type=seed_list, default=list(range(10, 20)))
+    ap.add_argument("--seeds", type=seed_list, default=list(range(1000, 1020)), help="validation seeds (default 1000-1019)")
+    ap.add_argument("--temperatures", type=temperature_list, default=None,
+                    help="sampler temperatures to try each model at (default: each model's own)")
     ap.add_argument("--frames", type=int, default=1800)
+    ap.add_argument("--jobs", type=int, default=2, help="bouts played at once (default 2)")
+    ap.add_argument("--data-fast-punches", type=float, default=DATA_FAST_PUNCHES,
+                    help=f"the sparring data's fast punches per fighter-minute (default {DATA_FAST_PUNCHES})")
     ap.add_argument("--ringside", type=Path, default=REPO / "target" / "release" / "ringside")
-    ap.add_argument("--scripted", action="store_true",
-                    help="also play each model (red) against the scripted boxer on the same seeds and report it")
     ap.add_argument("--bouts-dir", type=Path, default=None, help="where the bouts go (default: a temporary folder)")
     ap.add_argument("--json", type=Path, default=None)
     a = ap.parse_args()
@@ -82,34 +141,47 @@ def main():
         sys.exit(f"select_checkpoint: no ringside binary at {a.ringside} (run scripts/setup.sh)")
     if a.frames < 1:
         sys.exit(f"select_checkpoint: --frames {a.frames} must be at least 1")
+    if a.jobs < 1:
+        sys.exit(f"select_checkpoint: --jobs {a.jobs} must be at least 1")
+    if any(s <= 4 or 2000 <= s <= 2049 for s in a.seeds):
+        print("select_checkpoint: note: these seeds include the README's (0-4) or the test seeds (2000-2049), "
+              "which the protocol keeps out of any choice", file=sys.stderr)
 
-    with tempfile.TemporaryDirectory() as tmp:
-        where = a.bouts_dir or Path(tmp)
+    with tempfile.TemporaryDirectory() as tmp, ThreadPoolExecutor(a.jobs) as pool:
+        where = a.bouts_dir or Path(tmp) / "bouts"
         where.mkdir(parents=True, exist_ok=True)
+        variants = []
+        for m in a.models:
+            for t in a.temperatures or [own_temperature(m)]:
+                variants.append((m, t, at_temperature(m, t, Path(tmp) / "variants")))
         rows = []
-        for k, m in enumerate(a.models):
-            bouts = [play(a.ringside, m, s, a.frames, where / f"model{k}_seed{s}.npz") for s in a.seeds]
-            row = {"model": str(m), **score(bouts)}
-            if a.scripted:
-                vs = [play(a.ringside, m, s, a.frames, where / f"model{k}_scripted_seed{s}.npz", "scripted")
-                      for s in a.seeds]
-                row.update(score_scripted(vs))
+        for k, (m, t, path) in enumerate(variants):
+            vs_policy = list(pool.map(lambda s: play(a.ringside, path, s, a.frames, where / f"model{k}_seed{s}.npz", "policy"), a.seeds))
+            vs_scripted = list(pool.map(lambda s: play(a.ringside, path, s, a.frames, where / f"model{k}_scripted_seed{s}.npz", "scripted"), a.seeds))
+            row = {"model": str(m), "temperature": t, **score(vs_policy, a.frames), **score_scripted(vs_scripted)}
+            row["targets_met"] = targets(row, a.data_fast_punches)
             rows.append(row)
-    ranked = sorted(rows, key=lambda r: (-r["whole_bouts"], -r["hits_per_fighter"], r["foot_slide_cm"]))
-    extra = " against the scripted boxer: landed / taken | RO there |" if a.scripted else ""
-    print(f"| model | whole bouts of {len(a.seeds)} | hits per fighter | foot sliding cm/frame | ended early |{extra}")
-    print("|---|---|---|---|---|" + ("---|---|" if a.scripted else ""))
+            print(f"select_checkpoint: {m} at temperature {t:g} played {2 * len(a.seeds)} bouts", file=sys.stderr)
+    key = lambda r: (-(r["whole_bouts"] + r["roots_in_ring_bouts"]), -sum(r["targets_met"].values()),
+                     -r["hits_per_fighter"], -r["fast_punches_per_fighter_minute"])
+    ranked = sorted(rows, key=key)
+    n = len(a.seeds)
+    print(f"Validation seeds {a.seeds[0]}-{a.seeds[-1]} ({n} bouts each), {a.frames} frames, physics resolve. Targets: "
+          f"hits >= {HITS_TARGET:g}, fast punches >= {a.data_fast_punches / 2:g} (half the data's), landed >= taken, RO <= {100 * RO_TARGET:g} %.\n")
+    print("| model | temperature | whole, in the ring | hits per fighter | fast punches per fighter-minute | "
+          "vs scripted: landed / taken | RO | jitter | foot sliding cm/frame | targets met |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        early = ", ".join(f"seed {s}: {e}" for s, e in r["ended_early"].items()) or "-"
-        line = f'| {r["model"]} | {r["whole_bouts"]} | {r["hits_per_fighter"]:.1f} | {r["foot_slide_cm"]:.2f} | {early} |'
-        if a.scripted:
-            ratio = "-" if r["scripted_ratio"] is None else f'{r["scripted_ratio"]:.2f}'
-            line += f' {r["scripted_landed"]} / {r["scripted_taken"]} = {ratio} | {100 * r["scripted_root_orient"]:.1f} % |'
-        print(line)
-    print(f'chosen: {ranked[0]["model"]}')
+        ratio = "-" if r["scripted_ratio"] is None else f'{r["scripted_ratio"]:.2f}'
+        print(f'| {r["model"]} | {r["temperature"]:g} | {r["whole_bouts"]}, {r["roots_in_ring_bouts"]} of {n} | '
+              f'{r["hits_per_fighter"]:.2f} | {r["fast_punches_per_fighter_minute"]:.2f} | '
+              f'{r["scripted_landed"]} / {r["scripted_taken"]} = {ratio} | {100 * r["root_orient"]:.1f} % | '
+              f'{r["jitter"]:.1f} | {r["foot_slide_cm"]:.2f} | {sum(r["targets_met"].values())} of 4 |')
+    best = ranked[0]
+    print(f'\nchosen: {best["model"]} at temperature {best["temperature"]:g}')
     if a.json:
-        a.json.write_text(json.dumps({"seeds": a.seeds, "frames": a.frames, "chosen": ranked[0]["model"],
-                                      "ranking": ranked}, indent=2))
+        a.json.write_text(json.dumps({"seeds": a.seeds, "frames": a.frames, "chosen": best["model"],
+                                      "chosen_temperature": best["temperature"], "ranking": ranked}, indent=2) + "\n")
 
 
 if __name__ == "__main__":

@@ -30,7 +30,7 @@
 #      and the regression baseline ($OUT/regression, the same steps, data and checkpoint kept), trained the
 #      same way on the same VQ-VAE, so the two heads are compared at the same number of steps on the same data
 #      (KEEP_AT="4000 5000" keeps the diffusion head's checkpoints at those steps too, as $OUT/diffusion_at$N,
-#      and ranks them with $OUT/diffusion by the main job on seeds $SELECT_SEEDS (default 10-19), into
+#      and ranks them with $OUT/diffusion by the main job on seeds $SELECT_SEEDS (default 1000-1019, the validation seeds), into
 #      $OUT/selection.json: how the default's $STEPS was chosen, see the model card),
 #   3b. with FINETUNE_STEPS > 0, a fine-tune of $OUT/diffusion ($OUT/finetuned, `--init`, a fresh optimiser)
 #      for that many steps on $DATA and $FINETUNE_DATA (default $ROPE_DATA) with $FINETUNE_FLAGS (the decoder
@@ -44,7 +44,7 @@
 #      $OUT/regression_finetuned_seed$S) and the new model and its baseline are the uniform weight averages of
 #      each head's fine-tunes (`ringside average`: a model soup),
 #   3c. with SELF_STEPS > 0, self-imitation of the model and of its baseline, each on its own: SELF_BOUTS bouts of it
-#      in the env (seeds from SELF_FIRST_SEED, default 1000), the SELF_WINDOWS (80) windows (spread over all) of 90
+#      in the env (seeds from SELF_FIRST_SEED, default 3000: outside the validation and test seeds), the SELF_WINDOWS (80) windows (spread over all) of 90
 #      frames before and 30 after each punch that landed (`ringside windows`), and a fine-tune from it of
 #      $SELF_ONLY (default `network.`, the condition transformer and the diffusion or regression head; the decoder
 #      stays) for SELF_STEPS steps on $DATA, $ROPE_DATA and those windows, the rate SELF_LR (1e-4) falling to 0,
@@ -91,7 +91,7 @@ FINETUNE_BOTH_FLAGS=${FINETUNE_BOTH_FLAGS:-}
 FINETUNE_SEEDS=${FINETUNE_SEEDS:-$FINETUNE_SEED}
 SELF_STEPS=${SELF_STEPS:-0}
 SELF_BOUTS=${SELF_BOUTS:-60}
-SELF_FIRST_SEED=${SELF_FIRST_SEED:-1000}
+SELF_FIRST_SEED=${SELF_FIRST_SEED:-3000}
 SELF_WINDOWS=${SELF_WINDOWS:-80}
 SELF_LR=${SELF_LR:-1e-4}
 SELF_ONLY=${SELF_ONLY:-network.}
@@ -161,10 +161,10 @@ stage2() { # dir keep-steps extra-args...
 # shellcheck disable=SC2086
 stage2 "$OUT/diffusion" "$KEEP_AT" $DIFFUSION_FLAGS
 if [ -n "$KEEP_AT" ] && [ ! -f "$OUT/selection.json" ]; then
-  echo "== checkpoint choice by the main job on seeds ${SELECT_SEEDS:-10-19} (not the reported 0-4)"
+  echo "== checkpoint choice by the main job on the validation seeds ${SELECT_SEEDS:-1000-1019} (not the README's 0-4 nor the test seeds 2000-2049)"
   models=()
   for t in $KEEP_AT; do [ -d "$OUT/diffusion_at$t" ] && models+=("$OUT/diffusion_at$t"); done
-  .venv/bin/python scripts/select_checkpoint.py "${models[@]}" "$OUT/diffusion" --seeds "${SELECT_SEEDS:-10-19}" \
+  .venv/bin/python scripts/select_checkpoint.py "${models[@]}" "$OUT/diffusion" --seeds "${SELECT_SEEDS:-1000-1019}" \
     --json "$OUT/selection.json.tmp" | tee "$OUT/selection.md"
   mv "$OUT/selection.json.tmp" "$OUT/selection.json"
 fi

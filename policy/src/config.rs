@@ -108,6 +108,14 @@ pub struct Stage2Config {
     /// distribution; 0 gives the mean head alone).
     #[serde(default = "one")]
     pub residual_scale: f64,
+    /// Beyond the paper: the standard deviation of the DDIM start noise, in units of the standard normal the
+    /// sampler is given (1 is the paper's sampler). With η = 0 DDIM is a deterministic map of its start
+    /// noise, so this widens (above 1) or narrows (below 1) the spread of the latents drawn for a condition
+    /// (the reference sampler starts from q_sample(0, t = 49) = 0.09·τ·ε, so its effect there is small);
+    /// an inference setting, read at load, that the selection protocol (`scripts/select_checkpoint.py
+    /// --temperatures`) tries.
+    #[serde(default = "one")]
+    pub sample_temperature: f64,
 }
 
 fn one() -> f64 {
@@ -235,6 +243,7 @@ impl PolicyConfig {
                 head_blocks: 0,
                 residual_head: false,
                 residual_scale: 1.0,
+                sample_temperature: 1.0,
             },
             train: TrainConfig {
                 vq_batch: 128,
@@ -349,6 +358,9 @@ impl PolicyConfig {
         if !(self.stage2.residual_scale.is_finite() && self.stage2.residual_scale >= 0.0) {
             return bad(format!("stage2.residual_scale {} must be finite and at least 0", self.stage2.residual_scale));
         }
+        if !(self.stage2.sample_temperature.is_finite() && self.stage2.sample_temperature > 0.0 && self.stage2.sample_temperature <= 4.0) {
+            return bad(format!("stage2.sample_temperature {} must be finite and in (0, 4]", self.stage2.sample_temperature));
+        }
         if !(0.0..=1.0).contains(&self.train.scheduled_sampling) {
             return bad(format!("train.scheduled_sampling {} must be between 0 and 1", self.train.scheduled_sampling));
         }
@@ -421,6 +433,19 @@ mod tests {
         assert_eq!(PolicyConfig::from_json(&v.to_string()).unwrap().stage2.sampler, SamplerKind::Strided);
         v["stage2"]["sampler"] = "fast".into();
         assert!(PolicyConfig::from_json(&v.to_string()).is_err());
+    }
+
+    #[test]
+    fn the_sample_temperature_defaults_to_the_papers_and_is_checked() {
+        let mut v: serde_json::Value = serde_json::from_str(&PolicyConfig::small().to_json()).unwrap();
+        v["stage2"].as_object_mut().unwrap().remove("sample_temperature");
+        // A model written before the field existed samples as the paper does.
+        assert_eq!(PolicyConfig::from_json(&v.to_string()).unwrap().stage2.sample_temperature, 1.0);
+        for bad in [0.0, -1.0, 4.5, f64::NAN, f64::INFINITY] {
+            let mut c = PolicyConfig::small();
+            c.stage2.sample_temperature = bad;
+            assert!(c.validate().unwrap_err().to_string().contains("stage2.sample_temperature"), "{bad}");
+        }
     }
 
     #[test]

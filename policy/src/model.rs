@@ -70,6 +70,8 @@ pub struct Stage2Model {
     pub scheduled_sampling_passes: usize,
     /// The residual variant's factor on its sampled residual (`Stage2Config::residual_scale`).
     pub residual_scale: f64,
+    /// Standard deviation of the DDIM start noise (`Stage2Config::sample_temperature`).
+    pub sample_temperature: f64,
 }
 
 /// A stage-2 training batch, normalised (spec §4.2): latents (B, Lw, code) GT codebook vectors, pose
@@ -127,6 +129,7 @@ impl Stage2Model {
             scheduled_sampling: cfg.train.scheduled_sampling,
             scheduled_sampling_passes: cfg.train.scheduled_sampling_passes,
             residual_scale: cfg.stage2.residual_scale,
+            sample_temperature: cfg.stage2.sample_temperature,
         }
     }
 
@@ -267,7 +270,7 @@ impl Stage2Model {
     pub(crate) fn sample(&self, sampler: Sampler, p: &Tensor, mean: Option<&Tensor>) -> Tensor {
         let (bs, l, _) = p.size3().expect("P (B, L, d)");
         let dev = p.device();
-        let eps = Tensor::randn([bs, l, self.network.code_dim as i64], (Kind::Float, dev)).to_kind(Kind::Double);
+        let eps = Tensor::randn([bs, l, self.network.code_dim as i64], (Kind::Float, dev)).to_kind(Kind::Double) * self.sample_temperature;
         let net = &self.network;
         let p64 = p.to_kind(Kind::Double);
         let fused = net.head_is_affine().then(|| {

@@ -479,6 +479,7 @@ impl Policy {
     fn sample_head(&self, p_last: &Tensor, b: i64, code: i64, noise: Option<Tensor>) -> Tensor {
         let sch = &self.stage2.schedule;
         let noise = noise.unwrap_or_else(|| Tensor::randn([b, 1, code], (Kind::Float, self.device)));
+        let noise = if self.stage2.sample_temperature == 1.0 { noise } else { noise * self.stage2.sample_temperature };
         if self.stage2.regression_head {
             let t0 = Tensor::zeros([b], (Kind::Int64, self.device));
             return self.stage2.network.head(&noise.zeros_like(), &t0, p_last);
@@ -619,5 +620,33 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A temperature τ starts DDIM from τ·ε: the same latents as temperature 1 given τ·ε, other latents than
+    /// temperature 1 given ε.
+    #[test]
+    fn a_temperature_scales_the_start_noise() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        tch::manual_seed(5);
+        let mut p = Policy::random(PolicyConfig::small(), Device::Cpu);
+        let (b, l, code) = (2usize, 3usize, p.cfg.vq.code_dim);
+        let lat: Vec<f32> = (0..b * l * code).map(|i| ((i * 37 % 101) as f32 / 50.0) - 1.0).collect();
+        let opp: Vec<f32> = (0..b * l * 252).map(|i| ((i * 13 % 97) as f32 / 48.0) - 1.0).collect();
+        let pose = vec![0.2f32; b * 4 * 256];
+        let root = vec![0.1f32; b * 4 * 5];
+        let eps: Vec<f32> = (0..b * code).map(|i| ((i * 29 % 89) as f32 / 44.0) - 1.0).collect();
+        let wide: Vec<f32> = eps.iter().map(|e| e * 1.5).collect();
+        let run = |p: &Policy, noise: &[f32]| p.predict_raw_inner(b, l, &lat, &opp, &pose, &root, None, None, Some(noise), None).unwrap();
+        let at_one = run(&p, &eps);
+        let at_one_wide = run(&p, &wide);
+        p.stage2.sample_temperature = 1.5;
+        let hot = run(&p, &eps);
+        let max_diff = |x: &[Prediction], y: &[Prediction]| {
+            x.iter().zip(y).flat_map(|(a, c)| a.latent.iter().zip(&c.latent).map(|(u, v)| (u - v).abs())).fold(0f32, f32::max)
+        };
+        assert!(max_diff(&hot, &at_one_wide) <= 1e-6, "{}", max_diff(&hot, &at_one_wide));
+        // The reference sampler starts from q_sample(0, t = 49) = 0.09·ε, so the start noise moves the latent
+        // little, but a hundred times more than float rounding.
+        assert!(max_diff(&hot, &at_one) > 1e-4, "{}", max_diff(&hot, &at_one));
     }
 }

@@ -1,6 +1,8 @@
-"""scripts/select_checkpoint.py: the main-job ranking behind the default checkpoint's choice."""
+"""scripts/select_checkpoint.py: the protocol's ranking behind the default checkpoint's choice."""
 import json
 import subprocess
+
+import numpy as np
 import sys
 from pathlib import Path
 
@@ -27,8 +29,24 @@ def test_ranks_models_by_short_bouts_and_writes_the_choice(tmp_path, ringside_bi
     assert {k: v for k, v in a.items() if k != "model"} == {k: v for k, v in b.items() if k != "model"}
     assert a["bouts"] == 2 and 0 <= a["whole_bouts"] <= 2 and a["hits_per_fighter"] >= 0
     assert a["foot_slide_cm"] > 0
-    assert len(list((tmp_path / "bouts").glob("*.npz"))) == 4
-    assert f"chosen: {DEFAULT}" in r.stdout
+    # Policy vs policy and against the scripted boxer, both models, both seeds.
+    assert len(list((tmp_path / "bouts").glob("*.npz"))) == 8
+    assert f"chosen: {DEFAULT} at temperature 1" in r.stdout
+
+
+def test_a_temperature_is_a_variant_that_differs_in_its_config_only(tmp_path, ringside_bin):
+    out = tmp_path / "selection.json"
+    r = run(DEFAULT, "--temperatures", "1,1.5", "--seeds", "3", "--frames", "60", "--ringside", ringside_bin,
+            "--bouts-dir", tmp_path / "bouts", "--json", out)
+    assert r.returncode == 0, r.stderr
+    rows = {row["temperature"]: row for row in json.loads(out.read_text())["ranking"]}
+    assert set(rows) == {1.0, 1.5}
+    # A wider start noise samples other latents, so the bouts differ.
+    a = np.load(tmp_path / "bouts" / "model0_seed3.npz")["positions"]
+    b = np.load(tmp_path / "bouts" / "model1_seed3.npz")["positions"]
+    assert a.shape == b.shape and not np.array_equal(a, b)
+    r = run(DEFAULT, "--temperatures", "0", "--ringside", ringside_bin)
+    assert r.returncode != 0 and "--temperatures '0'" in r.stderr
 
 
 def test_refuses_a_folder_that_is_no_model_and_a_bad_seed_list(tmp_path, ringside_bin):
@@ -40,7 +58,7 @@ def test_refuses_a_folder_that_is_no_model_and_a_bad_seed_list(tmp_path, ringsid
 
 def test_scripted_reports_landed_and_taken_against_the_scripted_boxer(tmp_path, ringside_bin):
     out = tmp_path / "selection.json"
-    r = run(DEFAULT, "--seeds", "3", "--frames", "300", "--scripted", "--ringside", ringside_bin,
+    r = run(DEFAULT, "--seeds", "3", "--frames", "300", "--ringside", ringside_bin,
             "--bouts-dir", tmp_path / "bouts", "--json", out)
     assert r.returncode == 0, r.stderr
     (row,) = json.loads(out.read_text())["ranking"]
@@ -53,4 +71,4 @@ def test_scripted_reports_landed_and_taken_against_the_scripted_boxer(tmp_path, 
     assert (row["scripted_landed"], row["scripted_taken"]) == tuple(bout["hits"])
     assert row["scripted_root_orient"] == bout["root_orient"]
     assert (tmp_path / "bouts" / "model0_scripted_seed3.npz").is_file()
-    assert "against the scripted boxer" in r.stdout and f' {bout["hits"][0]} / {bout["hits"][1]} = ' in r.stdout
+    assert "vs scripted: landed / taken" in r.stdout and f' {bout["hits"][0]} / {bout["hits"][1]} = ' in r.stdout
