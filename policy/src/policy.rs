@@ -592,6 +592,14 @@ impl Policy {
 mod tests {
     use super::*;
 
+    /// Deterministic normalised inputs of `predict_raw` for `b` queries of `l` latents: latents, opponent
+    /// features, agent features, root info.
+    fn raw_inputs(b: usize, l: usize, code: usize) -> (Vec<f32>, Vec<f32>, Vec<f32>, Vec<f32>) {
+        let lat = (0..b * l * code).map(|i| ((i * 37 % 101) as f32 / 50.0) - 1.0).collect();
+        let opp = (0..b * l * 252).map(|i| ((i * 13 % 97) as f32 / 48.0) - 1.0).collect();
+        (lat, opp, vec![0.2f32; b * 4 * 256], vec![0.1f32; b * 4 * 5])
+    }
+
     /// The collapsed DDIM chain, the fused head and the plain step-by-step head give the same latents.
     #[test]
     fn collapsed_fused_and_stepwise_sampling_agree() {
@@ -599,10 +607,7 @@ mod tests {
         tch::manual_seed(3);
         let mut p = Policy::random(PolicyConfig::small(), Device::Cpu);
         let (b, l, code) = (3usize, 6usize, p.cfg.vq.code_dim);
-        let lat: Vec<f32> = (0..b * l * code).map(|i| ((i * 37 % 101) as f32 / 50.0) - 1.0).collect();
-        let opp: Vec<f32> = (0..b * l * 252).map(|i| ((i * 13 % 97) as f32 / 48.0) - 1.0).collect();
-        let pose = vec![0.2f32; b * 4 * 256];
-        let root = vec![0.1f32; b * 4 * 5];
+        let (lat, opp, pose, root) = raw_inputs(b, l, code);
         for sampler in [Sampler::Reference { steps: 50 }, Sampler::Strided { steps: 20 }] {
             p.set_sampler(sampler);
             let mut outs = Vec::new();
@@ -630,10 +635,7 @@ mod tests {
         tch::manual_seed(5);
         let mut p = Policy::random(PolicyConfig::small(), Device::Cpu);
         let (b, l, code) = (2usize, 3usize, p.cfg.vq.code_dim);
-        let lat: Vec<f32> = (0..b * l * code).map(|i| ((i * 37 % 101) as f32 / 50.0) - 1.0).collect();
-        let opp: Vec<f32> = (0..b * l * 252).map(|i| ((i * 13 % 97) as f32 / 48.0) - 1.0).collect();
-        let pose = vec![0.2f32; b * 4 * 256];
-        let root = vec![0.1f32; b * 4 * 5];
+        let (lat, opp, pose, root) = raw_inputs(b, l, code);
         let eps: Vec<f32> = (0..b * code).map(|i| ((i * 29 % 89) as f32 / 44.0) - 1.0).collect();
         let wide: Vec<f32> = eps.iter().map(|e| e * 1.5).collect();
         let run = |p: &Policy, noise: &[f32]| p.predict_raw_inner(b, l, &lat, &opp, &pose, &root, None, None, Some(noise), None).unwrap();
