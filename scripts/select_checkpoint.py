@@ -3,7 +3,7 @@
 README's example (0-4).
 
 Each model (optionally at several sampler temperatures, `--temperatures`) plays `ringside bout` policy vs
-policy (physics `resolve`) and, red, against the scripted boxer, on every seed. The ranking is, in order:
+policy (physics `resolve`, or `--physics dynamic`) and, red, against the scripted boxer, on every seed. The ranking is, in order:
 bouts whole with both roots in the ring; how many of the boxing targets it meets (hits landed per fighter
 per bout, fast punches per fighter-minute against half the sparring data's, landed at least as many as taken
 against the scripted boxer, RO); then hits per fighter; then fast punches. Prints a Markdown table and the
@@ -74,9 +74,9 @@ def at_temperature(model, temperature, where):
     return out
 
 
-def play(bin_path, model, seed, frames, out, blue):
+def play(bin_path, model, seed, frames, out, blue, physics):
     r = subprocess.run([str(bin_path), "bout", "--model", str(model), "--seed", str(seed), "--frames", str(frames),
-                        "--blue", blue, "--out", str(out), "--json"], capture_output=True, text=True)
+                        "--blue", blue, "--physics", physics, "--out", str(out), "--json"], capture_output=True, text=True)
     if r.returncode != 0:
         sys.exit(f"select_checkpoint: the bout of {model} (blue: {blue}) on seed {seed} failed: {r.stderr.strip()}")
     return json.loads(r.stdout)
@@ -94,6 +94,7 @@ def score(bouts, frames):
         "root_orient": mean(lambda b: b["root_orient"]),
         "foot_slide_cm": mean(lambda b: b["foot_slide_cm"]),
         "jitter": mean(lambda b: b["jitter"]),
+        "max_bone_deviation_mm": max(b["max_bone_deviation_mm"] for b in bouts),
         "ended_early": {str(b["seed"]): f'{b["ended"]} at {b["frames"]}' for b in bouts if b["ended"]},
     }
 
@@ -127,6 +128,7 @@ def main():
     ap.add_argument("--temperatures", type=temperature_list, default=None,
                     help="sampler temperatures to try each model at (default: each model's own)")
     ap.add_argument("--frames", type=int, default=1800)
+    ap.add_argument("--physics", default="resolve", choices=["resolve", "dynamic"], help="the bouts' physics (default resolve)")
     ap.add_argument("--jobs", type=int, default=2, help="bouts played at once (default 2)")
     ap.add_argument("--data-fast-punches", type=float, default=DATA_FAST_PUNCHES,
                     help=f"the sparring data's fast punches per fighter-minute (default {DATA_FAST_PUNCHES})")
@@ -156,8 +158,8 @@ def main():
                 variants.append((m, t, at_temperature(m, t, Path(tmp) / "variants")))
         rows = []
         for k, (m, t, path) in enumerate(variants):
-            vs_policy = list(pool.map(lambda s: play(a.ringside, path, s, a.frames, where / f"model{k}_seed{s}.npz", "policy"), a.seeds))
-            vs_scripted = list(pool.map(lambda s: play(a.ringside, path, s, a.frames, where / f"model{k}_scripted_seed{s}.npz", "scripted"), a.seeds))
+            vs_policy = list(pool.map(lambda s: play(a.ringside, path, s, a.frames, where / f"model{k}_seed{s}.npz", "policy", a.physics), a.seeds))
+            vs_scripted = list(pool.map(lambda s: play(a.ringside, path, s, a.frames, where / f"model{k}_scripted_seed{s}.npz", "scripted", a.physics), a.seeds))
             row = {"model": str(m), "temperature": t, **score(vs_policy, a.frames), **score_scripted(vs_scripted)}
             row["targets_met"] = targets(row, a.data_fast_punches)
             rows.append(row)
@@ -166,21 +168,21 @@ def main():
                      -r["hits_per_fighter"], -r["fast_punches_per_fighter_minute"])
     ranked = sorted(rows, key=key)
     n = len(a.seeds)
-    print(f"Validation seeds {a.seeds[0]}-{a.seeds[-1]} ({n} bouts each), {a.frames} frames, physics resolve. Targets: "
+    print(f"Seeds {a.seeds[0]}-{a.seeds[-1]} ({n} bouts each), {a.frames} frames, physics {a.physics}. Targets: "
           f"hits >= {HITS_TARGET:g}, fast punches >= {a.data_fast_punches / 2:g} (half the data's), landed >= taken, RO <= {100 * RO_TARGET:g} %.\n")
     print("| model | temperature | whole, in the ring | hits per fighter | fast punches per fighter-minute | "
-          "vs scripted: landed / taken | RO | jitter | foot sliding cm/frame | targets met |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "vs scripted: landed / taken | RO | jitter | foot sliding cm/frame | largest bone deviation mm | targets met |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         ratio = "-" if r["scripted_ratio"] is None else f'{r["scripted_ratio"]:.2f}'
         print(f'| {r["model"]} | {r["temperature"]:g} | {r["whole_bouts"]}, {r["roots_in_ring_bouts"]} of {n} | '
               f'{r["hits_per_fighter"]:.2f} | {r["fast_punches_per_fighter_minute"]:.2f} | '
               f'{r["scripted_landed"]} / {r["scripted_taken"]} = {ratio} | {100 * r["root_orient"]:.1f} % | '
-              f'{r["jitter"]:.1f} | {r["foot_slide_cm"]:.2f} | {sum(r["targets_met"].values())} of 4 |')
+              f'{r["jitter"]:.1f} | {r["foot_slide_cm"]:.2f} | {r["max_bone_deviation_mm"]:.2g} | {sum(r["targets_met"].values())} of 4 |')
     best = ranked[0]
     print(f'\nchosen: {best["model"]} at temperature {best["temperature"]:g}')
     if a.json:
-        a.json.write_text(json.dumps({"seeds": a.seeds, "frames": a.frames, "chosen": best["model"],
+        a.json.write_text(json.dumps({"seeds": a.seeds, "frames": a.frames, "physics": a.physics, "chosen": best["model"],
                                       "chosen_temperature": best["temperature"], "ranking": ranked}, indent=2) + "\n")
 
 

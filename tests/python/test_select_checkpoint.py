@@ -72,3 +72,13 @@ def test_scripted_reports_landed_and_taken_against_the_scripted_boxer(tmp_path, 
     assert row["scripted_root_orient"] == bout["root_orient"]
     assert (tmp_path / "bouts" / "model0_scripted_seed3.npz").is_file()
     assert "vs scripted: landed / taken" in r.stdout and f' {bout["hits"][0]} / {bout["hits"][1]} = ' in r.stdout
+
+
+def test_dynamic_physics_plays_simulated_bodies(tmp_path, ringside_bin):
+    out = tmp_path / "selection.json"
+    r = run(DEFAULT, "--physics", "dynamic", "--seeds", "3", "--frames", "30", "--ringside", ringside_bin,
+            "--bouts-dir", tmp_path / "bouts", "--json", out)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(out.read_text())["physics"] == "dynamic" and "physics dynamic" in r.stdout
+    meta = json.loads(str(np.load(tmp_path / "bouts" / "model0_scripted_seed3.npz")["metadata"]))
+    assert meta["physics_mode"] == "dynamic"
