@@ -59,11 +59,11 @@ def own_temperature(model):
 
 
 def at_temperature(model, temperature, where):
-    """`model` itself when it already samples at `temperature`, else a copy in `where` (links to its files and
-    a config.json that differs in `stage2.sample_temperature` only)."""
+    """`model` itself when it already samples at `temperature`, else a copy in a new folder under `where`
+    (links to its files and a config.json that differs in `stage2.sample_temperature` only)."""
     if own_temperature(model) == temperature:
         return model
-    out = where / f"{model.name}_t{temperature:g}"
+    out = where / f"{len(list(where.glob('*'))) if where.is_dir() else 0}_{model.name}_t{temperature:g}"
     out.mkdir(parents=True)
     for f in model.iterdir():
         if f.name != "config.json":
@@ -112,13 +112,13 @@ def score_scripted(bouts):
 
 
 def targets(row, data_fast):
-    met = {
+    """Which of the boxing targets the row meets."""
+    return {
         "hits": row["hits_per_fighter"] >= HITS_TARGET,
         "fast_punches": row["fast_punches_per_fighter_minute"] >= data_fast / 2,
         "scripted": row["scripted_landed"] >= row["scripted_taken"],
         "root_orient": row["root_orient"] <= RO_TARGET,
     }
-    return met
 
 
 def main():
