@@ -13,7 +13,7 @@
 # every EVAL_EVERY steps with atomic writes, so what the budget cuts off is only the steps after the last one;
 # running the same command again continues both stages from there (with a fresh budget). Then, on the CPU
 # machine or here: `scripts/select_checkpoint.py` (validation seeds 1000-1019) puts the new model beside the
-# default, and the held-out FIDs against the regression baseline are in $OUT/figures.md.
+# default, and the held-out FIDs beside the default's regression baseline ($BASELINE) are in $OUT/figures.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -33,6 +33,9 @@ LONG_FRAMES=${LONG_FRAMES:-1800}
 # The validation bouts of the selection protocol.
 SELECT_SEEDS=${SELECT_SEEDS:-1000-1019}
 SELECT_FRAMES=${SELECT_FRAMES:-1800}
+# The regression baseline whose FIDs are measured beside the new model's: the default's (a reference point; a
+# baseline of the paper preset's own would need its own run in the budget).
+BASELINE=${BASELINE:-checkpoints/regression_baseline_ss}
 
 [ -x target/release/ringside ] || cargo build --release -q
 RS=./target/release/ringside
@@ -84,8 +87,8 @@ train_s=$(( $(date +%s) - start ))
   echo "- held-out losses: \`$OUT/vq/vqvae.train.json\`, \`$OUT/policy/policy.train.json\`"
 } > "$OUT/figures.md"
 if [ "$SKIP_FIGURES" != 1 ]; then
-  echo "== held-out FIDs (spec §6) of the new model and of the regression baseline"
-  for m in "$OUT/policy" checkpoints/regression_baseline_soup; do
+  echo "== held-out FIDs (spec §6) of the new model and of the regression baseline $BASELINE"
+  for m in "$OUT/policy" "$BASELINE"; do
     echo; echo "## $m"; echo '```'
     RINGSIDE_THREADS=$THREADS cargo run -q -p ringside-policy --release --example evaluate -- "$m" "$DATA" 1 "$LONG_FRAMES"
     echo '```'
