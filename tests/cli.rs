@@ -146,9 +146,9 @@ fn bad_npz_and_unknown_formats_are_clear_errors() {
 #[test]
 fn bout_with_resolve_penetrates_less_than_with_physics_off() {
     let dir = tempfile::tempdir().unwrap();
-    // Seeds whose policy fighters meet within the 400 frames from a close start (not all do: seed 1's keep
-    // apart).
-    for seed in ["0", "3"] {
+    // Seeds whose policy fighters meet within the 400 frames from a close start (not all do: with the default
+    // model of stop 45, seeds 0 and 3 barely touch).
+    for seed in ["2", "4"] {
         let mut measured = Vec::new();
         for mode in ["off", "resolve"] {
             let out = dir.path().join(format!("bout_{mode}_{seed}.npz"));
@@ -239,9 +239,10 @@ fn study_pools_a_folder_of_bouts_and_sets_two_sets_side_by_side() {
         let o = ringside(&["bout", "--red", "scripted", "--blue", "scripted", "--frames", "150", "--seed", seed, "--out", out.to_str().unwrap(), "--json"]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
-    // An uncorrected bout from a close start penetrates and touches, so the Table 12/13 counts are not zero.
+    // An uncorrected bout from a close start penetrates and touches, so the Table 12/13 counts are not zero
+    // (seed 2: its policy fighters meet within the 150 frames).
     let off = b.join("off.npz");
-    let o = ringside(&["bout", "--physics", "off", "--frames", "150", "--seed", "0", "--start-distance", "0.6", "--out", off.to_str().unwrap(), "--json"]);
+    let o = ringside(&["bout", "--physics", "off", "--frames", "150", "--seed", "2", "--start-distance", "0.6", "--out", off.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
 
     let o = ringside(&["study", a.to_str().unwrap(), "--against", b.to_str().unwrap(), "--json"]);
