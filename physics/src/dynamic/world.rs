@@ -442,24 +442,25 @@ impl DynamicWorld {
         sum / mass.max(1e-9)
     }
 
+    /// Fighter `f`'s soles (left, right) that touch the floor: each one's heel and toe ends, world frame.
+    fn soles_on_floor(&self, f: usize) -> [Option<(DVec3, DVec3)>; 2] {
+        std::array::from_fn(|side| {
+            let (handle, heel, toe) = self.soles[f][side];
+            let touching = self.world.narrow_phase.contact_pair(self.floor, handle).is_some_and(|p| p.has_any_active_contact());
+            touching.then(|| {
+                let ankle = &self.world.bodies[self.links[f][link_of_joint(parent(TOES[side]).expect("ankle")).expect("ankle link")]];
+                let (p, q) = (f64v(ankle.translation()), f64q(*ankle.rotation()));
+                (p + q * heel, p + q * toe)
+            })
+        })
+    }
+
     /// How far fighter `f`'s centre of mass lies inside its support, metres, on the floor's plane: the signed
     /// distance of its projection from the edge of the convex hull of the soles that touch the floor (each
     /// widened by its radius), positive inside. `None` when no sole touches. A rigid body standing still
     /// stays up only with a positive margin; one near 0 tips over at the smallest sway.
     pub fn balance_margin_m(&self, f: usize) -> Option<f64> {
-        let mut pts: Vec<(f64, f64)> = Vec::new();
-        for side in 0..2 {
-            let (handle, heel, toe) = self.soles[f][side];
-            if !self.world.narrow_phase.contact_pair(self.floor, handle).is_some_and(|p| p.has_any_active_contact()) {
-                continue;
-            }
-            let ankle = &self.world.bodies[self.links[f][link_of_joint(parent(TOES[side]).expect("ankle")).expect("ankle link")]];
-            let (p, q) = (f64v(ankle.translation()), f64q(*ankle.rotation()));
-            for end in [heel, toe] {
-                let w = p + q * end;
-                pts.push((w.x, w.z));
-            }
-        }
+        let pts: Vec<(f64, f64)> = self.soles_on_floor(f).into_iter().flatten().flat_map(|(a, b)| [(a.x, a.z), (b.x, b.z)]).collect();
         if pts.is_empty() {
             return None;
         }
@@ -647,19 +648,13 @@ impl DynamicWorld {
         }
         com /= mass[0].max(1e-9);
         // The soles on the floor and where on each the weight acts.
-        let mut support: [Option<DVec3>; 2] = [None, None];
-        for side in 0..2 {
-            let (handle, heel, toe) = self.soles[f][side];
-            let touching = self.world.narrow_phase.contact_pair(self.floor, handle).is_some_and(|p| p.has_any_active_contact());
-            if touching {
-                let ankle = &self.world.bodies[self.links[f][link_of_joint(parent(TOES[side]).expect("ankle")).expect("ankle link")]];
-                let (p, q) = (f64v(ankle.translation()), f64q(*ankle.rotation()));
-                let (a, b) = (p + q * heel, p + q * toe);
-                let flat = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
+        let flat = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
+        let support = self.soles_on_floor(f).map(|ends| {
+            ends.map(|(a, b)| {
                 let seg = crate::body::Segment::new(flat(a), flat(b));
-                support[side] = Some(seg.at(seg.closest_param(flat(com))));
-            }
-        }
+                seg.at(seg.closest_param(flat(com)))
+            })
+        });
         let weight = -g * mass[0];
         let forces: [Option<(DVec3, DVec3)>; 2] = match support {
             [Some(l), Some(r)] => {
