@@ -81,16 +81,32 @@ pub fn sparring_bout(clip: &Clip, shift_s: f64, distance_m: f64) -> Result<Bout>
     Ok(Bout { models, frames, fps: clip.fps })
 }
 
-/// The bundled capture (or any BVH with a built-in joint map) as a sparring bout at `fps`.
-pub fn capture_bout(path: &Path, fps: f64, shift_s: f64, distance_m: f64) -> Result<Bout> {
+/// The bundled capture (or any BVH with a built-in joint map) as a clip at `fps`.
+fn capture_clip(path: &Path, fps: f64) -> Result<Clip> {
     let motion = |e: ringside_motion::MotionError| PhysicsError::Motion(e.to_string());
     let bvh = Bvh::read(path).map_err(motion)?;
     let map = JointMap::detect(&bvh)
         .ok_or_else(|| PhysicsError::Motion(format!("{}: no built-in joint map fits this hierarchy", path.display())))?;
     let unit = ringside_motion::formats::bvh::Unit::guess(&bvh);
     let clip = bvh_to_clip(&bvh, &map, unit, UpAxis::Y).map_err(motion)?;
-    let clip = resample(&clip, fps, 0.0).map_err(motion)?;
-    sparring_bout(&clip, shift_s, distance_m)
+    resample(&clip, fps, 0.0).map_err(motion)
+}
+
+/// The bundled capture (or any BVH with a built-in joint map) as a sparring bout at `fps`.
+pub fn capture_bout(path: &Path, fps: f64, shift_s: f64, distance_m: f64) -> Result<Bout> {
+    sparring_bout(&capture_clip(path, fps)?, shift_s, distance_m)
+}
+
+/// [`capture_bout`] for `frames` frames, however long the capture: both fighters replay it in a loop
+/// whose seam is crossfaded ([`ringside_motion::looping`]), so no fighter's target jumps.
+pub fn looped_capture_bout(path: &Path, fps: f64, shift_s: f64, distance_m: f64, frames: usize) -> Result<Bout> {
+    let clip = capture_clip(path, fps)?;
+    // Long enough that the shifted copy's index never wraps within `frames`.
+    let len = frames + (shift_s * fps).round().max(0.0) as usize + 1;
+    let poses = (0..len).map(|k| ringside_motion::looping::looped_frame(&clip, clip.len(), k).0).collect();
+    let mut bout = sparring_bout(&Clip { fps: clip.fps, poses }, shift_s, distance_m)?;
+    bout.frames.truncate(frames);
+    Ok(bout)
 }
 
 /// What [`bench`](fn@bench) measured.

@@ -182,6 +182,9 @@ pub struct Physics {
     frame: u64,
     /// Mode `dynamic`: the simulated bodies, built at the bout's first frame.
     dynamic: Option<Box<DynamicWorld>>,
+    /// Mode `dynamic`: the targets the bodies tracked on the last frame (the controllers' poses after the
+    /// optional correction).
+    dynamic_targets: [Pose; 2],
     /// Mode `dynamic`: each fighter's assist where it is not the config's (set before the world exists).
     assist_bw: [Option<f64>; 2],
     impacts: ImpactTracker,
@@ -208,6 +211,7 @@ impl Physics {
             report: FrameReport { contacts: Vec::with_capacity(64), ..Default::default() },
             frame: 0,
             dynamic: None,
+            dynamic_targets: [Pose::default(); 2],
             assist_bw: [None; 2],
             impacts: ImpactTracker::default(),
         })
@@ -247,6 +251,13 @@ impl Physics {
     /// Mode `dynamic`: the simulated bodies (`None` before the first frame).
     pub fn dynamic_world(&self) -> Option<&DynamicWorld> {
         self.dynamic.as_deref()
+    }
+
+    /// Mode `dynamic`: the targets the simulated bodies tracked on the last frame, the controllers' poses
+    /// after the optional correction (`None` before the first frame): what another engine's bodies must
+    /// be given to cross-check these.
+    pub fn dynamic_targets(&self) -> Option<&[Pose; 2]> {
+        self.dynamic.is_some().then_some(&self.dynamic_targets)
     }
 
     /// Mode `dynamic`: the simulated bodies, to ablate them (`None` before the first frame).
@@ -391,6 +402,7 @@ impl Physics {
             }
             self.dynamic = Some(Box::new(world));
         }
+        self.dynamic_targets = targets;
         let world = self.dynamic.as_mut().expect("built above");
         let mut simulated = targets;
         let sim = world.step(&targets, dt_s, &mut simulated)?.clone();

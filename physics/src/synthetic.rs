@@ -119,3 +119,37 @@ mod tests {
         assert!((0..J).all(|j| (m.positions[j] - g.positions[j]).length() < 1e-12));
     }
 }
+
+/// Frames of one jab of [`jab_bout`]: out in 2, held 3, back in 6, then still.
+pub const JAB_FRAMES: usize = 30;
+
+/// A jab test at 30 fps: the attacker (fighter 0, at the origin facing +Z) throws `jabs` left jabs at the
+/// head of a defender standing still with its arms down, `distance_m` away and facing it. Each jab starts
+/// from a guard (the upper arm down and out, the forearm up), straightens the arm towards the defender's
+/// head in 2 frames, holds it 3 and brings it back in 6; the first jab follows a second of standing.
+/// Targets with one clean glove-to-head contact each, for comparing how engines take a punch.
+pub fn jab_bout(skel: &Skeleton, distance_m: f64, jabs: usize) -> Vec<[Pose; 2]> {
+    let guard = [DVec3::new(0.3, -0.8, 0.5).normalize(), DVec3::new(-0.2, 0.8, 0.5).normalize()];
+    let shoulder = DVec3::new(skel.offsets[5].x + skel.offsets[6].x, HIPS_HEIGHT_M + skel.offsets[1].y + skel.offsets[2].y + skel.offsets[5].y, 0.0);
+    let head = DVec3::new(0.0, HIPS_HEIGHT_M + skel.offsets[1].y + skel.offsets[2].y + skel.offsets[3].y + skel.offsets[4].y + 0.08, distance_m);
+    let straight = (head - shoulder).normalize();
+    let defender = standing_pose(skel, DVec3::new(0.0, 0.0, distance_m), std::f64::consts::PI);
+    let arm = |w: f64| -> [DVec3; 2] { [guard[0].lerp(straight, w).normalize(), guard[1].lerp(straight, w).normalize()] };
+    let mut frames = Vec::with_capacity(JAB_FRAMES * (jabs + 1));
+    let mut push = |w: f64| frames.push([pose_with_arms(skel, DVec3::ZERO, 0.0, [arm(w), ARMS_DOWN[1]]), defender]);
+    for _ in 0..JAB_FRAMES {
+        push(0.0);
+    }
+    for _ in 0..jabs {
+        for k in 0..JAB_FRAMES {
+            let w = match k {
+                0..=1 => (k + 1) as f64 / 2.0,
+                2..=4 => 1.0,
+                5..=10 => 1.0 - (k - 4) as f64 / 6.0,
+                _ => 0.0,
+            };
+            push(w);
+        }
+    }
+    frames
+}

@@ -13,7 +13,7 @@ use ringside_motion::looping::looped_frame;
 use ringside_motion::resample::resample;
 use ringside_motion::skeleton::{JOINT_NAMES, J};
 use ringside_motion::Pose;
-use ringside_physics::dynamic::{DynamicParams, DynamicWorld, GRAVITY_MPS2};
+use ringside_physics::dynamic::{DynamicParams, DynamicWorld, SimulatedBodies, GRAVITY_MPS2};
 use ringside_physics::{BodyModel, Ring};
 use serde::Serialize;
 
@@ -49,6 +49,10 @@ pub struct Args {
     /// Body mass, kg.
     #[arg(long, default_value_t = ringside_physics::body::DEFAULT_TOTAL_MASS_KG)]
     pub mass: f64,
+    /// The engine that simulates the body: Rapier (the env's), or MuJoCo (the cross-check; a build with
+    /// the `mujoco` feature).
+    #[arg(long, value_enum, default_value_t = Engine::Rapier)]
+    pub engine: Engine,
     /// How a BVH input is read.
     #[command(flatten)]
     pub bvh: BvhOptions,
@@ -57,11 +61,34 @@ pub struct Args {
     pub json: bool,
 }
 
+/// An engine of the dynamic mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    /// Rapier 0.36, the env's.
+    Rapier,
+    /// MuJoCo 3.17, the cross-check.
+    Mujoco,
+}
+
+/// The simulated bodies of `engine`.
+pub fn simulated_bodies(engine: Engine, models: [Arc<BodyModel>; 2], params: DynamicParams, ring: &Ring, first: &[Pose; 2]) -> Result<Box<dyn SimulatedBodies>> {
+    Ok(match engine {
+        Engine::Rapier => Box::new(DynamicWorld::new(models, params, ring, first)?),
+        #[cfg(feature = "mujoco")]
+        Engine::Mujoco => Box::new(ringside_physics::dynamic::mujoco_world::MujocoDynamicWorld::new(models, params, ring, first)?),
+        #[cfg(not(feature = "mujoco"))]
+        Engine::Mujoco => bail!("this ringside was built without MuJoCo: rebuild with `--features mujoco` (scripts/setup.sh does)"),
+    })
+}
+
 /// What tracking a motion measured.
 #[derive(Debug, Serialize)]
 pub struct TrackReport {
     /// Frames tracked (30 fps).
     pub frames: usize,
+    /// The engine.
+    pub engine: Engine,
     /// Physics steps per second.
     pub rate_hz: f64,
     /// The assist's cap, body weights.
@@ -128,11 +155,12 @@ pub fn run(args: Args) -> Result<()> {
     let model = skeleton_body(&first[0])?;
     // The ring's ropes far beyond both bodies: a tracker on an empty canvas.
     let ring = Ring { half_side_m: 2.0 * ELSEWHERE_M };
-    let mut world = DynamicWorld::new([model.clone(), model], params, &ring, &first)?;
+    let mut world = simulated_bodies(args.engine, [model.clone(), model], params, &ring, &first)?;
     let mut out = first;
     let weight = world.mass_kg()[0] * GRAVITY_MPS2;
     let mut r = TrackReport {
         frames,
+        engine: args.engine,
         rate_hz: params.rate_hz,
         assist: params.assist,
         mass_kg: world.mass_kg()[0],
@@ -183,11 +211,12 @@ pub fn run(args: Args) -> Result<()> {
         return Ok(());
     }
     println!(
-        "track: {} fighter {}, {} frames ({:.1} s at 30 fps), {} Hz, assist {} body weights, {:.1} kg",
+        "track: {} fighter {}, {} frames ({:.1} s at 30 fps), {:?}, {} Hz, assist {} body weights, {:.1} kg",
         args.motion.display(),
         args.fighter,
         r.frames,
         r.frames as f64 / FPS,
+        r.engine,
         r.rate_hz,
         r.assist,
         r.mass_kg

@@ -11,6 +11,24 @@ pub const GRAVITY_MPS2: f64 = 9.81;
 /// Mass of a 10 oz boxing glove, kg (283 g).
 pub const GLOVE_10OZ_KG: f64 = 0.283;
 
+/// Natural frequency of every contact, Hz (Rapier's default is 30). Rapier makes a contact soft in
+/// proportion to the masses it joins, and with every link a body of its own a glove is a 0.9 kg body: at
+/// 30 Hz a punch sinks a glove 3 cm into a head; at 90 Hz under 1 cm, still stable at 240 Hz.
+pub const CONTACT_FREQUENCY_HZ: f64 = 90.0;
+/// Friction of the body capsules against each other and the ropes (gloves glance off).
+pub const BODY_FRICTION: f64 = 0.3;
+/// Friction of the ropes.
+pub const ROPE_FRICTION: f64 = 0.2;
+/// Height of the rope walls, metres.
+pub const ROPE_HEIGHT_M: f64 = 1.6;
+
+/// The ropes as four walls just outside the ring's edge: each one's centre on the floor (x, z) and its
+/// half extents along x and z, metres; they stand [`ROPE_HEIGHT_M`] high. In float32, Rapier's.
+pub fn rope_walls(ring_half_side_m: f64) -> [(f32, f32, f32, f32); 4] {
+    let h = ring_half_side_m as f32;
+    [(h + 0.1, 0.0, 0.1, h + 0.2), (-h - 0.1, 0.0, 0.1, h + 0.2), (0.0, h + 0.1, h + 0.2, 0.1), (0.0, -h - 0.1, h + 0.2, 0.1)]
+}
+
 /// The joints that share gains and a torque limit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub enum JointGroup {

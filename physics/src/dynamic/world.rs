@@ -19,35 +19,22 @@
 
 use std::sync::Arc;
 
-use glam::{DMat3, DQuat, DVec3, Quat, Vec3};
+use glam::{DQuat, DVec3, Quat, Vec3};
 use rapier3d::prelude::{
     ColliderBuilder, Group, InteractionGroups, InteractionTestMode, ImpulseJointHandle, JointAxis, MotorModel,
     ColliderHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, SphericalJointBuilder,
 };
-use ringside_motion::rigid::project_onto_skeleton;
-use ringside_motion::skeleton::{parent, HEAD, HIPS, J, NECK, TOES};
+use ringside_motion::skeleton::{parent, HEAD, J, TOES};
 use ringside_motion::Pose;
 use serde::Serialize;
 
+use super::control::{judge_pose, pose_of_links, residual, static_torques, FrameTargets, LinkMass, RootState, Target};
 use super::articulation::{capsule_in_link, capsule_joint, capsule_mass_kg, link_of_joint, parent_link, soles, LINK_JOINTS, N_LINKS, SOLE_RADIUS_M};
-use super::params::{DynamicParams, JointGroup, GRAVITY_MPS2};
+use super::params::{rope_walls, DynamicParams, JointGroup, BODY_FRICTION, CONTACT_FREQUENCY_HZ, GRAVITY_MPS2, ROPE_FRICTION, ROPE_HEIGHT_M};
 use crate::body::{BodyModel, FOOT_CAPSULES, N_CAPSULES};
 use crate::contacts::Ring;
 use crate::error::{PhysicsError, Result};
 
-/// Natural frequency of the contacts between the fighters, Hz (Rapier's default is 30). Rapier makes a
-/// contact soft in proportion to the masses it joins, and with every link a body of its own a glove is a
-/// 0.9 kg body: at 30 Hz a punch sinks a glove 3 cm into a head; at 90 Hz under 1 cm, still stable at
-/// this rate.
-const CONTACT_FREQUENCY_HZ: f32 = 90.0;
-/// Friction of the body capsules against each other (gloves glance off).
-const BODY_FRICTION: f32 = 0.3;
-/// Height of the rope walls, metres.
-const ROPE_HEIGHT_M: f32 = 1.6;
-/// A fall needs the head this far below its target's (a body that lags a target going down is not falling).
-const FALL_HEAD_MARGIN_M: f64 = 0.25;
-/// ... or the trunk this much more tilted than its target's, rad (20°).
-const FALL_TILT_MARGIN_RAD: f64 = 0.35;
 /// `user_data` of the floor and the ropes.
 const ENVIRONMENT: u128 = u128::MAX;
 
@@ -103,99 +90,6 @@ pub struct DynamicFrame {
     pub sole_force_n: [[f64; 2]; 2],
     /// Cross-fighter capsule pairs in contact this frame, sorted by pair.
     pub pairs: Vec<PairImpulse>,
-}
-
-/// A fighter's target for one frame: the root's pose and every joint's rotation relative to its parent.
-#[derive(Clone, Copy, Debug)]
-struct Target {
-    root: DVec3,
-    /// Every joint's rotation relative to its parent; the root's (Hips) is its global rotation.
-    local: [DQuat; J],
-}
-
-impl Target {
-    /// The rigid fit of `pose` onto `model`'s skeleton, with every joint's rotation clamped to its limit.
-    fn of(model: &BodyModel, pose: &Pose, params: &DynamicParams, clamped: &mut u32) -> (Target, Pose) {
-        let rigid = project_onto_skeleton(&model.skeleton, pose);
-        let mut local = [DQuat::IDENTITY; J];
-        for j in 0..J {
-            let global = DQuat::from_mat3(&rigid.rotations[j]).normalize();
-            let q = match parent(j) {
-                Some(p) => (DQuat::from_mat3(&rigid.rotations[p]).normalize().inverse() * global).normalize(),
-                None => global,
-            };
-            let q = if q.w < 0.0 { -q } else { q };
-            local[j] = match JointGroup::of_joint(j) {
-                Some(g) => {
-                    let limit = params.gains[g.index()].limit_rad;
-                    let v = q.to_scaled_axis();
-                    let angle = v.length();
-                    if angle > limit {
-                        *clamped += 1;
-                        DQuat::from_scaled_axis(v * (limit / angle))
-                    } else {
-                        q
-                    }
-                }
-                None => q,
-            };
-        }
-        (Target { root: rigid.positions[HIPS], local }, rigid)
-    }
-
-    fn lerp(&self, to: &Target, a: f64) -> Target {
-        let mut local = [DQuat::IDENTITY; J];
-        for j in 0..J {
-            local[j] = self.local[j].slerp(to.local[j], a);
-        }
-        Target { root: self.root.lerp(to.root, a), local }
-    }
-
-    /// The global pose of every joint under these rotations (forward kinematics).
-    fn pose(&self, model: &BodyModel) -> Pose {
-        let mut out = Pose::default();
-        let mut rot = [DQuat::IDENTITY; J];
-        for j in 0..J {
-            match parent(j) {
-                Some(p) => {
-                    rot[j] = rot[p] * self.local[j];
-                    out.positions[j] = out.positions[p] + rot[p] * model.skeleton.offsets[j];
-                }
-                None => {
-                    rot[j] = self.local[HIPS];
-                    out.positions[j] = self.root;
-                }
-            }
-            out.rotations[j] = DMat3::from_quat(rot[j]);
-        }
-        out
-    }
-}
-
-/// Whether link `l` is `top` or below it.
-fn in_subtree(top: usize, mut l: usize) -> bool {
-    loop {
-        if l == top {
-            return true;
-        }
-        match parent_link(l) {
-            Some(p) => l = p,
-            None => return false,
-        }
-    }
-}
-
-/// Tilt of a pose's trunk (Hips → Neck) from the vertical, rad.
-fn tilt(pose: &Pose) -> f64 {
-    let trunk = pose.positions[NECK] - pose.positions[HIPS];
-    trunk.normalize_or(DVec3::Y).dot(DVec3::Y).clamp(-1.0, 1.0).acos()
-}
-
-/// The rotation vector (axis × angle, the short way round) taking `from` to `to`: `log(to · from⁻¹)`.
-fn rotation_between(from: DQuat, to: DQuat) -> DVec3 {
-    let d = to * from.inverse();
-    let d = if d.w < 0.0 { -d } else { d };
-    d.to_scaled_axis()
 }
 
 fn f32v(v: DVec3) -> Vec3 {
@@ -305,7 +199,7 @@ impl DynamicWorld {
         world.gravity = Vec3::new(0.0, -GRAVITY_MPS2 as f32, 0.0);
         world.integration_parameters.dt = (1.0 / params.rate_hz) as f32;
         world.integration_parameters.num_solver_iterations = params.solver_substeps as usize;
-        world.integration_parameters.contact_softness.natural_frequency = CONTACT_FREQUENCY_HZ;
+        world.integration_parameters.contact_softness.natural_frequency = CONTACT_FREQUENCY_HZ as f32;
         let floor_groups = InteractionGroups::new(Group::GROUP_3, Group::GROUP_1 | Group::GROUP_2, InteractionTestMode::And);
         let rope_groups = InteractionGroups::new(Group::GROUP_4, Group::GROUP_1 | Group::GROUP_2, InteractionTestMode::And);
         let floor_body = world.bodies.insert(RigidBodyBuilder::fixed().translation(Vec3::new(0.0, -0.5, 0.0)));
@@ -318,11 +212,11 @@ impl DynamicWorld {
             &mut world.bodies,
         );
         // The ropes: four walls just outside the ring's edge.
-        let h = ring.half_side_m as f32;
-        for (x, z, hx, hz) in [(h + 0.1, 0.0, 0.1, h + 0.2), (-h - 0.1, 0.0, 0.1, h + 0.2), (0.0, h + 0.1, h + 0.2, 0.1), (0.0, -h - 0.1, h + 0.2, 0.1)] {
-            let wall = world.bodies.insert(RigidBodyBuilder::fixed().translation(Vec3::new(x, ROPE_HEIGHT_M / 2.0, z)));
+        let rope_height = ROPE_HEIGHT_M as f32;
+        for (x, z, hx, hz) in rope_walls(ring.half_side_m) {
+            let wall = world.bodies.insert(RigidBodyBuilder::fixed().translation(Vec3::new(x, rope_height / 2.0, z)));
             world.colliders.insert_with_parent(
-                ColliderBuilder::cuboid(hx, ROPE_HEIGHT_M / 2.0, hz).friction(0.2).collision_groups(rope_groups).user_data(ENVIRONMENT),
+                ColliderBuilder::cuboid(hx, rope_height / 2.0, hz).friction(ROPE_FRICTION as f32).collision_groups(rope_groups).user_data(ENVIRONMENT),
                 wall,
                 &mut world.bodies,
             );
@@ -348,7 +242,7 @@ impl DynamicWorld {
                     world.colliders.insert_with_parent(
                         ColliderBuilder::capsule_from_endpoints(f32v(a), f32v(b), model.radius(i) as f32)
                             .mass(capsule_mass_kg(model, i, params.glove_mass_kg) as f32)
-                            .friction(BODY_FRICTION)
+                            .friction(BODY_FRICTION as f32)
                             .collision_groups(body_groups(f, i, true))
                             .user_data(encode(f, i)),
                         body,
@@ -520,24 +414,9 @@ impl DynamicWorld {
         let h = dt_s / steps as f64;
         self.world.integration_parameters.dt = h as f32;
         let mut frame = DynamicFrame { steps: steps as u32, ..Default::default() };
-        let mut cur = self.prev;
-        let mut rigid = [Pose::default(); 2];
-        for f in 0..2 {
-            let (t, r) = Target::of(&self.models[f], &targets[f], &self.params, &mut frame.clamped_targets[f]);
-            cur[f] = t;
-            rigid[f] = r;
-        }
-        // Target velocities, constant over the frame.
-        let mut joint_omega = [[DVec3::ZERO; J]; 2];
-        let mut root_vel = [DVec3::ZERO; 2];
-        let mut root_omega = [DVec3::ZERO; 2];
-        for f in 0..2 {
-            for j in 0..J {
-                joint_omega[f][j] = rotation_between(self.prev[f].local[j], cur[f].local[j]) / dt_s;
-            }
-            root_vel[f] = (cur[f].root - self.prev[f].root) / dt_s;
-            root_omega[f] = rotation_between(self.prev[f].local[HIPS], cur[f].local[HIPS]) / dt_s;
-        }
+        let models = [&*self.models[0], &*self.models[1]];
+        let FrameTargets { cur, rigid, joint_omega, root_vel, root_omega } =
+            FrameTargets::new(models, &self.prev, targets, &self.params, dt_s, &mut frame.clamped_targets);
         let mut pairs: Vec<PairImpulse> = Vec::new();
         for k in 0..steps {
             let a = (k + 1) as f64 / steps as f64;
@@ -572,28 +451,7 @@ impl DynamicWorld {
         let mut poses = [Pose::default(); 2];
         for f in 0..2 {
             poses[f] = self.read_pose(f, &cur[f]);
-            if let Some(j) = (0..J).find(|&j| !poses[f].positions[j].is_finite() || !poses[f].rotations[j].is_finite()) {
-                return Err(PhysicsError::Motion(format!(
-                    "dynamic physics: fighter {f}'s joint {j} left the finite range (the simulation diverged)"
-                )));
-            }
-            frame.assist_fraction_bw[f] = frame.assist_force_n[f] / (self.mass_kg[f] * GRAVITY_MPS2);
-            let mut sum = 0.0;
-            for j in 0..J {
-                let e = (poses[f].positions[j] - rigid[f].positions[j]).length();
-                frame.joint_error_m[f][j] = e;
-                sum += e;
-                frame.max_joint_error_m[f] = frame.max_joint_error_m[f].max(e);
-            }
-            frame.tracking_error_m[f] = sum / J as f64;
-            let head = poses[f].positions[HEAD];
-            frame.head_height_m[f] = head.y;
-            frame.trunk_tilt_rad[f] = tilt(&poses[f]);
-            // Down only where the target is not: a capture that kneels takes its body down with it.
-            let p = &self.params;
-            let target_tilt = tilt(&rigid[f]);
-            frame.fallen[f] = (head.y < p.fall_head_height_m && rigid[f].positions[HEAD].y - head.y > FALL_HEAD_MARGIN_M)
-                || (frame.trunk_tilt_rad[f] > p.fall_tilt_rad && frame.trunk_tilt_rad[f] - target_tilt > FALL_TILT_MARGIN_RAD);
+            judge_pose(&mut frame, f, &poses[f], &rigid[f], &self.params, self.mass_kg[f], "")?;
         }
         self.prev = cur;
         *out = poses;
@@ -621,72 +479,15 @@ impl DynamicWorld {
         }
     }
 
-    /// The static part of the joint torques, applied on top of the PD motors as equal and opposite torques
-    /// on each joint's two links: every joint holds the weight of the links below it and, in a standing
-    /// leg, passes the floor's support up to the trunk. The body's weight is shared between the soles on
-    /// the floor by where the centre of mass stands between them (all on one, when one is down). Without
-    /// it the PD motors hold a pose only by erring from it, and a body that sags a few millimetres a frame
-    /// hands a policy reacting to its own history a crouch that deepens frame by frame.
+    /// Applies [`static_torques`] on top of the PD motors, as equal and opposite torques on each joint's
+    /// two links.
     fn feedforward(&mut self, f: usize) {
-        let g = DVec3::new(0.0, -GRAVITY_MPS2, 0.0);
-        let mut mass = [0.0f64; N_LINKS];
-        let mut moment = [DVec3::ZERO; N_LINKS];
-        let mut origin = [DVec3::ZERO; N_LINKS];
-        let mut com = DVec3::ZERO;
-        for l in 0..N_LINKS {
+        let mut links = [LinkMass::default(); N_LINKS];
+        for (l, link) in links.iter_mut().enumerate() {
             let b = &self.world.bodies[self.links[f][l]];
-            mass[l] = b.mass() as f64;
-            moment[l] = f64v(b.center_of_mass()) * mass[l];
-            origin[l] = f64v(b.translation());
-            com += moment[l];
+            *link = LinkMass { mass_kg: b.mass() as f64, com: f64v(b.center_of_mass()), origin: f64v(b.translation()) };
         }
-        // Subtree sums, children before parents (links are in parent-before-child order).
-        for l in (1..N_LINKS).rev() {
-            let p = parent_link(l).expect("non-root link");
-            mass[p] += mass[l];
-            moment[p] += moment[l];
-        }
-        com /= mass[0].max(1e-9);
-        // The soles on the floor and where on each the weight acts.
-        let flat = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
-        let support = self.soles_on_floor(f).map(|ends| {
-            ends.map(|(a, b)| {
-                let seg = crate::body::Segment::new(flat(a), flat(b));
-                seg.at(seg.closest_param(flat(com)))
-            })
-        });
-        let weight = -g * mass[0];
-        let forces: [Option<(DVec3, DVec3)>; 2] = match support {
-            [Some(l), Some(r)] => {
-                let d = r - l;
-                let t = if d.length_squared() > 1e-12 { ((DVec3::new(com.x, 0.0, com.z) - l).dot(d) / d.length_squared()).clamp(0.0, 1.0) } else { 0.5 };
-                [Some((l, weight * (1.0 - t))), Some((r, weight * t))]
-            }
-            [Some(l), None] => [Some((l, weight)), None],
-            [None, Some(r)] => [None, Some((r, weight))],
-            [None, None] => [None, None],
-        };
-        let mut torque = [DVec3::ZERO; N_LINKS];
-        for l in 1..N_LINKS {
-            let pj = origin[l];
-            // The moment about the joint of the subtree's weight and of the floor's push on its sole.
-            let mut m = (moment[l] - pj * mass[l]).cross(g);
-            for (side, force) in forces.iter().enumerate() {
-                if let Some((at, force)) = force {
-                    if in_subtree(l, link_of_joint(parent(TOES[side]).expect("ankle")).expect("ankle link")) {
-                        m += (*at - pj).cross(*force);
-                    }
-                }
-            }
-            let limit = self.params.gains[JointGroup::of_joint(LINK_JOINTS[l]).expect("group").index()].max_torque_nm;
-            let t = -m;
-            torque[l] = if t.length() > limit { t * (limit / t.length()) } else { t };
-        }
-        let mut on_link = [DVec3::ZERO; N_LINKS];
-        for l in 1..N_LINKS {
-            on_link[l] += torque[l];
-            on_link[parent_link(l).expect("non-root link")] -= torque[l];
-        }
+        let on_link = static_torques(&links, self.soles_on_floor(f), &self.params);
         for l in 0..N_LINKS {
             let b = &mut self.world.bodies[self.links[f][l]];
             b.reset_forces(false);
@@ -698,24 +499,11 @@ impl DynamicWorld {
     /// Applies fighter `f`'s residual root force and torque for this step; returns their sizes (N, N·m),
     /// whether either was capped, and the force's power (W, absolute).
     fn assist(&mut self, f: usize, t: &Target, v_target: DVec3, w_target: DVec3) -> (f64, f64, bool, f64) {
-        let p = &self.params;
         let m = self.mass_kg[f];
-        let cap_force = self.assist_bw[f] * m * GRAVITY_MPS2;
-        let cap_torque = cap_force * 1.0;
         let body = &mut self.world.bodies[self.links[f][0]];
         let (x, v) = (f64v(body.translation()), f64v(body.linvel()));
-        let (q, w) = (f64q(*body.rotation()), f64v(body.angvel()));
-        let mut force = m * (p.root_kp_per_s2 * (t.root - x) + p.root_kd_per_s * (v_target - v));
-        let mut torque = p.root_rot_kp_nm_per_rad * rotation_between(q, t.local[HIPS]) + p.root_rot_kd_nms_per_rad * (w_target - w);
-        let mut capped = false;
-        if force.length() > cap_force {
-            force *= cap_force / force.length();
-            capped = true;
-        }
-        if torque.length() > cap_torque {
-            torque *= cap_torque / torque.length();
-            capped = true;
-        }
+        let root = RootState { position: x, velocity: v, rotation: f64q(*body.rotation()), angular_velocity: f64v(body.angvel()) };
+        let (force, torque, capped) = residual(&self.params, self.assist_bw[f], m, &root, t, v_target, w_target);
         body.add_force(f32v(force), true);
         body.add_torque(f32v(torque), true);
         (force.length(), torque.length(), capped, force.dot(v).abs())
@@ -751,23 +539,13 @@ impl DynamicWorld {
         }
     }
 
-    /// Fighter `f`'s pose as simulated: every link's joint where its body is; the toe bases from their
-    /// ankle and the target's toe rotation.
+    /// Fighter `f`'s pose as simulated ([`pose_of_links`]).
     fn read_pose(&self, f: usize, t: &Target) -> Pose {
-        let mut out = Pose::default();
-        for (l, &j) in LINK_JOINTS.iter().enumerate() {
+        let links = std::array::from_fn(|l| {
             let b = &self.world.bodies[self.links[f][l]];
-            out.positions[j] = f64v(b.translation());
-            // Rounded to float32, as a bout file keeps them (positions are Rapier's float32 already): a
-            // written dynamic bout holds exactly the poses its hits were found on.
-            out.rotations[j] = DMat3::from_quat(f64q(*b.rotation()).normalize());
-        }
-        for &toe in &TOES {
-            let ankle = parent(toe).expect("a toe base has a parent");
-            out.positions[toe] = out.positions[ankle] + out.rotations[ankle] * self.models[f].skeleton.offsets[toe];
-            out.rotations[toe] = out.rotations[ankle] * DMat3::from_quat(t.local[toe]);
-        }
-        crate::stored::as_stored(&out)
+            (f64v(b.translation()), f64q(*b.rotation()))
+        });
+        pose_of_links(&self.models[f], &links, t)
     }
 }
 
