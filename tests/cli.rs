@@ -604,3 +604,37 @@ fn track_reports_the_capture_and_refuses_bad_settings_by_name() {
     assert_clean_error(&ringside(&["track", &capture(), "--fighter", "1"]), &["no fighter 1"]);
     assert_clean_error(&ringside(&["bout", "--assist", "0.5"]), &["--assist", "dynamic"]);
 }
+
+/// `ringside crosscheck --dynamic`: a short replay bout and the jab tests in both engines, as JSON.
+#[cfg(feature = "mujoco")]
+#[test]
+fn the_dynamics_crosscheck_runs_both_engines_on_the_same_targets() {
+    let o = ringside(&["crosscheck", "--dynamic", "--count", "1", "--frames", "45", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["bouts"].as_array().unwrap().len(), 1);
+    assert_eq!(v["all"]["frames"], 45);
+    assert_eq!(v["all"]["joint_difference_m"].as_array().unwrap().len(), 21);
+    for engine in ["rapier", "mujoco"] {
+        let e = v["all"]["tracking_error_m"][engine].as_f64().unwrap();
+        assert!(e > 0.0 && e < 0.1, "{engine} tracks to {e} m");
+    }
+    // The jabs land in both engines: every jab is a contact of the glove in each.
+    let jabs = &v["all_jabs"];
+    assert_eq!(jabs["frames"], 4 * 6 * 30);
+    assert!(jabs["hits"]["rapier"].as_u64().unwrap() >= 5, "{jabs}");
+    for engine in ["rapier", "mujoco"] {
+        assert!(jabs["hit_impulse_total_ns"][engine].as_f64().unwrap() > 0.0, "{jabs}");
+    }
+}
+
+#[cfg(feature = "mujoco")]
+#[test]
+fn the_dynamics_crosscheck_refuses_bad_settings_by_name() {
+    assert_clean_error(&ringside(&["crosscheck", "--dynamic", "--count", "0"]), &["--count"]);
+    assert_clean_error(&ringside(&["crosscheck", "--dynamic", "--distance", "nan"]), &["--distance"]);
+    // An unknown engine is the argument parser's error (exit code 2), naming it.
+    let o = ringside(&["track", &capture(), "--seconds", "1", "--engine", "bullet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("bullet") && !stderr(&o).contains("panicked"), "{}", stderr(&o));
+}

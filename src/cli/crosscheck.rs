@@ -33,6 +33,21 @@ pub struct Args {
     /// How a BVH input is read.
     #[command(flatten)]
     pub bvh: BvhOptions,
+    /// Cross-check the dynamics instead: the bundled capture against mirrored, time-shifted copies of
+    /// itself (replay vs replay, `--count` bouts of `--frames` frames) in mode `dynamic`, simulated by Rapier
+    /// and by MuJoCo on the same bodies and targets; per-joint differences and hit impulses compared.
+    #[arg(long)]
+    pub dynamic: bool,
+    /// With --dynamic: bouts to run.
+    #[arg(long, default_value_t = 10)]
+    pub count: usize,
+    /// With --dynamic: the distance between the fighters' roots, metres, in every bout (default: 0.55 to
+    /// 1.0 m, the contact cross-check's spread; 2.2 m keeps them apart, each tracking alone).
+    #[arg(long)]
+    pub distance: Option<f64>,
+    /// With --dynamic: frames of each bout (30 fps; the capture loops, its seam crossfaded).
+    #[arg(long, default_value_t = 1800)]
+    pub frames: usize,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -75,6 +90,9 @@ fn agreement(_: &Arc<BodyModel>, _: &Arc<BodyModel>, _: &[[Pose; 2]], _: f64) ->
 
 /// Runs `ringside crosscheck`: each bout's contacts in both engines, agreement per bout and over all.
 pub fn run(args: Args) -> Result<()> {
+    if args.dynamic {
+        return crate::cli::crosscheck_dynamic::run(&args);
+    }
     let mut sets: Vec<BoutSet> = Vec::new();
     if args.bouts.is_empty() {
         sets = capture_bouts()?;

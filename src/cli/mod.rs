@@ -4,6 +4,7 @@
 
 pub mod convert;
 pub mod crosscheck;
+pub mod crosscheck_dynamic;
 pub mod inspect;
 pub mod physics;
 pub mod report;
