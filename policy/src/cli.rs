@@ -76,6 +76,11 @@ pub struct TrainArgs {
     /// one-step prediction of them (parallel scheduled sampling; 0: the paper's training).
     #[arg(long, value_parser = a_share)]
     pub scheduled_sampling: Option<f64>,
+    /// Stage 2, beyond the paper: the share (0 to below 1) of training sequences whose opponent is set to its
+    /// mean, so that classifier-free guidance (`stage2.guidance_scale`) has an unconditional case to extrapolate
+    /// from (0: the paper's training).
+    #[arg(long, value_parser = a_decay)]
+    pub opponent_dropout: Option<f64>,
     /// Passes of scheduled sampling, each predicting from the history the one before made [default: 1].
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub scheduled_sampling_passes: Option<usize>,
@@ -196,6 +201,10 @@ fn refuse_flags_against_run(a: &TrainArgs, run: &PolicyConfig) -> anyhow::Result
             let had = run.train.scheduled_sampling;
             check(x != had, format!("--scheduled-sampling {x}"), "train.scheduled_sampling", had.to_string());
         }
+        if let Some(x) = a.opponent_dropout {
+            let had = run.train.opponent_dropout;
+            check(x != had, format!("--opponent-dropout {x}"), "train.opponent_dropout", had.to_string());
+        }
         if let Some(n) = a.scheduled_sampling_passes {
             let had = run.train.scheduled_sampling_passes;
             check(n != had, format!("--scheduled-sampling-passes {n}"), "train.scheduled_sampling_passes", had.to_string());
@@ -256,6 +265,9 @@ pub fn run_train(a: TrainArgs) -> anyhow::Result<()> {
     }
     if let Some(n) = a.scheduled_sampling_passes {
         cfg.train.scheduled_sampling_passes = n;
+    }
+    if let Some(x) = a.opponent_dropout {
+        cfg.train.opponent_dropout = x;
     }
     if a.resume && (a.lr.is_some() || a.lr_final.is_some()) {
         bail!("--lr, --lr-final with --resume: a resumed run keeps the learning rate and schedule it started with (its config.json)");

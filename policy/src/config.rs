@@ -116,6 +116,14 @@ pub struct Stage2Config {
     /// --temperatures`) tries.
     #[serde(default = "one")]
     pub sample_temperature: f64,
+    /// Beyond the paper: classifier-free guidance on the opponent (Ho and Salimans 2022). The condition the
+    /// head samples from is `P(no opponent) + w · (P(opponent) − P(no opponent))`, "no opponent" being the
+    /// opponent features at their mean (zeros, normalised). The paper's head is affine in the condition, so
+    /// this is exactly guidance on x̂0. 1 is the paper's sampler (one condition pass); above 1 the policy
+    /// leans further into what the opponent makes it do. It needs a model trained with
+    /// `train.opponent_dropout` to know the unconditional case; an inference setting, read at load.
+    #[serde(default = "one")]
+    pub guidance_scale: f64,
 }
 
 fn one() -> f64 {
@@ -164,6 +172,12 @@ pub struct TrainConfig {
     /// than one the replaced chunks follow from chunks that are predictions too.
     #[serde(default = "one_pass")]
     pub scheduled_sampling_passes: usize,
+    /// Beyond the paper: the share (0 to below 1) of training sequences whose opponent features are set to
+    /// their mean (zeros, normalised) in the condition, so that the model also learns the unconditional
+    /// case that classifier-free guidance (`stage2.guidance_scale`) extrapolates from. 0 is the paper's
+    /// training.
+    #[serde(default)]
+    pub opponent_dropout: f64,
     /// Beyond the paper: the decay of an exponential moving average of the stage-2 weights, updated after
     /// every optimiser step, which the run saves (and evaluates) as the model (`crate::ema`); 0 keeps the
     /// last step's weights as the paper does.
@@ -244,6 +258,7 @@ impl PolicyConfig {
                 residual_head: false,
                 residual_scale: 1.0,
                 sample_temperature: 1.0,
+                guidance_scale: 1.0,
             },
             train: TrainConfig {
                 vq_batch: 128,
@@ -257,6 +272,7 @@ impl PolicyConfig {
                 decode_samples: false,
                 scheduled_sampling: 0.0,
                 scheduled_sampling_passes: 1,
+                opponent_dropout: 0.0,
                 weight_ema_decay: 0.0,
                 lr_cosine_steps: 0,
                 lr_final: 0.0,
@@ -364,6 +380,12 @@ impl PolicyConfig {
         if !(0.0..=1.0).contains(&self.train.scheduled_sampling) {
             return bad(format!("train.scheduled_sampling {} must be between 0 and 1", self.train.scheduled_sampling));
         }
+        if !(self.stage2.guidance_scale.is_finite() && (0.0..=10.0).contains(&self.stage2.guidance_scale)) {
+            return bad(format!("stage2.guidance_scale {} must be finite and in [0, 10]", self.stage2.guidance_scale));
+        }
+        if !(self.train.opponent_dropout.is_finite() && (0.0..1.0).contains(&self.train.opponent_dropout)) {
+            return bad(format!("train.opponent_dropout {} must be finite and in [0, 1)", self.train.opponent_dropout));
+        }
         if self.train.scheduled_sampling_passes == 0 {
             return bad("train.scheduled_sampling_passes must be at least 1".into());
         }
@@ -433,6 +455,26 @@ mod tests {
         assert_eq!(PolicyConfig::from_json(&v.to_string()).unwrap().stage2.sampler, SamplerKind::Strided);
         v["stage2"]["sampler"] = "fast".into();
         assert!(PolicyConfig::from_json(&v.to_string()).is_err());
+    }
+
+    #[test]
+    fn guidance_and_opponent_dropout_default_to_the_papers_and_are_checked() {
+        let mut v: serde_json::Value = serde_json::from_str(&PolicyConfig::small().to_json()).unwrap();
+        v["stage2"].as_object_mut().unwrap().remove("guidance_scale");
+        v["train"].as_object_mut().unwrap().remove("opponent_dropout");
+        // A model written before the fields existed trains and samples as the paper does.
+        let c = PolicyConfig::from_json(&v.to_string()).unwrap();
+        assert_eq!((c.stage2.guidance_scale, c.train.opponent_dropout), (1.0, 0.0));
+        for bad in [-0.1, 10.5, f64::NAN, f64::INFINITY] {
+            let mut c = PolicyConfig::small();
+            c.stage2.guidance_scale = bad;
+            assert!(c.validate().unwrap_err().to_string().contains("stage2.guidance_scale"), "{bad}");
+        }
+        for bad in [-0.1, 1.0, f64::NAN] {
+            let mut c = PolicyConfig::small();
+            c.train.opponent_dropout = bad;
+            assert!(c.validate().unwrap_err().to_string().contains("train.opponent_dropout"), "{bad}");
+        }
     }
 
     #[test]

@@ -72,6 +72,8 @@ pub struct Stage2Model {
     pub residual_scale: f64,
     /// Standard deviation of the DDIM start noise (`Stage2Config::sample_temperature`).
     pub sample_temperature: f64,
+    /// Share of training sequences without their opponent (`TrainConfig::opponent_dropout`).
+    pub opponent_dropout: f64,
 }
 
 /// A stage-2 training batch, normalised (spec §4.2): latents (B, Lw, code) GT codebook vectors, pose
@@ -130,6 +132,7 @@ impl Stage2Model {
             scheduled_sampling_passes: cfg.train.scheduled_sampling_passes,
             residual_scale: cfg.stage2.residual_scale,
             sample_temperature: cfg.stage2.sample_temperature,
+            opponent_dropout: cfg.train.opponent_dropout,
         }
     }
 
@@ -215,7 +218,13 @@ impl Stage2Model {
     /// control and ring features at the same positions.
     pub(crate) fn condition(&self, b: &Stage2Batch, cond_lat: &Tensor, train: bool) -> Tensor {
         let l = cond_lat.size()[1];
-        let oppo4 = b.oppo.slice(1, 0, 4 * l, 4);
+        let mut oppo4 = b.oppo.slice(1, 0, 4 * l, 4);
+        if train && self.opponent_dropout > 0.0 {
+            // Whole sequences lose their opponent, as guidance's unconditional pass has none at all.
+            let n = oppo4.size()[0];
+            let keep = Tensor::rand([n, 1, 1], (Kind::Float, oppo4.device())).ge(self.opponent_dropout).to_kind(oppo4.kind());
+            oppo4 = oppo4 * keep;
+        }
         let ctrl4 = b.ctrl.as_ref().map(|c| c.slice(1, 0, 4 * l, 4));
         let ring4 = self.ring_condition.then(|| b.ring.slice(1, 0, 4 * l, 4));
         let cond_valid = b.mask.narrow(1, 0, l);

@@ -436,7 +436,12 @@ impl Policy {
             let cc = ctrl.map(|(c, _)| Tensor::from_slice(c).view([bi, li, SPARSE_DIM as i64]).to_device(dev));
             let cd = ctrl.map(|(_, d)| Tensor::from_slice(d).view([bi, 4, SPARSE_DIM as i64]).to_device(dev));
             let rg = ring.map(|r| Tensor::from_slice(r).view([bi, li, RING_DIM as i64]).to_device(dev));
-            let p = self.stage2.network.condition(&lat, &opp, cc.as_ref(), rg.as_ref(), None, false);
+            let mut p = self.stage2.network.condition(&lat, &opp, cc.as_ref(), rg.as_ref(), None, false);
+            let w = self.cfg.stage2.guidance_scale;
+            if w != 1.0 {
+                let p_alone = self.stage2.network.condition(&lat, &opp.zeros_like(), cc.as_ref(), rg.as_ref(), None, false);
+                p = &p_alone + (p - &p_alone) * w;
+            }
             let p_last = p.narrow(1, li - 1, 1); // (B,1,d)
             let noise = noise.map(|n| Tensor::from_slice(n).view([bi, 1, ci]).to_device(dev));
             let mut z_new = self.sample_latent(&p_last, bi, ci, noise).squeeze_dim(1); // (B, code)
@@ -650,5 +655,38 @@ mod tests {
         // The reference sampler starts from q_sample(0, t = 49) = 0.09·ε, so the start noise moves the latent
         // little, but a hundred times more than float rounding.
         assert!(max_diff(&hot, &at_one) > 1e-4, "{}", max_diff(&hot, &at_one));
+    }
+
+    /// Guidance w extrapolates the condition from the opponent-free one: w = 0 is the model without its
+    /// opponent, w = 1 the plain model, and w = 2 lies as far beyond the plain model as that is from w = 0.
+    #[test]
+    fn guidance_extrapolates_from_the_opponent_free_condition() {
+        let _g = crate::TORCH_RNG_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        tch::manual_seed(6);
+        let mut p = Policy::random(PolicyConfig::small(), Device::Cpu);
+        let (b, l, code) = (2usize, 3usize, p.cfg.vq.code_dim);
+        let (lat, opp, pose, root) = raw_inputs(b, l, code);
+        let eps: Vec<f32> = (0..b * code).map(|i| ((i * 31 % 83) as f32 / 41.0) - 1.0).collect();
+        let no_opp = vec![0f32; opp.len()];
+        let run = |p: &Policy, opp: &[f32]| p.predict_raw_inner(b, l, &lat, opp, &pose, &root, None, None, Some(&eps), None).unwrap();
+        let plain = run(&p, &opp);
+        let alone = run(&p, &no_opp);
+        p.cfg.stage2.guidance_scale = 0.0;
+        let w0 = run(&p, &opp);
+        p.cfg.stage2.guidance_scale = 2.0;
+        let w2 = run(&p, &opp);
+        let diff = |x: &[Prediction], y: &[Prediction]| {
+            x.iter().zip(y).flat_map(|(a, c)| a.latent.iter().zip(&c.latent).map(|(u, v)| (u - v).abs())).fold(0f32, f32::max)
+        };
+        assert!(diff(&w0, &alone) <= 1e-5, "w = 0 is the opponent-free model: {}", diff(&w0, &alone));
+        assert!(diff(&plain, &alone) > 1e-3, "the opponent changes the latent: {}", diff(&plain, &alone));
+        // The paper's head is affine in the condition: the latent moves linearly in w.
+        let mut worst = 0f32;
+        for ((a, c), g) in alone.iter().zip(&plain).zip(&w2) {
+            for ((u, v), x) in a.latent.iter().zip(&c.latent).zip(&g.latent) {
+                worst = worst.max((x - (u + 2.0 * (v - u))).abs());
+            }
+        }
+        assert!(worst <= 1e-4, "w = 2 is not the extrapolation: {worst}");
     }
 }

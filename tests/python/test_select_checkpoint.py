@@ -31,7 +31,7 @@ def test_ranks_models_by_short_bouts_and_writes_the_choice(tmp_path, ringside_bi
     assert a["foot_slide_cm"] > 0
     # Policy vs policy and against the scripted boxer, both models, both seeds.
     assert len(list((tmp_path / "bouts").glob("*.npz"))) == 8
-    assert f"chosen: {DEFAULT} at temperature 1" in r.stdout
+    assert f"chosen: {DEFAULT} at temperature 1, guidance 1" in r.stdout
 
 
 def test_a_temperature_is_a_variant_that_differs_in_its_config_only(tmp_path, ringside_bin):
@@ -47,6 +47,21 @@ def test_a_temperature_is_a_variant_that_differs_in_its_config_only(tmp_path, ri
     assert a.shape == b.shape and not np.array_equal(a, b)
     r = run(DEFAULT, "--temperatures", "0", "--ringside", ringside_bin)
     assert r.returncode != 0 and "--temperatures '0'" in r.stderr
+
+
+def test_guidance_is_a_variant_that_differs_in_its_config_only(tmp_path, ringside_bin):
+    out = tmp_path / "selection.json"
+    r = run(DEFAULT, "--guidance", "1,2", "--seeds", "3", "--frames", "60", "--ringside", ringside_bin,
+            "--bouts-dir", tmp_path / "bouts", "--json", out)
+    assert r.returncode == 0, r.stderr
+    rows = {row["guidance"]: row for row in json.loads(out.read_text())["ranking"]}
+    assert set(rows) == {1.0, 2.0} and {row["temperature"] for row in rows.values()} == {1.0}
+    # Guidance moves the condition away from the opponent-free one, so the bouts differ.
+    a = np.load(tmp_path / "bouts" / "model0_seed3.npz")["positions"]
+    b = np.load(tmp_path / "bouts" / "model1_seed3.npz")["positions"]
+    assert a.shape == b.shape and not np.array_equal(a, b)
+    r = run(DEFAULT, "--guidance", "11", "--ringside", ringside_bin)
+    assert r.returncode != 0 and "--guidance '11'" in r.stderr
 
 
 def test_refuses_a_folder_that_is_no_model_and_a_bad_seed_list(tmp_path, ringside_bin):
