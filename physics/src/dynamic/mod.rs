@@ -2,9 +2,12 @@
 //! PD motors towards the controller's pose, its root held by a capped residual force, on a floor inside
 //! the ropes. What the simulation does is the frame's pose.
 //!
-//! [`params`] (rates, gains, assist, falls) → [`articulation`] (links, masses, soles) → [`world`] (the
-//! Rapier bodies and joints, one frame's step) → [`impacts`] (the physics of each hit) → [`summary`] (a
-//! bout's assist, tracking, falls and impact table, from its annotation arrays).
+//! [`params`] (rates, gains, assist, falls) → [`articulation`] (links, masses, soles) → `control` (the
+//! laws both engines share: targets, static torques, the residual, falls) → [`world`] (the Rapier bodies
+//! and joints, one frame's step) → [`impacts`] (the physics of each hit) → [`summary`] (a bout's assist,
+//! tracking, falls and impact table, from its annotation arrays). The cross-check engine (feature
+//! `mujoco`): [`mjcf`] (the same bodies as MuJoCo's model) → `mujoco_world` (MuJoCo's step) → `engines`
+//! (one bout in both, compared).
 
 pub mod articulation;
 pub mod mjcf;

@@ -9,7 +9,8 @@
 //! substep (`rate_hz × solver_substeps`, 1920 Hz by default), the targets interpolated on every step.
 //! The per-axis torque cap is applied to the whole PD torque, the implicit damping included at the
 //! step's velocity. The static torques and the residual root force are the Rapier world's, applied as
-//! `xfrc_applied`. Contact softness is the Rapier world's 90 Hz as a time constant; MuJoCo combines two
+//! `xfrc_applied`. Contact softness is the Rapier world's 90 Hz between links as a time constant, for the
+//! floor too (Rapier's floor contacts are stiffer); MuJoCo combines two
 //! frictions by their maximum (Rapier: their mean), so a body capsule on the floor grips a little more.
 
 use std::sync::Arc;

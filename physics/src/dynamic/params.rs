@@ -11,9 +11,11 @@ pub const GRAVITY_MPS2: f64 = 9.81;
 /// Mass of a 10 oz boxing glove, kg (283 g).
 pub const GLOVE_10OZ_KG: f64 = 0.283;
 
-/// Natural frequency of every contact, Hz (Rapier's default is 30). Rapier makes a contact soft in
-/// proportion to the masses it joins, and with every link a body of its own a glove is a 0.9 kg body: at
-/// 30 Hz a punch sinks a glove 3 cm into a head; at 90 Hz under 1 cm, still stable at 240 Hz.
+/// Natural frequency of the contacts between moving bodies (the fighters' links), Hz (Rapier's default is
+/// 30; its contacts with the fixed floor and ropes keep its stiffer static default). Rapier makes a contact
+/// soft in proportion to the masses it joins, and with every link a body of its own a glove is a 0.9 kg
+/// body: at 30 Hz a punch sinks a glove 3 cm into a head; at 90 Hz under 1 cm, still stable at 240 Hz.
+/// MuJoCo's model (`mjcf`) uses it, as a time constant, for every contact.
 pub const CONTACT_FREQUENCY_HZ: f64 = 90.0;
 /// Friction of the body capsules against each other and the ropes (gloves glance off).
 pub const BODY_FRICTION: f64 = 0.3;
