@@ -31,7 +31,8 @@ def test_ranks_models_by_short_bouts_and_writes_the_choice(tmp_path, ringside_bi
     assert a["foot_slide_cm"] > 0
     # Policy vs policy and against the scripted boxer, both models, both seeds.
     assert len(list((tmp_path / "bouts").glob("*.npz"))) == 8
-    assert f"chosen: {DEFAULT} at temperature 1, guidance 1" in r.stdout
+    guidance = json.loads((DEFAULT / "config.json").read_text())["stage2"].get("guidance_scale", 1.0)
+    assert f"chosen: {DEFAULT} at temperature 1, guidance {guidance:g}" in r.stdout
 
 
 def test_a_temperature_is_a_variant_that_differs_in_its_config_only(tmp_path, ringside_bin):
