@@ -22,7 +22,9 @@ TOL = 1e-4
 def dump(tmp, preset, sparse=False):
     exe = example("parity_dump")
     args = [str(exe), str(tmp), preset] + (["sparse"] if sparse else [])
-    subprocess.run(args, check=True, capture_output=True)
+    done = subprocess.run(args, capture_output=True, text=True)
+    # The panic message (a full disk, a missing library) is the useful part of a failure; show it.
+    assert done.returncode == 0, f"{' '.join(args)} exited {done.returncode}:\n{done.stderr[-4000:]}"
     cfg = json.loads((tmp / "config.json").read_text())
     return cfg, load_safetensors(tmp / "io.safetensors")
 
