@@ -11,7 +11,8 @@
 
   Collision bits (contype / conaffinity): red 1, blue 2, the floor 4, the ropes 8. A fighter's capsules
   accept the other fighter, the floor (not the foot capsules: the soles stand on it) and the ropes; the
-  soles accept only the floor; so no fighter collides with itself. The joints' damping is the PD law's
+  soles accept only the floor; so no fighter collides with itself. A ball joint's range is its group's target
+  limit, a cone on its whole rotation (none at half a turn). The joints' damping is the PD law's
   (implicit in the implicitfast integrator, stable at any gain); the stiffness, the static torques and the
   residual root force are applied each step as forces (physics/src/dynamic/mujoco_world.rs).
 -->
@@ -21,6 +22,7 @@
   <size memory="32M"/>
   <default>
     <geom margin="0" gap="0" condim="3" solref="{{CONTACT_TIME_CONSTANT}} 1"/>
+    <joint solreflimit="{{CONTACT_TIME_CONSTANT}} 1"/>
   </default>
   <worldbody>
     <light pos="0 6 0" dir="0 -1 0"/>

@@ -19,6 +19,24 @@ const FALL_HEAD_MARGIN_M: f64 = 0.25;
 /// ... or the trunk this much more tilted than its target's, rad (20°).
 const FALL_TILT_MARGIN_RAD: f64 = 0.35;
 
+/// What either engine checks before it builds a world: the settings in range, and every fighter with a
+/// positive, finite mass to carry.
+pub(crate) fn check_world_inputs(models: &[std::sync::Arc<BodyModel>; 2], params: &DynamicParams) -> Result<()> {
+    params.validate()?;
+    for (f, m) in models.iter().enumerate() {
+        if !(m.total_mass_kg.is_finite() && m.total_mass_kg > 0.0) {
+            return Err(PhysicsError::body("total_mass_kg", format!("{} (fighter {f})", m.total_mass_kg), "must be finite and positive"));
+        }
+    }
+    Ok(())
+}
+
+/// A new assist cap, body weights, checked against the same range as the settings' `assist`.
+pub(crate) fn checked_assist(params: &DynamicParams, assist: f64) -> Result<f64> {
+    DynamicParams { assist, ..*params }.validate()?;
+    Ok(assist)
+}
+
 /// A fighter's target for one frame: the root's pose and every joint's rotation relative to its parent.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Target {

@@ -6,9 +6,8 @@ use std::fmt::Write;
 
 use glam::DVec3;
 use ringside_motion::skeleton::{parent, JOINT_NAMES, TOES};
-use ringside_motion::Pose;
 
-use super::articulation::{capsule_in_link, capsule_joint, capsule_mass_kg, parent_link, soles, LINK_JOINTS, N_LINKS, SOLE_RADIUS_M};
+use super::articulation::{capsule_in_link, capsule_joint, capsule_mass_kg, parent_link, LINK_JOINTS, N_LINKS, SOLE_RADIUS_M};
 use super::params::{rope_walls, DynamicParams, BODY_FRICTION, CONTACT_FREQUENCY_HZ, ROPE_FRICTION, ROPE_HEIGHT_M};
 use crate::body::{BodyModel, FOOT_CAPSULES, N_CAPSULES};
 use crate::contacts::Ring;
@@ -57,7 +56,10 @@ fn link_body(out: &mut String, model: &BodyModel, params: &DynamicParams, fighte
         let _ = writeln!(out, "{pad}  <freejoint name=\"{name}_root\"/>");
     } else {
         let g = params.gains[super::params::JointGroup::of_joint(j).expect("a non-root link has a group").index()];
-        let _ = writeln!(out, "{pad}  <joint name=\"{name}_j{l}\" type=\"ball\" damping=\"{:.6}\"/>", g.kd_nms_per_rad);
+        // MuJoCo limits a ball joint's whole rotation angle: the cone the targets are clamped to. A limit
+        // of half a turn or more is none.
+        let range = if g.limit_rad < std::f64::consts::PI { format!(" range=\"0 {:.6}\"", g.limit_rad) } else { String::new() };
+        let _ = writeln!(out, "{pad}  <joint name=\"{name}_j{l}\" type=\"ball\" damping=\"{:.6}\"{range}/>", g.kd_nms_per_rad);
     }
     for i in (0..N_CAPSULES).filter(|&i| capsule_joint(model, i) == j) {
         let (a, b) = capsule_in_link(model, i);
@@ -89,12 +91,12 @@ fn link_body(out: &mut String, model: &BodyModel, params: &DynamicParams, fighte
     let _ = writeln!(out, "{pad}</body>");
 }
 
-/// The MJCF text of a dynamic bout: the two body models, whose soles are placed from their first poses
-/// `starts` (the rigid fits of the first targets), under `params`, in `ring`.
-pub fn dynamic_mjcf(models: [&BodyModel; 2], starts: [&Pose; 2], params: &DynamicParams, ring: &Ring) -> String {
+/// The MJCF text of a dynamic bout: the two body models with their soles (`articulation::soles` of each
+/// fighter's first target: heel and toe ends in the ankle link's frame), under `params`, in `ring`.
+pub fn dynamic_mjcf(models: [&BodyModel; 2], sole_ends: [&[(DVec3, DVec3); 2]; 2], params: &DynamicParams, ring: &Ring) -> String {
     let mut fighters = [String::new(), String::new()];
     for f in 0..2 {
-        link_body(&mut fighters[f], models[f], params, f, 0, &soles(starts[f]), 0);
+        link_body(&mut fighters[f], models[f], params, f, 0, sole_ends[f], 0);
     }
     let mut ropes = String::new();
     for (k, (x, z, hx, hz)) in rope_walls(ring.half_side_m).into_iter().enumerate() {
@@ -117,6 +119,7 @@ pub fn dynamic_mjcf(models: [&BodyModel; 2], starts: [&Pose; 2], params: &Dynami
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dynamic::articulation::soles;
     use crate::synthetic;
 
     #[test]
@@ -124,11 +127,17 @@ mod tests {
         let skel = synthetic::test_skeleton();
         let model = BodyModel::new(&skel);
         let pose = synthetic::guard_pose(&skel, DVec3::new(0.0, 0.95, 0.0), 0.0);
-        let xml = dynamic_mjcf([&model, &model], [&pose, &pose], &DynamicParams::default(), &Ring::default());
+        let xml = dynamic_mjcf([&model, &model], [&soles(&pose), &soles(&pose)], &DynamicParams::default(), &Ring::default());
         assert!(!xml.contains("{{"), "a placeholder was left");
         assert_eq!(xml.matches("<freejoint").count(), 2);
         assert_eq!(xml.matches("type=\"ball\"").count(), 2 * (N_LINKS - 1));
         assert_eq!(xml.matches("<body ").count(), 2 * N_LINKS);
+        let params = DynamicParams::default();
+        let limited = (1..N_LINKS)
+            .filter(|&l| params.gains[super::super::params::JointGroup::of_joint(LINK_JOINTS[l]).unwrap().index()].limit_rad < std::f64::consts::PI)
+            .count();
+        assert!(limited > 0 && limited < N_LINKS - 1, "the defaults limit some joints (the shoulders are free): {limited}");
+        assert_eq!(xml.matches("range=\"0 ").count(), 2 * limited, "every limited ball joint has its cone");
         assert_eq!(xml.matches("_sole").count(), 4);
         for f in FIGHTERS {
             for i in 0..N_CAPSULES {

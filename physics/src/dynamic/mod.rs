@@ -54,3 +54,41 @@ macro_rules! simulated_bodies {
 simulated_bodies!(DynamicWorld);
 #[cfg(feature = "mujoco")]
 simulated_bodies!(mujoco_world::MujocoDynamicWorld);
+
+/// The joint-limit tests of both engines: two test fighters in guard 2 m apart, facing, and the default
+/// settings with the neck group's limit at `neck_limit_rad`.
+#[cfg(test)]
+pub(crate) fn guards_with_neck_limit(neck_limit_rad: f64) -> ([std::sync::Arc<crate::body::BodyModel>; 2], DynamicParams, [ringside_motion::Pose; 2]) {
+    use crate::synthetic;
+    let skel = synthetic::test_skeleton();
+    let model = std::sync::Arc::new(crate::body::BodyModel::new(&skel));
+    let pose = [
+        synthetic::guard_pose(&skel, glam::DVec3::new(-1.0, 0.95, 0.0), 0.0),
+        synthetic::guard_pose(&skel, glam::DVec3::new(1.0, 0.95, 0.0), std::f64::consts::PI),
+    ];
+    let mut params = DynamicParams::default();
+    params.gains[JointGroup::Neck.index()].limit_rad = neck_limit_rad;
+    ([model.clone(), model], params, pose)
+}
+
+/// The largest of `angle` (rad) read after every physics step of half a second holding `pose`.
+#[cfg(test)]
+pub(crate) fn widest_in_half_a_second<W: SimulatedBodies>(world: &mut W, pose: &[ringside_motion::Pose; 2], rate_hz: f64, angle: impl Fn(&W) -> f64) -> f64 {
+    let mut out = *pose;
+    let mut widest = 0.0f64;
+    for _ in 0..(0.5 * rate_hz) as usize {
+        world.step(pose, 1.0 / rate_hz, &mut out).unwrap();
+        widest = widest.max(angle(world));
+    }
+    widest
+}
+
+/// `neck_swing(limit_rad)`, the widest swing of a struck neck, passes a free neck far beyond 1 rad and
+/// stops a limited one at its limit, give or take the softness of the limit's constraint.
+#[cfg(test)]
+pub(crate) fn assert_the_neck_limit_holds(neck_swing: impl Fn(f64) -> f64) {
+    let free = neck_swing(std::f64::consts::PI);
+    let limited = neck_swing(0.6);
+    assert!(free > 1.0, "without a limit the blow swings the neck far: {free:.2} rad");
+    assert!(limited < 0.6 + 0.15, "the 0.6 rad limit holds the neck: {limited:.2} rad (free {free:.2})");
+}

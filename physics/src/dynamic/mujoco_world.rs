@@ -22,7 +22,7 @@ use ringside_motion::skeleton::{parent, HANDS, HEAD, J, TOES};
 use ringside_motion::Pose;
 
 use super::articulation::{link_of_joint, parent_link, soles, LINK_JOINTS, N_LINKS};
-use super::control::{judge_pose, pose_of_links, residual, static_torques, FrameTargets, LinkMass, RootState, Target};
+use super::control::{check_world_inputs, checked_assist, judge_pose, pose_of_links, residual, static_torques, FrameTargets, LinkMass, RootState, Target};
 use super::mjcf::{dynamic_mjcf, mujoco_timestep_s, FIGHTERS};
 use super::params::{DynamicParams, JointGroup, GRAVITY_MPS2};
 use super::world::{DynamicFrame, PairImpulse};
@@ -67,6 +67,8 @@ pub struct MujocoDynamicWorld {
     head_vel: [(DVec3, DVec3); 2],
     assist_bw: [f64; 2],
     frame: DynamicFrame,
+    /// The forces and torques of one physics step, per MuJoCo body (reused: a step allocates nothing).
+    xfrc: Vec<[f64; 6]>,
 }
 
 fn quat_of(q: [f64; 4]) -> DQuat {
@@ -77,17 +79,12 @@ impl MujocoDynamicWorld {
     /// The two fighters standing at their first poses, at rest, inside `ring` (as
     /// [`super::DynamicWorld::new`]).
     pub fn new(models: [Arc<BodyModel>; 2], params: DynamicParams, ring: &Ring, first: &[Pose; 2]) -> Result<MujocoDynamicWorld> {
-        params.validate()?;
-        for (f, m) in models.iter().enumerate() {
-            if !(m.total_mass_kg.is_finite() && m.total_mass_kg > 0.0) {
-                return Err(PhysicsError::body("total_mass_kg", format!("{} (fighter {f})", m.total_mass_kg), "must be finite and positive"));
-            }
-        }
+        check_world_inputs(&models, &params)?;
         let mut clamped = 0;
         let prev = [0, 1].map(|f| Target::of(&models[f], &first[f], &params, &mut clamped).0);
         let starts = [prev[0].pose(&models[0]), prev[1].pose(&models[1])];
         let sole_ends = [soles(&starts[0]), soles(&starts[1])];
-        let xml = dynamic_mjcf([&models[0], &models[1]], [&starts[0], &starts[1]], &params, ring);
+        let xml = dynamic_mjcf([&models[0], &models[1]], [&sole_ends[0], &sole_ends[1]], &params, ring);
         let model = MjModel::from_xml_string(&xml).map_err(|e| PhysicsError::Engine(format!("MuJoCo rejected the generated dynamic MJCF: {e}")))?;
         let id = |kind: MjtObjBase, name: &str| -> Result<usize> {
             model.name_to_id(kind, name).ok_or_else(|| PhysicsError::Engine(format!("the dynamic MJCF has no {name}")))
@@ -115,6 +112,7 @@ impl MujocoDynamicWorld {
                 *a = model.jnt_qposadr()[id(MjtObjBase::mjOBJ_JOINT, &name)?] as usize;
             }
         }
+        let nbody = model.ffi().nbody as usize;
         let mut data = MjData::new(Box::new(model));
         let qpos = data.qpos_mut();
         for f in 0..2 {
@@ -143,6 +141,7 @@ impl MujocoDynamicWorld {
             head_vel: [(DVec3::ZERO, DVec3::ZERO); 2],
             assist_bw: [params.assist; 2],
             frame: DynamicFrame::default(),
+            xfrc: vec![[0.0; 6]; nbody],
         };
         for f in 0..2 {
             out.head_vel[f] = out.head_velocity(f);
@@ -175,8 +174,7 @@ impl MujocoDynamicWorld {
 
     /// Changes fighter `f`'s assist cap (body weights, 0 to 10) from the next step on.
     pub fn set_assist(&mut self, f: usize, assist: f64) -> Result<()> {
-        DynamicParams { assist, ..self.params }.validate()?;
-        self.assist_bw[f] = assist;
+        self.assist_bw[f] = checked_assist(&self.params, assist)?;
         Ok(())
     }
 
@@ -249,7 +247,8 @@ impl MujocoDynamicWorld {
             for s in 0..sub {
                 let a = (k * sub + s + 1) as f64 / total;
                 self.data.step1();
-                let mut xfrc = vec![[0.0f64; 6]; self.data.model().ffi().nbody as usize];
+                let mut xfrc = std::mem::take(&mut self.xfrc);
+                xfrc.fill([0.0; 6]);
                 for f in 0..2 {
                     let t = self.prev[f].lerp(&cur[f], a);
                     let links: [LinkState; N_LINKS] = std::array::from_fn(|l| self.link(f, l));
@@ -269,6 +268,7 @@ impl MujocoDynamicWorld {
                     frame.assist_capped[f] |= capped;
                 }
                 self.data.xfrc_applied_mut().copy_from_slice(&xfrc);
+                self.xfrc = xfrc;
                 self.data.step2();
                 self.collect_contacts(hm, steps * sub, &mut step_pairs, &mut frame);
             }
@@ -365,5 +365,33 @@ fn add(x: &mut [f64; 6], force: DVec3, torque: DVec3) {
     for k in 0..3 {
         x[k] += force[k];
         x[3 + k] += torque[k];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The head's spin about the neck after the blow, rad/s: a free neck swings past 1 rad.
+    const SPIN_RAD_S: f64 = 60.0;
+
+    /// The neck ball joint's largest rotation angle, rad, read after every physics step of the 0.5 s after
+    /// the head is set spinning sideways at a speed no motor can stop in time, the neck group's limit at
+    /// `limit_rad` (as the Rapier world's test, `world::tests`).
+    fn neck_swing_after_a_blow(limit_rad: f64) -> f64 {
+        let (models, params, pose) = crate::dynamic::guards_with_neck_limit(limit_rad);
+        let mut world = MujocoDynamicWorld::new(models, params, &Ring::default(), &pose).unwrap();
+        let name = format!("{}_j{}", FIGHTERS[0], link_of_joint(HEAD).unwrap());
+        let joint = world.data.model().name_to_id(MjtObjBase::mjOBJ_JOINT, &name).unwrap();
+        let (qpos, dof) = (world.data.model().jnt_qposadr()[joint] as usize, world.data.model().jnt_dofadr()[joint] as usize);
+        world.data.qvel_mut()[dof + 2] = SPIN_RAD_S;
+        crate::dynamic::widest_in_half_a_second(&mut world, &pose, params.rate_hz, |w| {
+            quat_of(w.data.qpos()[qpos..qpos + 4].try_into().unwrap()).normalize().to_scaled_axis().length()
+        })
+    }
+
+    #[test]
+    fn a_joint_struck_past_its_limit_is_held_there() {
+        crate::dynamic::assert_the_neck_limit_holds(neck_swing_after_a_blow);
     }
 }

@@ -28,12 +28,12 @@ use ringside_motion::skeleton::{parent, HEAD, J, TOES};
 use ringside_motion::Pose;
 use serde::Serialize;
 
-use super::control::{judge_pose, pose_of_links, residual, static_torques, FrameTargets, LinkMass, RootState, Target};
+use super::control::{check_world_inputs, checked_assist, judge_pose, pose_of_links, residual, static_torques, FrameTargets, LinkMass, RootState, Target};
 use super::articulation::{capsule_in_link, capsule_joint, capsule_mass_kg, link_of_joint, parent_link, soles, LINK_JOINTS, N_LINKS, SOLE_RADIUS_M};
 use super::params::{rope_walls, DynamicParams, JointGroup, BODY_FRICTION, CONTACT_FREQUENCY_HZ, GRAVITY_MPS2, ROPE_FRICTION, ROPE_HEIGHT_M};
 use crate::body::{BodyModel, FOOT_CAPSULES, N_CAPSULES};
 use crate::contacts::Ring;
-use crate::error::{PhysicsError, Result};
+use crate::error::Result;
 
 /// `user_data` of the floor and the ropes.
 const ENVIRONMENT: u128 = u128::MAX;
@@ -189,12 +189,7 @@ pub struct DynamicWorld {
 impl DynamicWorld {
     /// The two fighters standing at their first poses, at rest, inside `ring`.
     pub fn new(models: [Arc<BodyModel>; 2], params: DynamicParams, ring: &Ring, first: &[Pose; 2]) -> Result<DynamicWorld> {
-        params.validate()?;
-        for (f, m) in models.iter().enumerate() {
-            if !(m.total_mass_kg.is_finite() && m.total_mass_kg > 0.0) {
-                return Err(PhysicsError::body("total_mass_kg", format!("{} (fighter {f})", m.total_mass_kg), "must be finite and positive"));
-            }
-        }
+        check_world_inputs(&models, &params)?;
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, -GRAVITY_MPS2 as f32, 0.0);
         world.integration_parameters.dt = (1.0 / params.rate_hz) as f32;
@@ -270,8 +265,15 @@ impl DynamicWorld {
                     .local_anchor1(f32v(model.skeleton.offsets[j]))
                     .local_anchor2(Vec3::ZERO)
                     .build();
+                let limit = params.gains[JointGroup::of_joint(j).expect("a non-root link has a group").index()].limit_rad;
                 for axis in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ] {
                     joint.data.set_motor_model(axis, MotorModel::ForceBased);
+                    // Rapier limits each axis' angle (2 atan2 of the quaternion's component on it), a box that
+                    // holds the cone the targets are clamped to: the limit stops a joint driven or struck past
+                    // it, never one that follows its target. Half a turn or more is no limit.
+                    if limit < std::f64::consts::PI {
+                        joint.data.set_limits(axis, [-limit as f32, limit as f32]);
+                    }
                 }
                 joints[f][l] = Some(world.impulse_joints.insert(links[f][pl], links[f][l], joint, true));
             }
@@ -370,8 +372,7 @@ impl DynamicWorld {
     /// Changes fighter `f`'s assist cap (body weights, 0 to 10) from the next step on: a curriculum anneals
     /// an agent's.
     pub fn set_assist(&mut self, f: usize, assist: f64) -> Result<()> {
-        DynamicParams { assist, ..self.params }.validate()?;
-        self.assist_bw[f] = assist;
+        self.assist_bw[f] = checked_assist(&self.params, assist)?;
         Ok(())
     }
 
@@ -551,7 +552,31 @@ impl DynamicWorld {
 
 #[cfg(test)]
 mod tests {
-    use super::signed_distance_to_hull;
+    use super::*;
+
+    /// The blow's angular impulse on the head, N·m·s: shared with the neck and the trunk through the joint,
+    /// it swings a free neck past 1 rad.
+    const BLOW_NMS: f32 = 6.0;
+
+    /// The neck's largest rotation from rest, rad, read after every physics step of the 0.5 s after the
+    /// head is struck hard sideways (an angular impulse no motor can hold), the neck group's limit at
+    /// `limit_rad`.
+    fn neck_swing_after_a_blow(limit_rad: f64) -> f64 {
+        let (models, params, pose) = crate::dynamic::guards_with_neck_limit(limit_rad);
+        let mut world = DynamicWorld::new(models, params, &Ring::default(), &pose).unwrap();
+        let head = link_of_joint(HEAD).unwrap();
+        let (h, n) = (world.links[0][head], world.links[0][parent_link(head).unwrap()]);
+        world.world.bodies[h].apply_torque_impulse(Vec3::new(0.0, 0.0, BLOW_NMS), true);
+        crate::dynamic::widest_in_half_a_second(&mut world, &pose, params.rate_hz, |w| {
+            let rel = w.world.bodies[n].rotation().inverse() * *w.world.bodies[h].rotation();
+            rel.as_dquat().normalize().to_scaled_axis().length()
+        })
+    }
+
+    #[test]
+    fn a_joint_struck_past_its_limit_is_held_there() {
+        crate::dynamic::assert_the_neck_limit_holds(neck_swing_after_a_blow);
+    }
 
     #[test]
     fn the_hull_distance_is_positive_inside_and_negative_outside() {
