@@ -594,6 +594,10 @@ fn track_reports_the_capture_and_refuses_bad_settings_by_name() {
     assert_eq!(v["frames"], 300);
     let mean = v["mean_error_mm"].as_f64().unwrap();
     assert!(mean > 1.0 && mean <= 30.0, "{v}");
+    let per_frame: Vec<f64> = v["frame_error_mm"].as_array().unwrap().iter().map(|e| e.as_f64().unwrap()).collect();
+    assert_eq!(per_frame.len(), 300);
+    assert!((per_frame.iter().sum::<f64>() / 300.0 - mean).abs() < 1e-6, "the frames' errors average to the mean");
+    assert_eq!(per_frame.iter().copied().fold(0.0, f64::max), v["worst_frame_error_mm"].as_f64().unwrap());
     assert!(v["first_fall_s"].is_null(), "{v}");
     let unassisted = ringside(&["track", &capture(), "--seconds", "10", "--assist", "0", "--json"]);
     let u: serde_json::Value = serde_json::from_slice(&unassisted.stdout).unwrap();

@@ -2,10 +2,19 @@
 //! start, the clip's last frames are crossfaded into its first (a hard wrap is a jump of a hand of tens
 //! of centimetres).
 
+use glam::DVec3;
+
 use crate::pose::{Clip, Pose};
+use crate::skeleton::HIPS;
 
 /// Frames over which a replay's loop crosses back to the clip's start.
 pub const LOOP_SEAM_FRAMES: usize = 15;
+
+/// Frames over which a body walking on ([`looped_frame_walking_on`]) crosses from the clip's end into its
+/// start where it stands: twice the bout's seam, since the two stances it joins are not the same and the
+/// feet need the time to step from one to the other (a 15-frame seam was the worst stretch of a tracked
+/// 60 s replay of the bundled capture).
+pub const WALK_ON_SEAM_FRAMES: usize = 30;
 
 /// Frame `next` of `clip` played in a loop over its first `frames`, seamless: the first pass runs up to
 /// `frames − LOOP_SEAM_FRAMES`; from there every pass starts by crossfading the clip's last
@@ -25,6 +34,31 @@ pub fn looped_frame(clip: &Clip, frames: usize, next: usize) -> (Pose, bool) {
     }
     let w = (k + 1) as f64 / (seam + 1) as f64;
     (clip.poses[period + k].blend(&clip.poses[k], w), true)
+}
+
+/// [`looped_frame`] for a body alone on an open floor, which walks on across its loops: every pass after
+/// the first is moved on the floor so that its crossfade joins the pass before where that one ends, instead
+/// of carrying the body back to where the clip starts. (The bundled capture ends 65 cm from its start: the
+/// plain loop slides the body back that far over the seam's half second, feet and all.) A bout keeps
+/// [`looped_frame`], whose fighters stay where the ring's geometry puts them.
+pub fn looped_frame_walking_on(clip: &Clip, frames: usize, next: usize) -> (Pose, bool) {
+    let frames = frames.min(clip.len());
+    let seam = WALK_ON_SEAM_FRAMES.min(frames / 3);
+    let period = frames - seam;
+    if seam == 0 || next < period {
+        return (clip.poses[next % frames], false);
+    }
+    let on_floor = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
+    // How far a pass moves the body on the floor: the mean gap between the frames the seam blends.
+    let step = (0..seam).map(|k| on_floor(clip.poses[period + k].positions[HIPS] - clip.poses[k].positions[HIPS])).sum::<DVec3>() / seam as f64;
+    let pass = ((next - period) / period + 1) as f64;
+    let k = (next - period) % period;
+    let here = clip.poses[k].translated(step * pass);
+    if k >= seam {
+        return (here, false);
+    }
+    let w = (k + 1) as f64 / (seam + 1) as f64;
+    (clip.poses[period + k].translated(step * (pass - 1.0)).blend(&here, w), true)
 }
 
 #[cfg(test)]
@@ -54,5 +88,27 @@ mod tests {
         assert!(seq.iter().filter(|f| f.1).count() >= 3 * LOOP_SEAM_FRAMES);
         // A hard wrap for comparison.
         assert!(step(&clip.poses[99], &clip.poses[0]) > 0.9);
+    }
+
+    #[test]
+    fn a_body_alone_walks_on_across_its_loops() {
+        // The same walk, 1 cm a frame: walking on, no frame steps back or further than the walk's own 1 cm.
+        let poses: Vec<Pose> = (0..100)
+            .map(|i| {
+                let mut p = Pose::default();
+                p.positions = [DVec3::new(0.01 * i as f64, 1.0, 0.0); crate::skeleton::J];
+                p
+            })
+            .collect();
+        let clip = Clip::new(30.0, poses);
+        let seq: Vec<(Pose, bool)> = (0..400).map(|n| looped_frame_walking_on(&clip, 100, n)).collect();
+        assert!((0..100 - WALK_ON_SEAM_FRAMES).all(|n| seq[n].0 == clip.poses[n] && !seq[n].1));
+        for (n, w) in seq.windows(2).enumerate() {
+            let dx = w[1].0.positions[0].x - w[0].0.positions[0].x;
+            assert!((dx - 0.01).abs() < 1e-9, "frame {n}: the body moved {dx} m");
+        }
+        assert!(seq.iter().filter(|f| f.1).count() >= 3 * WALK_ON_SEAM_FRAMES);
+        // Height is never moved.
+        assert!(seq.iter().all(|f| (f.0.positions[0].y - 1.0).abs() < 1e-12));
     }
 }

@@ -49,7 +49,6 @@ impl Pose {
         Ok(())
     }
 
-    /// The same pose moved by `delta` (metres).
     /// The pose `w` of the way from `self` to `other` (0: self, 1: other): positions lerped, rotations
     /// slerped joint by joint. Bone lengths are not kept exactly between two different poses.
     pub fn blend(&self, other: &Pose, w: f64) -> Pose {

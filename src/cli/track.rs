@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Result};
 use glam::DVec3;
-use ringside_motion::looping::looped_frame;
+use ringside_motion::looping::looped_frame_walking_on;
 use ringside_motion::resample::resample;
 use ringside_motion::skeleton::{JOINT_NAMES, J};
 use ringside_motion::Pose;
@@ -33,8 +33,8 @@ pub struct Args {
     /// Which fighter of a two-fighter file to track (0 or 1).
     #[arg(long, default_value_t = 0)]
     pub fighter: usize,
-    /// Seconds to track; a motion shorter than this is looped with its seam crossfaded (default: the
-    /// motion's length).
+    /// Seconds to track; a motion shorter than this is looped, each pass going on from where the one
+    /// before ends on the floor, its seam crossfaded (default: the motion's length).
     #[arg(long)]
     pub seconds: Option<f64>,
     /// The cap of the residual root force, as a fraction of body weight (0: pure physics).
@@ -103,6 +103,8 @@ pub struct TrackReport {
     pub worst_frame: usize,
     /// Mean error of each joint over the frames, mm, by joint name.
     pub joint_error_mm: Vec<(&'static str, f64)>,
+    /// Every frame's mean joint error, mm, in order (to plot, or to find where a body lost its target).
+    pub frame_error_mm: Vec<f64>,
     /// Mean residual root force over body weight.
     pub assist_fraction_bw: f64,
     /// Mean residual root force, N.
@@ -144,7 +146,7 @@ pub fn run(args: Args) -> Result<()> {
     let frames = ((seconds * FPS).round() as usize).max(1);
     let away = DVec3::new(ELSEWHERE_M, 0.0, 0.0);
     let target = |k: usize| -> [Pose; 2] {
-        let p = looped_frame(&clip, clip.len(), k).0;
+        let p = looped_frame_walking_on(&clip, clip.len(), k).0;
         [p, p.translated(away)]
     };
     let first = target(0);
@@ -168,6 +170,7 @@ pub fn run(args: Args) -> Result<()> {
         worst_frame_error_mm: 0.0,
         worst_frame: 0,
         joint_error_mm: Vec::new(),
+        frame_error_mm: Vec::with_capacity(frames),
         assist_fraction_bw: 0.0,
         assist_force_n: 0.0,
         assist_torque_nm: 0.0,
@@ -185,6 +188,7 @@ pub fn run(args: Args) -> Result<()> {
         let f = world.step(&t, 1.0 / FPS, &mut out)?;
         let e = f.tracking_error_m[0] * 1e3;
         r.mean_error_mm += e / frames as f64;
+        r.frame_error_mm.push(e);
         if e > r.worst_frame_error_mm {
             r.worst_frame_error_mm = e;
             r.worst_frame = k;
