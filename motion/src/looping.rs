@@ -64,11 +64,9 @@ pub fn looped_frame_walking_on(clip: &Clip, frames: usize, next: usize) -> (Pose
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::DVec3;
 
-    #[test]
-    fn a_looped_replay_has_no_seam() {
-        // Every joint walks 1 cm per frame: the hard wrap from frame 99 to 0 would be a 99 cm jump.
+    /// 100 frames of every joint walking 1 cm a frame along x, 1 m up.
+    fn walk() -> Clip {
         let poses: Vec<Pose> = (0..100)
             .map(|i| {
                 let mut p = Pose::default();
@@ -76,7 +74,13 @@ mod tests {
                 p
             })
             .collect();
-        let clip = Clip::new(30.0, poses);
+        Clip::new(30.0, poses)
+    }
+
+    #[test]
+    fn a_looped_replay_has_no_seam() {
+        // Every joint walks 1 cm per frame: the hard wrap from frame 99 to 0 would be a 99 cm jump.
+        let clip = walk();
         let seq: Vec<(Pose, bool)> = (0..400).map(|n| looped_frame(&clip, 100, n)).collect();
         // The first pass is the clip itself.
         assert!((0..100 - LOOP_SEAM_FRAMES).all(|n| seq[n].0 == clip.poses[n] && !seq[n].1));
@@ -93,14 +97,7 @@ mod tests {
     #[test]
     fn a_body_alone_walks_on_across_its_loops() {
         // The same walk, 1 cm a frame: walking on, no frame steps back or further than the walk's own 1 cm.
-        let poses: Vec<Pose> = (0..100)
-            .map(|i| {
-                let mut p = Pose::default();
-                p.positions = [DVec3::new(0.01 * i as f64, 1.0, 0.0); crate::skeleton::J];
-                p
-            })
-            .collect();
-        let clip = Clip::new(30.0, poses);
+        let clip = walk();
         let seq: Vec<(Pose, bool)> = (0..400).map(|n| looped_frame_walking_on(&clip, 100, n)).collect();
         assert!((0..100 - WALK_ON_SEAM_FRAMES).all(|n| seq[n].0 == clip.poses[n] && !seq[n].1));
         for (n, w) in seq.windows(2).enumerate() {
