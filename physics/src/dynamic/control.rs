@@ -240,7 +240,7 @@ pub(crate) fn static_torques(links: &[LinkMass; N_LINKS], soles: [Option<(DVec3,
                 }
             }
         }
-        let limit = params.gains[JointGroup::of_joint(LINK_JOINTS[l]).expect("group").index()].max_torque_nm;
+        let limit = params.gains_of_link(l).max_torque_nm;
         let t = -m;
         torque[l] = if t.length() > limit { t * (limit / t.length()) } else { t };
     }

@@ -55,7 +55,7 @@ fn link_body(out: &mut String, model: &BodyModel, params: &DynamicParams, fighte
     if l == 0 {
         let _ = writeln!(out, "{pad}  <freejoint name=\"{name}_root\"/>");
     } else {
-        let g = params.gains[super::params::JointGroup::of_joint(j).expect("a non-root link has a group").index()];
+        let g = params.gains_of_link(l);
         // MuJoCo limits a ball joint's whole rotation angle: the cone the targets are clamped to. A limit
         // of half a turn or more is none.
         let range = if g.limit_rad < std::f64::consts::PI { format!(" range=\"0 {:.6}\"", g.limit_rad) } else { String::new() };
@@ -134,7 +134,7 @@ mod tests {
         assert_eq!(xml.matches("<body ").count(), 2 * N_LINKS);
         let params = DynamicParams::default();
         let limited = (1..N_LINKS)
-            .filter(|&l| params.gains[super::super::params::JointGroup::of_joint(LINK_JOINTS[l]).unwrap().index()].limit_rad < std::f64::consts::PI)
+            .filter(|&l| params.gains_of_link(l).limit_rad < std::f64::consts::PI)
             .count();
         assert!(limited > 0 && limited < N_LINKS - 1, "the defaults limit some joints (the shoulders are free): {limited}");
         assert_eq!(xml.matches("range=\"0 ").count(), 2 * limited, "every limited ball joint has its cone");

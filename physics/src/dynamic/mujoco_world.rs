@@ -24,7 +24,7 @@ use ringside_motion::Pose;
 use super::articulation::{link_of_joint, parent_link, soles, LINK_JOINTS, N_LINKS};
 use super::control::{check_world_inputs, checked_assist, judge_pose, pose_of_links, residual, static_torques, FrameTargets, LinkMass, RootState, Target};
 use super::mjcf::{dynamic_mjcf, mujoco_timestep_s, FIGHTERS};
-use super::params::{DynamicParams, JointGroup, GRAVITY_MPS2};
+use super::params::{DynamicParams, GRAVITY_MPS2};
 use super::world::{DynamicFrame, PairImpulse};
 use crate::body::{BodyModel, N_CAPSULES};
 use crate::contacts::Ring;
@@ -315,7 +315,7 @@ impl MujocoDynamicWorld {
         for l in 1..N_LINKS {
             let j = LINK_JOINTS[l];
             let p = parent_link(l).expect("non-root link");
-            let g = self.params.gains[JointGroup::of_joint(j).expect("a non-root link has a group").index()];
+            let g = self.params.gains_of_link(l);
             let (child, par) = (&links[l], &links[p]);
             let frame = (par.rotation * t.local[j]).normalize();
             let mut d = frame * child.rotation.inverse();

@@ -195,6 +195,12 @@ impl Default for DynamicParams {
 }
 
 impl DynamicParams {
+    /// The gains of the joint that drives non-root link `l` (its group's).
+    pub fn gains_of_link(&self, l: usize) -> Gains {
+        let group = JointGroup::of_joint(super::articulation::LINK_JOINTS[l]).expect("a non-root link has a group");
+        self.gains[group.index()]
+    }
+
     /// Checks every field; the error names the first bad one and its value.
     pub fn validate(&self) -> Result<()> {
         let check = |field: &'static str, v: f64, lo: f64, hi: f64| -> Result<()> {

@@ -30,7 +30,7 @@ use serde::Serialize;
 
 use super::control::{check_world_inputs, checked_assist, judge_pose, pose_of_links, residual, static_torques, FrameTargets, LinkMass, RootState, Target};
 use super::articulation::{capsule_in_link, capsule_joint, capsule_mass_kg, link_of_joint, parent_link, soles, LINK_JOINTS, N_LINKS, SOLE_RADIUS_M};
-use super::params::{rope_walls, DynamicParams, JointGroup, BODY_FRICTION, CONTACT_FREQUENCY_HZ, GRAVITY_MPS2, ROPE_FRICTION, ROPE_HEIGHT_M};
+use super::params::{rope_walls, DynamicParams, BODY_FRICTION, CONTACT_FREQUENCY_HZ, GRAVITY_MPS2, ROPE_FRICTION, ROPE_HEIGHT_M};
 use crate::body::{BodyModel, FOOT_CAPSULES, N_CAPSULES};
 use crate::contacts::Ring;
 use crate::error::Result;
@@ -265,7 +265,7 @@ impl DynamicWorld {
                     .local_anchor1(f32v(model.skeleton.offsets[j]))
                     .local_anchor2(Vec3::ZERO)
                     .build();
-                let limit = params.gains[JointGroup::of_joint(j).expect("a non-root link has a group").index()].limit_rad;
+                let limit = params.gains_of_link(l).limit_rad;
                 for axis in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ] {
                     joint.data.set_motor_model(axis, MotorModel::ForceBased);
                     // Rapier limits each axis' angle (2 atan2 of the quaternion's component on it), a box that
@@ -466,7 +466,7 @@ impl DynamicWorld {
     fn drive_joints(&mut self, f: usize, t: &Target, omega: &[DVec3; J]) {
         for l in 1..N_LINKS {
             let j = LINK_JOINTS[l];
-            let g = self.params.gains[JointGroup::of_joint(j).expect("a non-root link has a group").index()];
+            let g = self.params.gains_of_link(l);
             let handle = self.joints[f][l].expect("built with the world");
             let joint = &mut self.world.impulse_joints.get_mut(handle, false).expect("joint exists").data;
             let frame1 = rapier3d::math::Pose::from_parts(f32v(self.models[f].skeleton.offsets[j]), t.local[j].as_quat().normalize());
