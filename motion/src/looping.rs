@@ -16,24 +16,42 @@ pub const LOOP_SEAM_FRAMES: usize = 15;
 /// 60 s replay of the bundled capture).
 pub const WALK_ON_SEAM_FRAMES: usize = 30;
 
+/// Where frame `next` of a loop over a clip's first `frames` falls, its seam `seam_frames` long.
+struct LoopPoint {
+    /// The pass: 0 for the first, which is the clip itself up to the first seam.
+    pass: usize,
+    /// The clip's frame.
+    frame: usize,
+    /// Inside a seam: the frame of the pass before that this one is crossfaded from, and the weight of
+    /// `frame`.
+    blend_from: Option<(usize, f64)>,
+    /// The clip's frames the seams join: `period + k` into `k`, for k in 0..seam.
+    period: usize,
+    seam: usize,
+}
+
+fn loop_point(frames: usize, seam_frames: usize, next: usize) -> LoopPoint {
+    let seam = seam_frames.min(frames / 3);
+    let period = frames - seam;
+    if seam == 0 || next < period {
+        return LoopPoint { pass: 0, frame: next % frames, blend_from: None, period, seam };
+    }
+    let k = (next - period) % period;
+    let blend_from = (k < seam).then(|| (period + k, (k + 1) as f64 / (seam + 1) as f64));
+    LoopPoint { pass: (next - period) / period + 1, frame: k, blend_from, period, seam }
+}
+
 /// Frame `next` of `clip` played in a loop over its first `frames`, seamless: the first pass runs up to
 /// `frames − LOOP_SEAM_FRAMES`; from there every pass starts by crossfading the clip's last
 /// `LOOP_SEAM_FRAMES` into its first ones, so the frame after the last of a pass is a neighbour of it
 /// (a hard wrap from the last frame to the first is a jump of up to 63 cm of a hand in the bundled capture).
 /// Also says whether the frame is a crossfade.
 pub fn looped_frame(clip: &Clip, frames: usize, next: usize) -> (Pose, bool) {
-    let frames = frames.min(clip.len());
-    let seam = LOOP_SEAM_FRAMES.min(frames / 3);
-    let period = frames - seam;
-    if seam == 0 || next < period {
-        return (clip.poses[next % frames], false);
+    let at = loop_point(frames.min(clip.len()), LOOP_SEAM_FRAMES, next);
+    match at.blend_from {
+        None => (clip.poses[at.frame], false),
+        Some((from, w)) => (clip.poses[from].blend(&clip.poses[at.frame], w), true),
     }
-    let k = (next - period) % period;
-    if k >= seam {
-        return (clip.poses[k], false);
-    }
-    let w = (k + 1) as f64 / (seam + 1) as f64;
-    (clip.poses[period + k].blend(&clip.poses[k], w), true)
 }
 
 /// [`looped_frame`] for a body alone on an open floor, which walks on across its loops: every pass after
@@ -42,23 +60,20 @@ pub fn looped_frame(clip: &Clip, frames: usize, next: usize) -> (Pose, bool) {
 /// plain loop slides the body back that far over the seam's half second, feet and all.) A bout keeps
 /// [`looped_frame`], whose fighters stay where the ring's geometry puts them.
 pub fn looped_frame_walking_on(clip: &Clip, frames: usize, next: usize) -> (Pose, bool) {
-    let frames = frames.min(clip.len());
-    let seam = WALK_ON_SEAM_FRAMES.min(frames / 3);
-    let period = frames - seam;
-    if seam == 0 || next < period {
-        return (clip.poses[next % frames], false);
+    let at = loop_point(frames.min(clip.len()), WALK_ON_SEAM_FRAMES, next);
+    if at.pass == 0 {
+        return (clip.poses[at.frame], false);
     }
     let on_floor = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
     // How far a pass moves the body on the floor: the mean gap between the frames the seam blends.
-    let step = (0..seam).map(|k| on_floor(clip.poses[period + k].positions[HIPS] - clip.poses[k].positions[HIPS])).sum::<DVec3>() / seam as f64;
-    let pass = ((next - period) / period + 1) as f64;
-    let k = (next - period) % period;
-    let here = clip.poses[k].translated(step * pass);
-    if k >= seam {
-        return (here, false);
+    let gaps = (0..at.seam).map(|k| on_floor(clip.poses[at.period + k].positions[HIPS] - clip.poses[k].positions[HIPS]));
+    let step = gaps.sum::<DVec3>() / at.seam as f64;
+    let pass = at.pass as f64;
+    let here = clip.poses[at.frame].translated(step * pass);
+    match at.blend_from {
+        None => (here, false),
+        Some((from, w)) => (clip.poses[from].translated(step * (pass - 1.0)).blend(&here, w), true),
     }
-    let w = (k + 1) as f64 / (seam + 1) as f64;
-    (clip.poses[period + k].translated(step * (pass - 1.0)).blend(&here, w), true)
 }
 
 #[cfg(test)]
