@@ -216,6 +216,10 @@ pub struct Env {
     seed: u64,
     record: bool,
     recorded: Vec<[Pose; 2]>,
+    /// Whether [`Env::bout`] also carries the controllers' proposals ([`Env::set_recording_targets`]).
+    record_targets: bool,
+    /// The controllers' proposals of every recorded frame (frame 0: the starting poses).
+    recorded_targets: Vec<[Pose; 2]>,
     /// The last frame's proposed poses, before the physics corrected or simulated them.
     proposed: Option<[Pose; 2]>,
     annotations: Annotations,
@@ -306,6 +310,8 @@ impl Env {
             seed: 0,
             record: false,
             recorded: Vec::new(),
+            record_targets: false,
+            recorded_targets: Vec::new(),
             proposed: None,
             annotations: Annotations::default(),
             stored: None,
@@ -320,6 +326,14 @@ impl Env {
     /// Keep every frame (and its physics annotations) for [`Env::save_bout`].
     pub fn set_recording(&mut self, on: bool) {
         self.record = on;
+    }
+
+    /// With recording on, also keep what the controllers proposed on every frame, before the physics
+    /// corrected or simulated it: the bout then carries `target_positions` and `target_rotations`. In
+    /// physics `dynamic` these are the targets the bodies tracked, and a training pair of a simulated
+    /// history and the motion its controller meant next (`ringside train policy`).
+    pub fn set_recording_targets(&mut self, on: bool) {
+        self.record_targets = on;
     }
 
     /// The fighters' current (corrected) state, after a reset.
@@ -450,11 +464,15 @@ impl Env {
         self.out_frames = [0; 2];
         self.last_contact = [StepContact::default(); 2];
         self.recorded.clear();
+        self.recorded_targets.clear();
         self.proposed = None;
         self.annotations = Annotations::default();
         self.stored = None;
         if self.record {
             self.recorded.push([*red.pose(), *blue.pose()]);
+            if self.record_targets {
+                self.recorded_targets.push([*red.pose(), *blue.pose()]);
+            }
             if self.config.physics.mode != Mode::Off {
                 self.stored = Some(StoredDetector::new(&[*red.pose(), *blue.pose()], FPS, self.config.physics.mode == Mode::Dynamic)?);
             }
@@ -689,6 +707,9 @@ impl Env {
                 d.push(&stored)?;
             }
             self.recorded.push(stored);
+            if self.record_targets {
+                self.recorded_targets.push([p0, p1]);
+            }
         }
         let down = self.down_frames.map(|d| d >= self.config.knockdown_frames);
         let out = self.out_frames.map(|o| o >= self.config.out_of_ring_frames);
@@ -757,6 +778,10 @@ impl Env {
             if let Some(d) = &self.stored {
                 bout.arrays.extend(d.arrays());
             }
+        }
+        if self.record_targets {
+            let targets = [0, 1].map(|i| Clip::new(FPS, self.recorded_targets.iter().map(|p| p[i]).collect()));
+            bout.set_targets(&targets).expect("a target is recorded with every frame");
         }
         bout.metadata = serde_json::json!({
             "seed": self.seed,

@@ -73,6 +73,7 @@ fn random_sequence(frames: usize, code: usize, rng: &mut Pcg64) -> NormSequence 
         root: v(frames * ROOT_INFO_DIM),
         ctrl: v(frames * SPARSE_DIM),
         ring: v(frames * RING_DIM),
+        target: Vec::new(),
         latents: v(frames / 4 * code),
     }
 }

@@ -5,6 +5,12 @@
 //! is temporal inside every sequence: the first `int(0.8·FN)//4·4` frames train, the rest test; the test
 //! set keeps phase 0 only (both roles). The r_dis centre is the midpoint of the two roots at each part's first
 //! frame.
+//!
+//! A bout that carries its controllers' proposals (`ringside bout --targets`: in physics `dynamic`, the
+//! targets its bodies tracked) trains on pairs of what happened and what was meant: the history is the
+//! simulated motion, as the policy's own history is in that mode, and the motion to predict is the
+//! controller's proposed next frames, each taken from the simulated frame before it ([`target_features`]).
+//! A policy trained on kinematic motion alone sees a simulated body lag its proposals and follows the lag.
 
 use std::path::{Path, PathBuf};
 
@@ -41,6 +47,9 @@ pub struct Sequence {
     pub ctrl: Vec<SparseFeature>,
     /// Where the ropes are (the project's ring), for the ring-conditioned variant.
     pub ring: Vec<RingFeature>,
+    /// The motion to predict, one per frame, when it is not `agent` itself: the controller's proposals
+    /// ([`target_features`]); empty otherwise.
+    pub target: Vec<AgentFeature>,
 }
 
 impl Sequence {
@@ -72,6 +81,21 @@ pub fn sequence_features(name: String, agent: &[Pose], opponent: &[Pose], fps: f
         s.ring.push(ring_feature(&ra[i], RING_HALF_SIDE_M));
     }
     s
+}
+
+/// Agent features of the proposals `target` (frames 1..n) as seen from the motion `agent` that happened:
+/// frame i is the proposal for i taken from where the agent was at i − 1 (its root's step and velocities
+/// from `agent[i − 1]`), as the policy's prediction is played from its simulated state.
+pub fn target_features(agent: &[Pose], target: &[Pose], fps: f64) -> Vec<AgentFeature> {
+    let n = agent.len().min(target.len());
+    let ra = root_frames(&agent[..n]);
+    let mut last = ringside_motion::root::across_vector(&agent[0]);
+    (1..n)
+        .map(|i| {
+            let root = ringside_motion::root::carried_root_frame(&target[i], &mut last);
+            agent_feature(&ra[i - 1], &root, &target[i], &velocities(&agent[i - 1], &target[i], fps))
+        })
+        .collect()
 }
 
 /// The sequences a model trains and is evaluated on, split into train and held-out parts.
@@ -140,6 +164,10 @@ impl Dataset {
     /// metadata names in `agents` (a list of 0 and/or 1: `ringside windows` names the punchers of a window).
     pub fn add_bout(&mut self, name: &str, bout: &Bout, fps: f64) -> Result<()> {
         let roles = agent_roles(name, &bout.metadata)?;
+        let targets = bout.targets(Path::new(name))?;
+        if targets.is_some() && bout.fps != fps {
+            return Err(PolicyError::Data(format!("{name}: a bout with target_positions trains at its own rate, {} fps, not {fps}", bout.fps)));
+        }
         let ratio = bout.fps / fps;
         // Integer ratios (120 → 30) give the reference's exact phases; other rates (100 → 30) interpolate.
         let phases = if ratio >= 1.0 { (ratio + 1e-6).floor() as usize } else { 1 };
@@ -158,7 +186,11 @@ impl Dataset {
                 let fnum = (n - 1) / 4 * 4;
                 let ntrain = ((0.8 * fnum as f64) as usize) / 4 * 4;
                 let tag = format!("{name}#role{role}#phase{phase}");
-                self.train.push(sequence_features(format!("{tag}#train"), &a[..ntrain + 1], &o[..ntrain + 1], fps));
+                let mut train = sequence_features(format!("{tag}#train"), &a[..ntrain + 1], &o[..ntrain + 1], fps);
+                if let Some(t) = &targets {
+                    train.target = target_features(&a[..ntrain + 1], &t[role].poses[..ntrain + 1], fps);
+                }
+                self.train.push(train);
                 if phase == 0 && fnum > ntrain {
                     self.test.push(sequence_features(format!("{tag}#test"), &a[ntrain..fnum + 1], &o[ntrain..fnum + 1], fps));
                     self.test_poses.push((format!("{tag}#test"), a[ntrain..fnum + 1].to_vec(), o[ntrain..fnum + 1].to_vec()));
@@ -259,7 +291,11 @@ pub struct NormSequence {
     pub ctrl: Vec<f32>,
     /// Ring features (not normalised: they are O(1) by construction).
     pub ring: Vec<f32>,
-    /// Codebook vectors (L, code) of the whole sequence (stage 2), filled by [`attach_latents`].
+    /// Normalised features of the motion to predict when it is not `agent` ([`Sequence::target`]); empty
+    /// otherwise.
+    pub target: Vec<f32>,
+    /// Codebook vectors (L, code) of the whole sequence (stage 2), filled by [`attach_latents`]: of
+    /// `target` when there is one.
     pub latents: Vec<f32>,
 }
 
@@ -273,6 +309,7 @@ pub fn normalise(seqs: &[Sequence], norms: &Norms) -> Vec<NormSequence> {
             root: norm_rows(&s.root, &norms.root),
             ctrl: norm_rows(&s.ctrl, &norms.ctrl),
             ring: s.ring.iter().flatten().copied().collect(),
+            target: norm_rows(&s.target, &norms.pose),
             latents: Vec::new(),
         })
         .collect()
@@ -422,7 +459,8 @@ pub fn stage2_eval_batch(seqs: &[NormSequence], max: usize, lw: usize, code: usi
     (n > 0).then(|| buf.into_batch(n, lw, code, sparse, device))
 }
 
-/// Encodes every whole sequence with the (frozen) VQ-VAE and stores its codebook vectors (spec §4.1).
+/// Encodes every whole sequence with the (frozen) VQ-VAE and stores its codebook vectors (spec §4.1): of
+/// the motion to predict, the controller's proposals where the sequence has them.
 pub fn attach_latents(seqs: &mut [NormSequence], vq: &crate::vqvae::VqVae, device: Device) {
     tch::no_grad(|| {
         for s in seqs.iter_mut() {
@@ -431,7 +469,8 @@ pub fn attach_latents(seqs: &mut [NormSequence], vq: &crate::vqvae::VqVae, devic
                 s.latents.clear();
                 continue;
             }
-            let x = Tensor::from_slice(&s.agent[..t * AGENT_DIM]).view([1, t as i64, AGENT_DIM as i64]).to_device(device);
+            let motion = if s.target.is_empty() { &s.agent } else { &s.target };
+            let x = Tensor::from_slice(&motion[..t * AGENT_DIM]).view([1, t as i64, AGENT_DIM as i64]).to_device(device);
             let idx = vq.encode(&x);
             let z = vq.quantizer.dequantize(&idx).squeeze_dim(0).to_device(Device::Cpu).to_kind(Kind::Float).contiguous();
             s.latents = Vec::<f32>::try_from(z.flatten(0, -1)).expect("latents to vec");
@@ -467,5 +506,47 @@ mod tests {
             let e = roles(&bout).unwrap_err().to_string();
             assert!(e.contains("w.npz") && e.contains("`agents`"), "{e}");
         }
+    }
+
+    #[test]
+    fn a_bout_with_proposals_predicts_them_from_the_motion_that_happened() {
+        let bout = synthetic_bout(120, 30.0);
+        let mut plain = Dataset::default();
+        plain.add_bout("b.npz", &bout, 30.0).unwrap();
+        assert!(plain.train.iter().all(|s| s.target.is_empty()), "a bout without proposals predicts its own motion");
+        // Proposals that are the motion itself give the motion's own features.
+        let mut same = bout.clone();
+        same.set_targets(&bout.fighters).unwrap();
+        let mut ds = Dataset::default();
+        ds.add_bout("b.npz", &same, 30.0).unwrap();
+        for (a, b) in ds.train.iter().zip(&plain.train) {
+            assert_eq!(a.agent, b.agent);
+            assert_eq!(a.target.len(), a.agent.len());
+            for (t, g) in a.target.iter().zip(&a.agent) {
+                assert!(t.iter().zip(g).all(|(x, y)| (x - y).abs() < 1e-5), "proposals equal to the motion are its features");
+            }
+        }
+        // Proposals 5 cm ahead of the motion: the history is unchanged, the motion to predict steps further.
+        let ahead: Vec<_> = bout.fighters.iter().map(|c| {
+            let mut c = c.clone();
+            for p in &mut c.poses {
+                for j in 0..ringside_motion::skeleton::J {
+                    p.positions[j].x += 0.05;
+                }
+            }
+            c
+        }).collect();
+        let mut led = bout.clone();
+        led.set_targets(&ahead).unwrap();
+        let mut ds = Dataset::default();
+        ds.add_bout("b.npz", &led, 30.0).unwrap();
+        assert_eq!(ds.train[0].agent, plain.train[0].agent);
+        assert_ne!(ds.train[0].target, ds.train[0].agent);
+        // A bout with proposals at another rate than the model's is refused, naming the file.
+        let mut fast = synthetic_bout(240, 60.0);
+        let fighters = fast.fighters.clone();
+        fast.set_targets(&fighters).unwrap();
+        let e = Dataset::default().add_bout("fast.npz", &fast, 30.0).unwrap_err().to_string();
+        assert!(e.contains("fast.npz") && e.contains("target_positions"), "{e}");
     }
 }

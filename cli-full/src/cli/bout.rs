@@ -54,6 +54,11 @@ pub struct Args {
     /// Play the policy's 4-frame chunks as predicted, without smoothing their entry (paper fidelity).
     #[arg(long)]
     pub no_chunk_blend: bool,
+    /// Also write what each controller proposed on every frame, before the physics corrected or simulated
+    /// it (`target_positions`, `target_rotations`): with `--physics dynamic`, the targets the bodies
+    /// tracked, and what `ringside train policy` learns a simulated history's next motion from
+    #[arg(long)]
+    pub targets: bool,
 }
 
 /// Penetration of the written frames measured afresh (independent of the mode the bout ran with).
@@ -96,6 +101,7 @@ pub fn run(args: Args) -> Result<()> {
     let tolerance = config.physics.tolerance_m;
     let mut env = Env::new(config)?;
     env.set_recording(true);
+    env.set_recording_targets(args.targets);
     env.reset(args.seed)?;
     let progress = bar(args.frames as u64, "bout");
     let mut hits = [0usize; 2];

@@ -25,6 +25,11 @@ use crate::formats::npy::{self, NpyArray};
 use crate::pose::{Clip, Pose};
 use crate::skeleton::{J, JOINT_NAMES, PARENTS};
 
+/// Key of the controllers' proposed positions (F, T, 21, 3), when a bout carries them ([`Bout::set_targets`]).
+pub const TARGET_POSITIONS: &str = "target_positions";
+/// Key of the controllers' proposed rotations (F, T, 21, 3, 3), row-major.
+pub const TARGET_ROTATIONS: &str = "target_rotations";
+
 /// Keys of the bout itself; annotation arrays may not use them.
 pub const RESERVED_KEYS: [&str; 7] =
     ["positions", "rotations", "fps", "joint_names", "parents", "fighter_names", "metadata"];
@@ -176,17 +181,49 @@ impl Bout {
         sha256_words(self.positions_array().iter().map(|v| v.to_le_bytes()))
     }
 
-    /// Positions of every fighter as float32 (F, T, 21, 3).
     fn positions_array(&self) -> ArrayD<f32> {
-        let shape = (self.fighters.len(), self.frames(), J, 3);
-        Array::from_shape_fn(shape, |(f, t, j, k)| self.fighters[f].poses[t].positions[j][k] as f32).into_dyn()
+        positions_array(&self.fighters)
     }
 
-    /// Rotations of every fighter as float32 (F, T, 21, 3, 3), row-major.
     fn rotations_array(&self) -> ArrayD<f32> {
-        let shape = (self.fighters.len(), self.frames(), J, 3, 3);
-        Array::from_shape_fn(shape, |(f, t, j, r, c)| self.fighters[f].poses[t].rotations[j].col(c)[r] as f32)
-            .into_dyn()
+        rotations_array(&self.fighters)
+    }
+
+    /// Stores what each fighter's controller proposed on every frame, before the physics corrected or
+    /// simulated it, under [`TARGET_POSITIONS`] and [`TARGET_ROTATIONS`]: one clip per fighter, as long as
+    /// the bout's own.
+    pub fn set_targets(&mut self, targets: &[Clip]) -> Result<()> {
+        if targets.len() != self.fighters.len() || targets.iter().any(|c| c.poses.len() != self.frames()) {
+            let got: Vec<usize> = targets.iter().map(|c| c.poses.len()).collect();
+            let reason = format!("one clip of {} frames per fighter ({}), got frames {got:?}", self.frames(), self.fighters.len());
+            return Err(MotionError::field("(the bout being built)", TARGET_POSITIONS, reason));
+        }
+        self.arrays.insert(TARGET_POSITIONS.to_string(), positions_array(targets));
+        self.arrays.insert(TARGET_ROTATIONS.to_string(), rotations_array(targets));
+        Ok(())
+    }
+
+    /// The controllers' proposals the bout carries ([`Bout::set_targets`]), one clip per fighter; `None`
+    /// when it has none. Arrays of the wrong shape, or only one of the two, are an error naming `path`.
+    pub fn targets(&self, path: &Path) -> Result<Option<Vec<Clip>>> {
+        let (positions, rotations) = match (self.arrays.get(TARGET_POSITIONS), self.arrays.get(TARGET_ROTATIONS)) {
+            (None, None) => return Ok(None),
+            (Some(p), Some(r)) => (p, r),
+            (Some(_), None) => return Err(MotionError::field(path, TARGET_ROTATIONS, format!("missing beside {TARGET_POSITIONS}"))),
+            (None, Some(_)) => return Err(MotionError::field(path, TARGET_POSITIONS, format!("missing beside {TARGET_ROTATIONS}"))),
+        };
+        let (f, t) = (self.fighters.len(), self.frames());
+        if positions.shape() != [f, t, J, 3] {
+            return Err(shape_error(path, TARGET_POSITIONS, &format!("({f}, {t}, 21, 3) to match positions"), positions.shape()));
+        }
+        if rotations.shape() != [f, t, J, 3, 3] {
+            return Err(shape_error(path, TARGET_ROTATIONS, &format!("({f}, {t}, 21, 3, 3) to match positions"), rotations.shape()));
+        }
+        if positions.iter().chain(rotations.iter()).any(|v| !v.is_finite()) {
+            return Err(MotionError::field(path, TARGET_POSITIONS, "holds a value that is not finite"));
+        }
+        let (p, r) = (positions.mapv(f64::from), rotations.mapv(f64::from));
+        Ok(Some(clips_from_arrays(self.fps, &p, &r, f, t)))
     }
 
     /// Reads a bout written by [`Bout::write`], or by numpy's `np.savez` with float32 or float64 `positions`
@@ -456,6 +493,18 @@ fn annotations(path: &Path, entries: BTreeMap<String, NpyArray>) -> Result<Annot
     Ok((floats, ints))
 }
 
+/// Positions of every clip as float32 (F, T, 21, 3).
+fn positions_array(clips: &[Clip]) -> ArrayD<f32> {
+    let frames = clips.first().map_or(0, |c| c.poses.len());
+    Array::from_shape_fn((clips.len(), frames, J, 3), |(f, t, j, k)| clips[f].poses[t].positions[j][k] as f32).into_dyn()
+}
+
+/// Rotations of every clip as float32 (F, T, 21, 3, 3), row-major.
+fn rotations_array(clips: &[Clip]) -> ArrayD<f32> {
+    let frames = clips.first().map_or(0, |c| c.poses.len());
+    Array::from_shape_fn((clips.len(), frames, J, 3, 3), |(f, t, j, r, c)| clips[f].poses[t].rotations[j].col(c)[r] as f32).into_dyn()
+}
+
 /// The clips of `fighters` × `frames` poses from (F, T, 21, 3) positions and (F, T, 21, 3, 3) row-major rotations.
 fn clips_from_arrays(
     fps: f64,
@@ -553,6 +602,38 @@ mod tests {
         assert_eq!(back.frames(), 4);
         // Nothing but the file itself is left in the directory.
         assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn targets_round_trip_and_bad_ones_name_the_field() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bout.npz");
+        let mut bout = two_fighter_bout();
+        assert!(bout.targets(&path).unwrap().is_none(), "a bout without proposals has none");
+        let targets = [clip(4, 0.3), clip(4, 1.1)];
+        bout.set_targets(&targets).unwrap();
+        bout.write(&path).unwrap();
+        let back = Bout::read(&path).unwrap().targets(&path).unwrap().expect("the proposals were written");
+        for (want, got) in targets.iter().zip(&back) {
+            for (a, b) in want.poses.iter().zip(&got.poses) {
+                for j in 0..J {
+                    assert!((a.positions[j] - b.positions[j]).abs().max_element() < 1e-6);
+                    assert!(a.rotations[j].abs_diff_eq(b.rotations[j], 1e-6), "joint {j}");
+                }
+            }
+        }
+        // One clip short, or one array alone, is refused with the key in the message.
+        let e = two_fighter_bout().set_targets(&targets[..1]).unwrap_err().to_string();
+        assert!(e.contains(TARGET_POSITIONS), "{e}");
+        let mut half = two_fighter_bout();
+        half.set_targets(&targets).unwrap();
+        half.arrays.remove(TARGET_ROTATIONS);
+        let e = half.targets(&path).unwrap_err().to_string();
+        assert!(e.contains(TARGET_ROTATIONS) && e.contains("bout.npz"), "{e}");
+        let mut nan = two_fighter_bout();
+        nan.set_targets(&targets).unwrap();
+        nan.arrays.get_mut(TARGET_POSITIONS).unwrap()[[1, 2, 3, 0]] = f32::NAN;
+        assert!(nan.targets(&path).unwrap_err().to_string().contains("not finite"));
     }
 
     #[test]
