@@ -216,10 +216,11 @@ pub struct Env {
     seed: u64,
     record: bool,
     recorded: Vec<[Pose; 2]>,
-    /// Whether [`Env::bout`] also carries the controllers' proposals ([`Env::set_recording_targets`]).
+    /// Whether the next reset's bout also keeps the controllers' proposals ([`Env::set_recording_targets`]).
     record_targets: bool,
-    /// The controllers' proposals of every recorded frame (frame 0: the starting poses).
-    recorded_targets: Vec<[Pose; 2]>,
+    /// The controllers' proposals of every recorded frame since the last reset (frame 0: the starting
+    /// poses), when that reset kept them.
+    recorded_targets: Option<Vec<[Pose; 2]>>,
     /// The last frame's proposed poses, before the physics corrected or simulated them.
     proposed: Option<[Pose; 2]>,
     annotations: Annotations,
@@ -311,7 +312,7 @@ impl Env {
             record: false,
             recorded: Vec::new(),
             record_targets: false,
-            recorded_targets: Vec::new(),
+            recorded_targets: None,
             proposed: None,
             annotations: Annotations::default(),
             stored: None,
@@ -329,7 +330,8 @@ impl Env {
     }
 
     /// With recording on, also keep what the controllers proposed on every frame, before the physics
-    /// corrected or simulated it: the bout then carries `target_positions` and `target_rotations`. In
+    /// corrected or simulated it, from the next reset on: the bout then carries `target_positions` and
+    /// `target_rotations`. In
     /// physics `dynamic` these are the targets the bodies tracked, and a training pair of a simulated
     /// history and the motion its controller meant next (`ringside train policy`).
     pub fn set_recording_targets(&mut self, on: bool) {
@@ -464,14 +466,14 @@ impl Env {
         self.out_frames = [0; 2];
         self.last_contact = [StepContact::default(); 2];
         self.recorded.clear();
-        self.recorded_targets.clear();
+        self.recorded_targets = (self.record && self.record_targets).then(Vec::new);
         self.proposed = None;
         self.annotations = Annotations::default();
         self.stored = None;
         if self.record {
             self.recorded.push([*red.pose(), *blue.pose()]);
-            if self.record_targets {
-                self.recorded_targets.push([*red.pose(), *blue.pose()]);
+            if let Some(t) = &mut self.recorded_targets {
+                t.push([*red.pose(), *blue.pose()]);
             }
             if self.config.physics.mode != Mode::Off {
                 self.stored = Some(StoredDetector::new(&[*red.pose(), *blue.pose()], FPS, self.config.physics.mode == Mode::Dynamic)?);
@@ -707,8 +709,8 @@ impl Env {
                 d.push(&stored)?;
             }
             self.recorded.push(stored);
-            if self.record_targets {
-                self.recorded_targets.push([p0, p1]);
+            if let Some(t) = &mut self.recorded_targets {
+                t.push([p0, p1]);
             }
         }
         let down = self.down_frames.map(|d| d >= self.config.knockdown_frames);
@@ -779,9 +781,9 @@ impl Env {
                 bout.arrays.extend(d.arrays());
             }
         }
-        if self.record_targets {
-            let targets = [0, 1].map(|i| Clip::new(FPS, self.recorded_targets.iter().map(|p| p[i]).collect()));
-            bout.set_targets(&targets).expect("a target is recorded with every frame");
+        if let Some(t) = &self.recorded_targets {
+            let targets = [0, 1].map(|i| Clip::new(FPS, t.iter().map(|p| p[i]).collect()));
+            bout.set_targets(&targets).expect("a reset that keeps targets keeps one with every recorded frame");
         }
         bout.metadata = serde_json::json!({
             "seed": self.seed,

@@ -43,4 +43,11 @@ fn a_dynamic_bout_records_the_targets_its_bodies_tracked() {
     env.reset(3).unwrap();
     env.step([None, None]).unwrap();
     assert!(env.bout().targets(Path::new("recorded")).unwrap().is_none());
+    // Switched on mid-bout it waits for the next reset, so the proposals always cover the bout's frames.
+    env.set_recording_targets(true);
+    env.step([None, None]).unwrap();
+    assert!(env.bout().targets(Path::new("recorded")).unwrap().is_none());
+    env.reset(4).unwrap();
+    env.step([None, None]).unwrap();
+    assert_eq!(env.bout().targets(Path::new("recorded")).unwrap().expect("kept from this reset")[1].poses.len(), 2);
 }

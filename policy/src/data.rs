@@ -166,7 +166,7 @@ impl Dataset {
         let roles = agent_roles(name, &bout.metadata)?;
         let targets = bout.targets(Path::new(name))?;
         if targets.is_some() && bout.fps != fps {
-            return Err(PolicyError::Data(format!("{name}: a bout with target_positions trains at its own rate, {} fps, not {fps}", bout.fps)));
+            return Err(PolicyError::Data(format!("{name}: a bout with target_positions must be at the model's {fps} fps (it is at {}): its proposals are not resampled", bout.fps)));
         }
         let ratio = bout.fps / fps;
         // Integer ratios (120 → 30) give the reference's exact phases; other rates (100 → 30) interpolate.
