@@ -599,6 +599,16 @@ fn track_reports_the_capture_and_refuses_bad_settings_by_name() {
     assert!((per_frame.iter().sum::<f64>() / 300.0 - mean).abs() < 1e-6, "the frames' errors average to the mean");
     assert_eq!(per_frame.iter().copied().fold(0.0, f64::max), v["worst_frame_error_mm"].as_f64().unwrap());
     assert!(v["first_fall_s"].is_null(), "{v}");
+    // The capture's first 10 s stand: no target in the floor, and the worst frame above it is the worst.
+    assert_eq!(v["target_in_floor_frames"], 0, "{v}");
+    assert_eq!(v["worst_frame_above_floor_error_mm"], v["worst_frame_error_mm"]);
+    // From 24 s the capture goes down to the canvas, its pelvis inside the floor: those frames are
+    // counted apart, and the worst of the others is no worse than the worst of all.
+    let down: serde_json::Value = serde_json::from_slice(&ringside(&["track", &capture(), "--seconds", "30", "--json"]).stdout).unwrap();
+    let in_floor = down["target_in_floor_frames"].as_u64().unwrap();
+    assert!(in_floor > 30 && in_floor < 300, "{down}");
+    let (worst, above) = (down["worst_frame_error_mm"].as_f64().unwrap(), down["worst_frame_above_floor_error_mm"].as_f64().unwrap());
+    assert!(above > 0.0 && above < worst, "the capture's worst frame is on the canvas: {worst} against {above} above it");
     let unassisted = ringside(&["track", &capture(), "--seconds", "10", "--assist", "0", "--json"]);
     let u: serde_json::Value = serde_json::from_slice(&unassisted.stdout).unwrap();
     assert!(u["first_fall_s"].as_f64().is_some_and(|t| t > 0.0 && t < 10.0), "{u}");

@@ -14,6 +14,7 @@ use ringside_motion::resample::resample;
 use ringside_motion::skeleton::{JOINT_NAMES, J};
 use ringside_motion::Pose;
 use ringside_physics::dynamic::{DynamicParams, DynamicWorld, SimulatedBodies, GRAVITY_MPS2};
+use ringside_physics::body::FOOT_CAPSULES;
 use ringside_physics::{BodyModel, Ring};
 use serde::Serialize;
 
@@ -24,6 +25,19 @@ use crate::progress::bar;
 const FPS: f64 = 30.0;
 /// How far away the second (unused) body of the dynamic world stands, metres.
 const ELSEWHERE_M: f64 = 100.0;
+/// A target whose body (the feet aside) reaches deeper than this into the floor cannot be tracked: the
+/// floor holds the simulated body up (the env's penetration tolerance, metres).
+const IN_FLOOR_M: f64 = 0.01;
+
+/// How far the deepest capsule of `pose` other than the feet' reaches below the floor, metres (negative:
+/// all of them above it). The feet stand on their soles, which the capsules do not model.
+fn depth_in_floor_m(model: &BodyModel, pose: &Pose) -> f64 {
+    let segments = model.placed(pose);
+    (0..segments.len())
+        .filter(|i| !FOOT_CAPSULES.contains(i))
+        .map(|i| model.radius(i) - segments[i].a.y.min(segments[i].b.y))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
 
 /// Arguments of `ringside track`.
 #[derive(clap::Args)]
@@ -101,6 +115,14 @@ pub struct TrackReport {
     pub worst_frame_error_mm: f64,
     /// The frame of that worst frame.
     pub worst_frame: usize,
+    /// Frames whose target puts a body part other than the feet more than 1 cm into the floor (a capture
+    /// sitting or lying on the canvas, inside a capsule body's pelvis): the floor holds the simulated body
+    /// up there, so they are an error no tracker of these bodies can remove.
+    pub target_in_floor_frames: usize,
+    /// The worst frame's mean joint error among the other frames, mm.
+    pub worst_frame_above_floor_error_mm: f64,
+    /// The frame of that worst frame.
+    pub worst_frame_above_floor: usize,
     /// Mean error of each joint over the frames, mm, by joint name.
     pub joint_error_mm: Vec<(&'static str, f64)>,
     /// Every frame's mean joint error, mm, in order (to plot, or to find where a body lost its target).
@@ -157,7 +179,7 @@ pub fn run(args: Args) -> Result<()> {
     let model = skeleton_body(&first[0])?;
     // The ring's ropes far beyond both bodies: a tracker on an empty canvas.
     let ring = Ring { half_side_m: 2.0 * ELSEWHERE_M };
-    let mut world = simulated_bodies(args.engine, [model.clone(), model], params, &ring, &first)?;
+    let mut world = simulated_bodies(args.engine, [model.clone(), model.clone()], params, &ring, &first)?;
     let mut out = first;
     let weight = world.mass_kg()[0] * GRAVITY_MPS2;
     let mut r = TrackReport {
@@ -169,6 +191,9 @@ pub fn run(args: Args) -> Result<()> {
         mean_error_mm: 0.0,
         worst_frame_error_mm: 0.0,
         worst_frame: 0,
+        target_in_floor_frames: 0,
+        worst_frame_above_floor_error_mm: 0.0,
+        worst_frame_above_floor: 0,
         joint_error_mm: Vec::new(),
         frame_error_mm: Vec::with_capacity(frames),
         assist_fraction_bw: 0.0,
@@ -192,6 +217,12 @@ pub fn run(args: Args) -> Result<()> {
         if e > r.worst_frame_error_mm {
             r.worst_frame_error_mm = e;
             r.worst_frame = k;
+        }
+        if depth_in_floor_m(&model, &t[0]) > IN_FLOOR_M {
+            r.target_in_floor_frames += 1;
+        } else if e > r.worst_frame_above_floor_error_mm {
+            r.worst_frame_above_floor_error_mm = e;
+            r.worst_frame_above_floor = k;
         }
         for (j, v) in per_joint.iter_mut().enumerate() {
             *v += f.joint_error_m[0][j] * 1e3 / frames as f64;
@@ -226,6 +257,12 @@ pub fn run(args: Args) -> Result<()> {
         r.mass_kg
     );
     println!("  joint error   mean {:.1} mm   worst frame {:.1} mm (frame {})", r.mean_error_mm, r.worst_frame_error_mm, r.worst_frame);
+    if r.target_in_floor_frames > 0 {
+        println!(
+            "  in the floor  {} frames put the target's body more than 1 cm into the floor; of the others, the worst {:.1} mm (frame {})",
+            r.target_in_floor_frames, r.worst_frame_above_floor_error_mm, r.worst_frame_above_floor
+        );
+    }
     let mut worst: Vec<_> = r.joint_error_mm.clone();
     worst.sort_by(|a, b| b.1.total_cmp(&a.1));
     let list: Vec<String> = worst.iter().take(4).map(|(n, e)| format!("{n} {e:.0}")).collect();
