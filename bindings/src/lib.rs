@@ -126,7 +126,7 @@ struct PyEnv {
 #[pymethods]
 impl PyEnv {
     #[new]
-    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false, models=None, normalize_observations=true, rigid=true, blend_chunks=true, assist=None))]
+    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false, models=None, normalize_observations=true, rigid=true, blend_chunks=true, assist=None, record_targets=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         red: &str,
@@ -144,10 +144,14 @@ impl PyEnv {
         rigid: bool,
         blend_chunks: bool,
         assist: Option<f64>,
+        record_targets: bool,
     ) -> PyResult<Self> {
         let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid, blend_chunks, assist)?;
         let mut env = Env::new(config).map_err(err)?;
         env.set_recording(record);
+        // With `record`: `save_bout` also writes what the controllers proposed (`target_positions`,
+        // `target_rotations`), in physics "dynamic" the targets the bodies tracked.
+        env.set_recording_targets(record_targets);
         Ok(PyEnv { env: Mutex::new(env) })
     }
 

@@ -29,7 +29,7 @@ const ELSEWHERE_M: f64 = 100.0;
 /// floor holds the simulated body up (the env's penetration tolerance, metres).
 const IN_FLOOR_M: f64 = 0.01;
 
-/// How far the deepest capsule of `pose` other than the feet' reaches below the floor, metres (negative:
+/// How far the deepest capsule of `pose`, the feet aside, reaches below the floor, metres (negative:
 /// all of them above it). The feet stand on their soles, which the capsules do not model.
 fn depth_in_floor_m(model: &BodyModel, pose: &Pose) -> f64 {
     let segments = model.placed(pose);

@@ -375,3 +375,25 @@ def test_careless_use_is_a_clear_error_not_silently_ignored(tmp_path):
         native.step(np.zeros((2, 1, native.action_dim), dtype=np.float32))
     native.reset(0)
     native.step(np.zeros((2, 1, native.action_dim), dtype=np.float32))
+
+
+def test_a_recorded_dynamic_bout_can_carry_the_targets_its_bodies_tracked(tmp_path):
+    def saved(**kwargs):
+        env = BoxingEnv(opponent="scripted", physics="dynamic", max_frames=12, record=True, **kwargs)
+        env.reset(seed=1)
+        for _ in range(12):
+            *_, te, tr, _ = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+            if te or tr:
+                break
+        path = tmp_path / f"bout_{len(kwargs)}.npz"
+        env.save_bout(path)
+        return dict(np.load(path))
+
+    plain = saved()
+    assert "target_positions" not in plain and "target_rotations" not in plain
+    z = saved(record_targets=True)
+    assert z["target_positions"].shape == z["positions"].shape
+    assert z["target_rotations"].shape == z["rotations"].shape
+    assert np.array_equal(z["target_positions"][:, 0], z["positions"][:, 0]), "frame 0 is the starting pose"
+    lag = np.linalg.norm(z["target_positions"][1, 1:] - z["positions"][1, 1:], axis=-1).max()
+    assert lag > 1e-3, "the scripted boxer's simulated body lags what it proposed"
