@@ -4,7 +4,9 @@
 //! Keys: `positions` float32 (F, T, 21, 3) in metres, Y-up; `rotations` float32 (F, T, 21, 3, 3), global,
 //! row-major (`[..., r, c]` is row r, column c of the matrix); `fps` float64 0-d; `joint_names` unicode (21,);
 //! `parents` int32 (21,); `fighter_names` unicode (F,); `metadata` a 0-d unicode array holding JSON
-//! (`json.loads(str(z['metadata']))`); and each annotation array under its own key.
+//! (`json.loads(str(z['metadata']))`); and each annotation array under its own key, among them, when a bout was
+//! recorded with them, its controllers' proposals (`target_positions`, `target_rotations`, shaped as
+//! `positions` and `rotations`: [`Bout::set_targets`]).
 
 use std::collections::BTreeMap;
 use std::fs::File;
