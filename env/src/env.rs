@@ -331,9 +331,8 @@ impl Env {
 
     /// With recording on, also keep what the controllers proposed on every frame, before the physics
     /// corrected or simulated it, from the next reset on: the bout then carries `target_positions` and
-    /// `target_rotations`. In
-    /// physics `dynamic` these are the targets the bodies tracked, and a training pair of a simulated
-    /// history and the motion its controller meant next (`ringside train policy`).
+    /// `target_rotations`. In physics `dynamic` these are the targets the bodies tracked, and a training
+    /// pair of a simulated history and the motion its controller meant next (`ringside train policy`).
     pub fn set_recording_targets(&mut self, on: bool) {
         self.record_targets = on;
     }

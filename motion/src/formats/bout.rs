@@ -221,8 +221,10 @@ impl Bout {
         if rotations.shape() != [f, t, J, 3, 3] {
             return Err(shape_error(path, TARGET_ROTATIONS, &format!("({f}, {t}, 21, 3, 3) to match positions"), rotations.shape()));
         }
-        if positions.iter().chain(rotations.iter()).any(|v| !v.is_finite()) {
-            return Err(MotionError::field(path, TARGET_POSITIONS, "holds a value that is not finite"));
+        for (key, array) in [(TARGET_POSITIONS, positions), (TARGET_ROTATIONS, rotations)] {
+            if array.iter().any(|v| !v.is_finite()) {
+                return Err(MotionError::field(path, key, "holds a value that is not finite"));
+            }
         }
         let (p, r) = (positions.mapv(f64::from), rotations.mapv(f64::from));
         Ok(Some(clips_from_arrays(self.fps, &p, &r, f, t)))
@@ -635,7 +637,13 @@ mod tests {
         let mut nan = two_fighter_bout();
         nan.set_targets(&targets).unwrap();
         nan.arrays.get_mut(TARGET_POSITIONS).unwrap()[[1, 2, 3, 0]] = f32::NAN;
-        assert!(nan.targets(&path).unwrap_err().to_string().contains("not finite"));
+        let e = nan.targets(&path).unwrap_err().to_string();
+        assert!(e.contains("not finite") && e.contains(TARGET_POSITIONS), "{e}");
+        let mut nan = two_fighter_bout();
+        nan.set_targets(&targets).unwrap();
+        nan.arrays.get_mut(TARGET_ROTATIONS).unwrap()[[0, 1, 2, 0, 1]] = f32::INFINITY;
+        let e = nan.targets(&path).unwrap_err().to_string();
+        assert!(e.contains("not finite") && e.contains(TARGET_ROTATIONS), "{e}");
     }
 
     #[test]
