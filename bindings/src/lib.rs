@@ -12,7 +12,7 @@ use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArrayDyn, Py
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use ringside_env::{ActionMode, ControllerKind, Env, EnvConfig, EnvError, RewardTerms, StepInfo, VecEnv, VecStep, BODY_STATE_DIM, OBS_DIM};
+use ringside_env::{ActionMode, ControllerKind, Env, EnvConfig, EnvError, PolicyFeedback, RewardTerms, StepInfo, VecEnv, VecStep, BODY_STATE_DIM, OBS_DIM};
 use ringside_physics::correction::Mode;
 
 fn err(e: EnvError) -> PyErr {
@@ -48,6 +48,7 @@ fn make_config(
     rigid: bool,
     blend_chunks: bool,
     assist: Option<f64>,
+    feedback: &str,
 ) -> PyResult<EnvConfig> {
     let mut c = EnvConfig::default();
     let controller = |s: &str, who: &str| ControllerKind::parse(s).map_err(|e| PyValueError::new_err(format!("{who}: {e}")));
@@ -63,6 +64,7 @@ fn make_config(
     c.normalize_observations = normalize_observations;
     c.rigid_bodies = rigid;
     c.blend_policy_chunks = blend_chunks;
+    c.policy_feedback = PolicyFeedback::parse(feedback).map_err(|e| PyValueError::new_err(format!("feedback: {e}")))?;
     // The agents' own assist; the physics mode, range and NaN are checked with the rest of the config (the
     // error names agent_assist).
     c.agent_assist = assist;
@@ -126,7 +128,7 @@ struct PyEnv {
 #[pymethods]
 impl PyEnv {
     #[new]
-    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false, models=None, normalize_observations=true, rigid=true, blend_chunks=true, assist=None, record_targets=false))]
+    #[pyo3(signature = (red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, record=false, models=None, normalize_observations=true, rigid=true, blend_chunks=true, assist=None, record_targets=false, feedback="contact"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         red: &str,
@@ -145,8 +147,9 @@ impl PyEnv {
         blend_chunks: bool,
         assist: Option<f64>,
         record_targets: bool,
+        feedback: &str,
     ) -> PyResult<Self> {
-        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid, blend_chunks, assist)?;
+        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid, blend_chunks, assist, feedback)?;
         let mut env = Env::new(config).map_err(err)?;
         env.set_recording(record);
         // With `record`: `save_bout` also writes what the controllers proposed (`target_positions`,
@@ -251,7 +254,7 @@ struct PyVecEnv {
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, models=None, normalize_observations=true, rigid=true, blend_chunks=true, policy_threads=1, assist=None))]
+    #[pyo3(signature = (num_envs, red="external", blue="replay", physics="resolve", action_mode="body", frames_per_step=None, max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, threads=0, models=None, normalize_observations=true, rigid=true, blend_chunks=true, policy_threads=1, assist=None, feedback="contact"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: usize,
@@ -271,8 +274,9 @@ impl PyVecEnv {
         blend_chunks: bool,
         policy_threads: usize,
         assist: Option<f64>,
+        feedback: &str,
     ) -> PyResult<Self> {
-        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid, blend_chunks, assist)?;
+        let config = make_config(red, blue, physics, action_mode, frames_per_step, max_frames, start_distance, tolerance, rewards, models, normalize_observations, rigid, blend_chunks, assist, feedback)?;
         let mut env = VecEnv::new(config, num_envs, threads).map_err(err)?;
         env.set_policy_threads(policy_threads).map_err(err)?;
         Ok(PyVecEnv { inner: Mutex::new((env, VecStep::default())) })

@@ -44,6 +44,41 @@ impl ControllerKind {
     }
 }
 
+/// Physics `dynamic`: what a predicted fighter's history (and the state its next frame is reconstructed
+/// from) receives of its simulated body.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub enum PolicyFeedback {
+    /// The simulated pose itself: the policy goes on from where its body is, the motors' lag behind its
+    /// target included. The bundled policy does not box on it (docs/dynamic.md).
+    Body,
+    /// The default. Its target plus what the contacts did to its body: the simulated pose less that of a contact-free
+    /// twin of the bout (the same bodies, targets and assist, the fighters passing through each other;
+    /// [`ringside_physics::Physics::set_contact_free_twin`]). A blow's momentum, a shove or a fall reaches
+    /// the history; the lag of a body tracking its own target does not, so it cannot compound from frame to
+    /// frame. The world (the written bout, hits, the opponent, observations) sees the simulated bodies.
+    /// It doubles the simulation's cost.
+    #[default]
+    Contact,
+}
+
+impl PolicyFeedback {
+    /// Parses `body` or `contact`.
+    pub fn parse(s: &str) -> Result<PolicyFeedback, String> {
+        match s {
+            "body" => Ok(PolicyFeedback::Body),
+            "contact" => Ok(PolicyFeedback::Contact),
+            _ => Err(format!("unknown policy feedback `{s}` (body, contact)")),
+        }
+    }
+    /// The name [`PolicyFeedback::parse`] takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            PolicyFeedback::Body => "body",
+            PolicyFeedback::Contact => "contact",
+        }
+    }
+}
+
 /// How an external fighter's action is read. Every mode takes values in [-1, 1] (values beyond are clipped
 /// to it; beyond ±[`crate::env::MAX_ACTION_MAGNITUDE`] they are refused), scaled by [`ActionMode::scale`]
 /// into the mode's own units.
@@ -252,6 +287,8 @@ pub struct EnvConfig {
     /// the gap fading out over the chunk ([`crate::chunk_blend`]), instead of kinking at every chunk boundary.
     /// Off, the policy's frames as predicted (paper fidelity).
     pub blend_policy_chunks: bool,
+    /// Physics `dynamic`: what a predicted fighter's history receives of its simulated body.
+    pub policy_feedback: PolicyFeedback,
     /// Physics `dynamic`: the external fighters' (the agents') assist, body weights (0 to 10); `None` gives
     /// them `physics.dynamic.assist`, as the other fighters always have. An agent's curriculum anneals its
     /// own help; the scripted boxer, the policy and the capture track motion that a body cannot stand on
@@ -280,6 +317,7 @@ impl Default for EnvConfig {
             normalize_observations: true,
             rigid_bodies: true,
             blend_policy_chunks: true,
+            policy_feedback: PolicyFeedback::default(),
             agent_assist: None,
             policy_model: bundled_model_dir(DEFAULT_MODEL),
             sparse_model: bundled_model_dir(SPARSE_MODEL),

@@ -14,6 +14,7 @@ use rand_pcg::Pcg64Mcg;
 use ringside_motion::features::{AgentFeature, AGENT_DIM, SPARSE_DIM};
 use ringside_motion::formats::bout::Bout;
 use ringside_motion::metrics;
+use ringside_motion::reconstruct::AgentState;
 use ringside_motion::root::root_frame;
 use ringside_motion::skeleton::HEAD;
 use ringside_motion::{Clip, Pose};
@@ -27,8 +28,9 @@ use crate::body::{BodyController, BODY_DIM};
 use crate::chunk_blend::ChunkBlend;
 use crate::brain::{load_policy, Brain, Role, SharedPolicy};
 use crate::shaping::shaping_terms;
-use crate::config::{ActionMode, ControllerKind, EnvConfig};
-use crate::fighter::{seed_frames, starting_fighter, Fighter, Opponent};
+use crate::config::{ActionMode, ControllerKind, EnvConfig, PolicyFeedback};
+use crate::contact_view::ContactDisplacement;
+use crate::fighter::{seed_frames, starting_fighter, ControllerView, Fighter, Opponent};
 use crate::sparring::scripted::bundled_library;
 use crate::sparring::{Library, ScriptedFighter, Style};
 use crate::body_observation::{dynamic_observation_stats, write_body_observation, BODY_STATE_DIM};
@@ -229,6 +231,13 @@ pub struct Env {
 }
 
 /// Hands `config`'s agent assist, if any, to the external fighters' simulated bodies.
+/// Physics `dynamic` with a contact-free twin: each fighter's contact displacement on the frame just
+/// simulated (`simulated`, the bodies' poses), and the targets its bodies tracked.
+fn contact_displacements(physics: &Physics, simulated: &[Pose; 2]) -> Option<([ContactDisplacement; 2], [Pose; 2])> {
+    let (targets, untouched) = (physics.dynamic_targets()?, physics.contact_free_poses()?);
+    Some(([0, 1].map(|i| ContactDisplacement::between(&simulated[i], &untouched[i])), *targets))
+}
+
 fn give_agent_assist(physics: &mut Physics, config: &EnvConfig) {
     let Some(a) = config.agent_assist else { return };
     for f in 0..2 {
@@ -322,6 +331,12 @@ impl Env {
     /// The configuration the env was built with.
     pub fn config(&self) -> &EnvConfig {
         &self.config
+    }
+
+    /// Whether predicted fighters go on from a contact view of their bodies (physics `dynamic` with
+    /// [`PolicyFeedback::Contact`]).
+    fn viewed_feedback(&self) -> bool {
+        self.config.physics.mode == Mode::Dynamic && self.config.policy_feedback == PolicyFeedback::Contact
     }
 
     /// Keep every frame (and its physics annotations) for [`Env::save_bout`].
@@ -424,16 +439,26 @@ impl Env {
         let models = [Arc::new(BodyModel::from_pose(red.pose())), Arc::new(BodyModel::from_pose(blue.pose()))];
         let mut physics = Physics::new(models[0].clone(), models[1].clone(), self.config.physics)?;
         give_agent_assist(&mut physics, &self.config);
+        let viewed = [0, 1].map(|i| predicted[i] && self.viewed_feedback());
+        physics.set_contact_free_twin(viewed.contains(&true));
         if matches!(self.config.physics.mode, Mode::Resolve | Mode::Dynamic) {
             // The starting frame goes through the correction (or the simulation) too (close starts
             // overlap): every frame of a bout, the first included, is a corrected one.
             let proposed = [*red.pose(), *blue.pose()];
             let mut poses = proposed;
             physics.step(&mut poses, 1.0 / FPS)?;
+            let contact = contact_displacements(&physics, &poses);
             for (f, i) in [&mut red, &mut blue].into_iter().zip(0..2) {
                 let root = *f.root();
                 f.commit(&proposed[i], root, poses[i]);
                 f.previous = poses[i];
+                if let (true, Some((d, targets))) = (viewed[i], contact) {
+                    // The history starts from the first target, so a start in contact is shown too.
+                    f.view = Some(ControllerView { state: AgentState { root, pose: proposed[i] }, previous: proposed[i], displacement: ContactDisplacement::NONE });
+                    f.commit_view(&proposed[i], root, &targets[i], d[i]);
+                    let v = f.view.as_mut().expect("just set");
+                    v.previous = v.state.pose;
+                }
             }
         }
         self.brain = if predicted.contains(&true) {
@@ -444,7 +469,7 @@ impl Env {
                     _ => {
                         let mut s = seed_frames(&self.assets, i == 1, k[i], at[i], if i == 0 { 0.0 } else { std::f64::consts::PI });
                         // The history ends with the fighter's (corrected) starting frame.
-                        *s.last_mut().expect("4 seed frames") = *f.pose();
+                        *s.last_mut().expect("4 seed frames") = *f.controller_pose();
                         s
                     }
                 }
@@ -644,7 +669,9 @@ impl Env {
         let mut poses = [p0, p1];
         self.proposed = Some(poses);
         let physics = self.physics.as_mut().expect("set at reset");
-        let report = physics.step(&mut poses, 1.0 / FPS)?;
+        physics.step(&mut poses, 1.0 / FPS)?;
+        let displaced = contact_displacements(physics, &poses);
+        let report = physics.report();
         if self.record {
             self.annotations.push(self.frame + 1, report);
         }
@@ -681,12 +708,16 @@ impl Env {
                 self.out_frames[i] = 0;
             }
         }
+        if let Some((d, targets)) = displaced {
+            fighters[0].commit_view(&p0, r0, &targets[0], d[0]);
+            fighters[1].commit_view(&p1, r1, &targets[1], d[1]);
+        }
         fighters[0].commit(&p0, r0, poses[0]);
         fighters[1].commit(&p1, r1, poses[1]);
         fighters[0].contacts(&poses[1], &report.hits, &report.blocks);
         fighters[1].contacts(&poses[0], &report.hits, &report.blocks);
         if let Some(b) = &mut self.brain {
-            b.observe([fighters[0].pose(), fighters[1].pose()], [fighters[0].root(), fighters[1].root()]);
+            b.observe([fighters[0].controller_pose(), fighters[1].controller_pose()], [fighters[0].controller_root(), fighters[1].controller_root()]);
         }
         let facing_away = metrics::root_orient_flag(fighters[0].pose(), fighters[1].pose());
         for i in 0..2 {

@@ -21,6 +21,7 @@ use ringside_physics::{Block, Hit};
 
 use crate::chunk_blend::ChunkBlend;
 use crate::config::ControllerKind;
+use crate::contact_view::ContactDisplacement;
 use crate::sparring::{Cues, ScriptedFighter};
 use crate::start::{Assets, Placement, STANDING_FRAMES_30FPS};
 
@@ -80,6 +81,21 @@ pub struct Fighter {
     pub follow_turn: bool,
     /// The policy's chunks are entered smoothly (a predicted fighter, see `EnvConfig::blend_policy_chunks`).
     pub chunk_blend: Option<ChunkBlend>,
+    /// A predicted fighter whose controller does not go on from its simulated body
+    /// (`PolicyFeedback::Contact`): what it goes on from instead.
+    pub view: Option<ControllerView>,
+}
+
+/// What a predicted fighter's controller goes on from under `PolicyFeedback::Contact`
+/// ([`crate::contact_view`]): its targets moved by what the contacts did.
+#[derive(Clone, Debug)]
+pub struct ControllerView {
+    /// The last frame shown to the controller and its integrated root.
+    pub state: AgentState,
+    /// The frame shown before it (for velocities).
+    pub previous: Pose,
+    /// The body's displacement by contact on the last frame, against its contact-free twin.
+    pub displacement: ContactDisplacement,
 }
 
 impl Fighter {
@@ -103,6 +119,7 @@ impl Fighter {
             rigid: true,
             follow_turn: false,
             chunk_blend: None,
+            view: None,
         }
     }
 
@@ -119,6 +136,7 @@ impl Fighter {
             rigid: true,
             follow_turn: false,
             chunk_blend: None,
+            view: None,
         }
     }
 
@@ -160,10 +178,11 @@ impl Fighter {
                 (pose, root_frame(&pose))
             }
             (Controller::External, Some(f)) => {
-                let (mut next, _) = reconstruct_frame(ReconstructOptions::default(), &self.skeleton, fps, &self.state, f);
+                let (state, previous) = self.view.as_ref().map_or((&self.state, &self.previous), |v| (&v.state, &v.previous));
+                let (mut next, _) = reconstruct_frame(ReconstructOptions::default(), &self.skeleton, fps, state, f);
                 if let Some(b) = &mut self.chunk_blend {
                     if chunk_start {
-                        b.begin(&self.previous, &self.state.pose, &next.pose);
+                        b.begin(previous, &state.pose, &next.pose);
                     }
                     let raw_hips = next.pose.positions[HIPS];
                     next.pose = b.apply(&next.pose);
@@ -193,17 +212,51 @@ impl Fighter {
         }
     }
 
-    /// Takes the corrected frame as the new state: the root moves with the correction's horizontal
-    /// displacement of the hips, and a replay keeps that displacement for the rest of the clip.
-    pub fn commit(&mut self, proposed: &Pose, mut root: RootFrame, corrected: Pose) {
+    /// The pose the fighter's controller goes on from and its history shows: its view where it has one
+    /// ([`Fighter::view`]), else its corrected (or simulated) pose.
+    pub fn controller_pose(&self) -> &Pose {
+        self.view.as_ref().map_or(&self.state.pose, |v| &v.state.pose)
+    }
+
+    /// The root that goes with [`Fighter::controller_pose`].
+    pub fn controller_root(&self) -> &RootFrame {
+        self.view.as_ref().map_or(&self.state.root, |v| &v.state.root)
+    }
+
+    /// `root` moved as the correction (or simulation) moved the proposed pose into `corrected`: by the
+    /// hips' horizontal displacement, and turned with the heading in physics `dynamic`.
+    fn moved_root(&self, proposed: &Pose, mut root: RootFrame, corrected: &Pose) -> RootFrame {
         let d = corrected.positions[HIPS] - proposed.positions[HIPS];
-        let delta = DVec3::new(d.x, 0.0, d.z);
-        root.position += delta;
+        root.position += DVec3::new(d.x, 0.0, d.z);
         if self.follow_turn {
-            let turn = root_frame(&corrected).yaw() - root_frame(proposed).yaw();
+            let turn = root_frame(corrected).yaw() - root_frame(proposed).yaw();
             let turn = (turn + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
             root.rotation = glam::DMat3::from_rotation_y(turn) * root.rotation;
         }
+        root
+    }
+
+    /// A fighter with a view ([`Fighter::view`]): its controller goes on from `target` (what its body
+    /// tracked) moved by what `displacement` adds to the last frame's, its root moved from `root` as
+    /// [`Fighter::commit`] moves it. Without a view, nothing.
+    pub fn commit_view(&mut self, proposed: &Pose, root: RootFrame, target: &Pose, displacement: ContactDisplacement) {
+        let Some(v) = &self.view else { return };
+        let mut pose = displacement.applied_since(&v.displacement, target);
+        if self.rigid {
+            pose = project_onto_skeleton(&self.skeleton, &pose);
+            lift_above_floor(&mut pose);
+        }
+        let root = self.moved_root(proposed, root, &pose);
+        let previous = v.state.pose;
+        self.view = Some(ControllerView { state: AgentState { root, pose }, previous, displacement });
+    }
+
+    /// Takes the corrected frame as the new state: the root moves with the correction's horizontal
+    /// displacement of the hips, and a replay keeps that displacement for the rest of the clip.
+    pub fn commit(&mut self, proposed: &Pose, root: RootFrame, corrected: Pose) {
+        let d = corrected.positions[HIPS] - proposed.positions[HIPS];
+        let delta = DVec3::new(d.x, 0.0, d.z);
+        let root = self.moved_root(proposed, root, &corrected);
         match &mut self.controller {
             Controller::Replay { shift, arms, .. } => {
                 *shift += delta;

@@ -9,6 +9,7 @@ pub mod body_observation;
 pub mod brain;
 pub mod chunk_blend;
 pub mod config;
+pub mod contact_view;
 pub mod env;
 pub mod fighter;
 pub mod observation;
@@ -18,7 +19,7 @@ pub mod sparring;
 pub mod start;
 pub mod vec_env;
 
-pub use config::{ActionMode, ControllerKind, EnvConfig, RewardWeights};
+pub use config::{ActionMode, ControllerKind, EnvConfig, PolicyFeedback, RewardWeights};
 pub use fighter::{Fighter, Opponent};
 pub use body_observation::BODY_STATE_DIM;
 pub use env::{obs_dim, Env, EnvError, RewardTerms, Step, StepInfo, FIGHTER_NAMES, FPS};

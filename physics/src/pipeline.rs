@@ -187,6 +187,11 @@ pub struct Physics {
     dynamic_targets: [Pose; 2],
     /// Mode `dynamic`: each fighter's assist where it is not the config's (set before the world exists).
     assist_bw: [Option<f64>; 2],
+    /// Mode `dynamic`, when asked for ([`Physics::set_contact_free_twin`]): the same bodies tracking the
+    /// same targets with the fighters passing through each other, and its poses of the last frame.
+    twin: Option<Box<DynamicWorld>>,
+    twin_wanted: bool,
+    twin_poses: [Pose; 2],
     impacts: ImpactTracker,
 }
 
@@ -213,6 +218,9 @@ impl Physics {
             dynamic: None,
             dynamic_targets: [Pose::default(); 2],
             assist_bw: [None; 2],
+            twin: None,
+            twin_wanted: false,
+            twin_poses: [Pose::default(); 2],
             impacts: ImpactTracker::default(),
         })
     }
@@ -245,6 +253,9 @@ impl Physics {
         if let Some(w) = self.dynamic.as_deref_mut() {
             w.set_assist(f, assist_bw)?;
         }
+        if let Some(w) = self.twin.as_deref_mut() {
+            w.set_assist(f, assist_bw)?;
+        }
         Ok(())
     }
 
@@ -258,6 +269,21 @@ impl Physics {
     /// be given to cross-check these.
     pub fn dynamic_targets(&self) -> Option<&[Pose; 2]> {
         self.dynamic.is_some().then_some(&self.dynamic_targets)
+    }
+
+    /// Mode `dynamic`: also simulate a contact-free twin of the bout, from the next bout's first frame on
+    /// ([`Physics::reset`] keeps the choice): the same bodies, targets and assist, the fighters passing
+    /// through each other. Its poses ([`Physics::contact_free_poses`]) are where each body would be had the
+    /// opponent not touched it, so the simulated poses less the twin's are what the contacts did. It
+    /// doubles the cost of a frame.
+    pub fn set_contact_free_twin(&mut self, on: bool) {
+        self.twin_wanted = on;
+    }
+
+    /// Mode `dynamic` with [`Physics::set_contact_free_twin`]: the twin's simulated poses of the last frame
+    /// (`None` before the first frame or without a twin).
+    pub fn contact_free_poses(&self) -> Option<&[Pose; 2]> {
+        self.twin.is_some().then_some(&self.twin_poses)
     }
 
     /// Mode `dynamic`: the simulated bodies, to ablate them (`None` before the first frame).
@@ -289,6 +315,7 @@ impl Physics {
         self.prev_segments = None;
         self.frame = 0;
         self.dynamic = None;
+        self.twin = None;
         self.impacts = ImpactTracker::default();
         self.report.contacts.clear();
         self.report.hits.clear();
@@ -400,12 +427,27 @@ impl Physics {
                     world.set_assist(f, *a)?;
                 }
             }
+            if self.twin_wanted {
+                let mut twin = DynamicWorld::new(self.models.clone(), self.config.dynamic, &self.config.ring, &targets)?;
+                for (f, a) in self.assist_bw.iter().enumerate() {
+                    if let Some(a) = a {
+                        twin.set_assist(f, *a)?;
+                    }
+                }
+                twin.set_fighters_collide(false);
+                self.twin = Some(Box::new(twin));
+            }
             self.dynamic = Some(Box::new(world));
         }
         self.dynamic_targets = targets;
         let world = self.dynamic.as_mut().expect("built above");
         let mut simulated = targets;
         let sim = world.step(&targets, dt_s, &mut simulated)?.clone();
+        if let Some(twin) = self.twin.as_deref_mut() {
+            let mut untouched = targets;
+            twin.step(&targets, dt_s, &mut untouched)?;
+            self.twin_poses = untouched;
+        }
         models[0].place(&simulated[0], &mut segs[0]);
         models[1].place(&simulated[1], &mut segs[1]);
         r.contacts.extend_from_slice(self.world.contacts_of_segments(&segs));

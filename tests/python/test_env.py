@@ -397,3 +397,16 @@ def test_a_recorded_dynamic_bout_can_carry_the_targets_its_bodies_tracked(tmp_pa
     assert np.array_equal(z["target_positions"][:, 0], z["positions"][:, 0]), "frame 0 is the starting pose"
     lag = np.linalg.norm(z["target_positions"][1, 1:] - z["positions"][1, 1:], axis=-1).max()
     assert lag > 1e-3, "the scripted boxer's simulated body lags what it proposed"
+
+
+def test_a_policy_opponent_in_dynamic_is_fed_back_contact_by_default_and_body_on_request():
+    with pytest.raises(ValueError, match="feedback: unknown policy feedback `lag`"):
+        BoxingEnv(opponent="policy", physics="dynamic", feedback="lag")
+    runs = []
+    for kw in ({}, {"feedback": "contact"}, {"feedback": "body"}):
+        env = ringside.Env(red="external", blue="policy", physics="dynamic", max_frames=8, **kw)
+        env.reset(2)
+        obs = [env.step(np.zeros(env.action_dim, dtype=np.float32), None)[0] for _ in range(8)]
+        runs.append(np.concatenate([np.asarray(o).ravel() for o in obs]))
+    assert np.array_equal(runs[0], runs[1]), "contact is the default"
+    assert not np.array_equal(runs[1], runs[2]), "the policy's history, and so its bout, depends on the feedback"

@@ -49,7 +49,9 @@ class BoxingEnv(gymnasium.Env):
       ``raw_observation()`` gives the raw values either way), ``rigid`` (default True: every pose projected
       onto the fighter's skeleton; False is the paper's reconstruction), ``blend_chunks`` (default True: a
       policy-driven fighter enters each 4-frame prediction on the velocity it had, the gap faded out over the
-      chunk; False plays the predictions as they are).
+      chunk; False plays the predictions as they are), ``feedback`` (physics "dynamic", a policy opponent:
+      "contact", the default, shows its history its target moved by what the contacts did to its body;
+      "body" shows it the simulated pose itself; docs/dynamic.md).
     - ``render_mode`` (None or "rgb_array"), ``record`` (keep frames for ``save_bout``), ``record_targets``
       (with ``record``, ``save_bout`` also writes what each controller proposed on every frame:
       ``target_positions``, ``target_rotations``), ``models`` (``{"policy": DIR, "sparse": DIR}``; default the
@@ -64,21 +66,21 @@ class BoxingEnv(gymnasium.Env):
     def __init__(self, opponent="replay", physics="resolve", action_mode="body", frames_per_step=None,
                  max_frames=1800, start_distance=1.2, tolerance=0.01, rewards=None, render_mode=None,
                  record=False, models=None, normalize_observations=True, rigid=True, blend_chunks=True, assist=None,
-                 record_targets=False):
+                 record_targets=False, feedback="contact"):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
         self._kwargs = dict(opponent=opponent, physics=physics, action_mode=action_mode,
                             frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
                             tolerance=tolerance, rewards=rewards, render_mode=render_mode, record=record,
                             models=models, normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks,
-                            assist=assist, record_targets=record_targets)
+                            assist=assist, record_targets=record_targets, feedback=feedback)
         self.render_mode = render_mode
         frames_per_step = default_frames_per_step(action_mode, frames_per_step)
         self._env = Env(red="external", blue=opponent, physics=physics, action_mode=action_mode,
                         frames_per_step=frames_per_step, max_frames=max_frames, start_distance=start_distance,
                         tolerance=tolerance, rewards=rewards, models=models, record=record,
                         normalize_observations=normalize_observations, rigid=rigid, blend_chunks=blend_chunks,
-                        assist=assist, record_targets=record_targets)
+                        assist=assist, record_targets=record_targets, feedback=feedback)
         self.max_episode_steps = episode_steps(max_frames, frames_per_step)
         self.observation_space = observation_space(normalize_observations, self._env.obs_dim)
         self.action_space = action_space(self._env.action_dim)

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use ringside_env::{ControllerKind, Env, EnvConfig};
+use ringside_env::{ControllerKind, Env, EnvConfig, PolicyFeedback};
 use ringside_motion::metrics;
 use ringside_motion::rigid::max_bone_error_m;
 use ringside_motion::skeleton::HIPS;
@@ -59,6 +59,11 @@ pub struct Args {
     /// tracked, and what `ringside train policy` learns a simulated history's next motion from
     #[arg(long)]
     pub targets: bool,
+    /// Mode dynamic: what a policy fighter's history receives of its simulated body: contact (the
+    /// default: its target moved by what the contacts did to the body, measured against a contact-free
+    /// twin of the bout) or body (the simulated pose itself, the motors' lag included).
+    #[arg(long, value_parser = PolicyFeedback::parse)]
+    pub feedback: Option<PolicyFeedback>,
 }
 
 /// Penetration of the written frames measured afresh (independent of the mode the bout ran with).
@@ -94,6 +99,12 @@ pub fn run(args: Args) -> Result<()> {
             anyhow::bail!("--assist applies to --physics dynamic only (this bout runs {})", args.physics.name());
         }
         config.physics.dynamic.assist = a;
+    }
+    if let Some(f) = args.feedback {
+        if args.physics != Mode::Dynamic {
+            anyhow::bail!("--feedback applies to --physics dynamic only (this bout runs {})", args.physics.name());
+        }
+        config.policy_feedback = f;
     }
     if let Some(m) = &args.model {
         config.policy_model = m.clone();
