@@ -51,12 +51,12 @@ pub enum PolicyFeedback {
     /// The simulated pose itself: the policy goes on from where its body is, the motors' lag behind its
     /// target included. The bundled policy does not box on it (docs/dynamic.md).
     Body,
-    /// The default. Its target plus what the contacts did to its body: the simulated pose less that of a contact-free
-    /// twin of the bout (the same bodies, targets and assist, the fighters passing through each other;
-    /// [`ringside_physics::Physics::set_contact_free_twin`]). A blow's momentum, a shove or a fall reaches
-    /// the history; the lag of a body tracking its own target does not, so it cannot compound from frame to
-    /// frame. The world (the written bout, hits, the opponent, observations) sees the simulated bodies.
-    /// It doubles the simulation's cost.
+    /// The default. Its target plus what the contacts did to its body: the simulated pose less that of a
+    /// contact-free twin of the bout (the same bodies, targets and assist, the fighters passing through each
+    /// other; [`ringside_physics::Physics::set_contact_free_twin`]), as it changed since the last frame
+    /// ([`crate::contact_view`]). A blow's momentum, a shove or a fall reaches the history; the lag of a body
+    /// tracking its own target does not, so it cannot compound from frame to frame. The world (the written
+    /// bout, hits, the opponent, observations) sees the simulated bodies. It doubles the simulation's cost.
     #[default]
     Contact,
 }
@@ -68,13 +68,6 @@ impl PolicyFeedback {
             "body" => Ok(PolicyFeedback::Body),
             "contact" => Ok(PolicyFeedback::Contact),
             _ => Err(format!("unknown policy feedback `{s}` (body, contact)")),
-        }
-    }
-    /// The name [`PolicyFeedback::parse`] takes.
-    pub fn name(self) -> &'static str {
-        match self {
-            PolicyFeedback::Body => "body",
-            PolicyFeedback::Contact => "contact",
         }
     }
 }

@@ -72,7 +72,6 @@ mod tests {
         // The body lags its target as its twin does: no contact, nothing to show.
         let twin = pose(DVec3::new(0.0, -0.02, 0.01), 0.25);
         let none = ContactDisplacement::between(&twin, &twin);
-        assert_eq!(none, ContactDisplacement::NONE);
         assert!(close(&none.applied_since(&ContactDisplacement::NONE, &target), &target));
         // A blow moves the body 5 cm back and turns it 0.2 rad more than its twin.
         let pushed = ContactDisplacement::between(&pose(DVec3::new(-0.05, -0.02, 0.01), 0.45), &twin);

@@ -230,7 +230,6 @@ pub struct Env {
     stored: Option<StoredDetector>,
 }
 
-/// Hands `config`'s agent assist, if any, to the external fighters' simulated bodies.
 /// Physics `dynamic` with a contact-free twin: each fighter's contact displacement on the frame just
 /// simulated (`simulated`, the bodies' poses), and the targets its bodies tracked.
 fn contact_displacements(physics: &Physics, simulated: &[Pose; 2]) -> Option<([ContactDisplacement; 2], [Pose; 2])> {
@@ -238,6 +237,7 @@ fn contact_displacements(physics: &Physics, simulated: &[Pose; 2]) -> Option<([C
     Some(([0, 1].map(|i| ContactDisplacement::between(&simulated[i], &untouched[i])), *targets))
 }
 
+/// Hands `config`'s agent assist, if any, to the external fighters' simulated bodies.
 fn give_agent_assist(physics: &mut Physics, config: &EnvConfig) {
     let Some(a) = config.agent_assist else { return };
     for f in 0..2 {
