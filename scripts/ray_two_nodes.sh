@@ -86,6 +86,13 @@ site=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["pur
 "${head_py[@]}" scripts/borrow_torch.py "$work/borrowed-torch" "$site"
 
 stop_nodes   # a cluster a killed run left behind in this work folder
+# Ray's token authentication (on by default in this Ray): one token, made here, that the head node, the
+# worker node and the driver all read, as a real cluster's nodes share one.
+rm -rf "$work/auth-home" && mkdir -p "$work/auth-home"
+HOME="$work/auth-home" "${head_env[@]}" "${head_py[@]}" "$repo/.venv/rllib/bin/ray" get-auth-token --generate >"$work/auth-token.log" 2>&1 \
+  || { cat "$work/auth-token.log" >&2; exit 1; }
+auth=(RAY_AUTH_MODE=token RAY_AUTH_TOKEN_PATH="$work/auth-home/.ray/auth_token")
+head_env+=("${auth[@]}")
 echo "ray_two_nodes: head node on $head_ip:$port"
 # Every port is named: two raylets on one host must not meet on a default one.
 "${head_env[@]}" "${head_py[@]}" "$repo/.venv/rllib/bin/ray" start --head --disable-usage-stats \
@@ -106,7 +113,7 @@ worker_start=("$venv/bin/ray" start --address="$head_ip:$port" --disable-usage-s
   --runtime-env-agent-port=$((port + 15)) --metrics-export-port=$((port + 16))
   --min-worker-port=$((port + 200)) --max-worker-port=$((port + 299)))
 # A fresh environment: nothing of the head's (PYTHONPATH, the checkout's venv) leaks into the worker node.
-worker_env=(env -i HOME="$HOME" PATH="$venv/bin:/usr/local/bin:/usr/bin:/bin" RAY_USAGE_STATS_ENABLED=0)
+worker_env=(env -i HOME="$HOME" PATH="$venv/bin:/usr/local/bin:/usr/bin:/bin" RAY_USAGE_STATS_ENABLED=0 "${auth[@]}")
 cd "$work/worker-home"
 if unshare -m true 2>/dev/null; then
   echo "ray_two_nodes: worker node from $work/worker-home, the checkout's assets hidden"
