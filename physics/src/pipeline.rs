@@ -403,6 +403,18 @@ impl Physics {
         Ok(&self.report)
     }
 
+    /// Mode `dynamic`: both fighters' bodies standing at `targets`, each with its own assist where it
+    /// has one.
+    fn new_dynamic_world(models: &[Arc<BodyModel>; 2], config: &PhysicsConfig, assist_bw: &[Option<f64>; 2], targets: &[Pose; 2]) -> Result<DynamicWorld> {
+        let mut world = DynamicWorld::new(models.clone(), config.dynamic, &config.ring, targets)?;
+        for (f, a) in assist_bw.iter().enumerate() {
+            if let Some(a) = a {
+                world.set_assist(f, *a)?;
+            }
+        }
+        Ok(world)
+    }
+
     /// One frame of mode `dynamic` (see the module doc); `frame` is already counted.
     fn step_dynamic(&mut self, poses: &mut [Pose; 2], dt_s: f64, frame: u64) -> Result<&FrameReport> {
         let models = [&*self.models[0], &*self.models[1]];
@@ -421,19 +433,9 @@ impl Physics {
             r.correction = stats;
         }
         if self.dynamic.is_none() {
-            let mut world = DynamicWorld::new(self.models.clone(), self.config.dynamic, &self.config.ring, &targets)?;
-            for (f, a) in self.assist_bw.iter().enumerate() {
-                if let Some(a) = a {
-                    world.set_assist(f, *a)?;
-                }
-            }
+            let world = Self::new_dynamic_world(&self.models, &self.config, &self.assist_bw, &targets)?;
             if self.twin_wanted {
-                let mut twin = DynamicWorld::new(self.models.clone(), self.config.dynamic, &self.config.ring, &targets)?;
-                for (f, a) in self.assist_bw.iter().enumerate() {
-                    if let Some(a) = a {
-                        twin.set_assist(f, *a)?;
-                    }
-                }
+                let mut twin = Self::new_dynamic_world(&self.models, &self.config, &self.assist_bw, &targets)?;
                 twin.set_fighters_collide(false);
                 self.twin = Some(Box::new(twin));
             }
